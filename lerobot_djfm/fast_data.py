@@ -14,7 +14,8 @@ shuffling and resume are LeRobot's own. Everything else (`meta`, `episodes`, `nu
 
 How `lerobot-train` picks it up: `install_train_hook()` (run when the plugin is imported, which
 lerobot-train does before it builds the dataset) wraps `make_train_eval_datasets`. The wrapper
-calls LeRobot's own function, then swaps in the in-memory dataset only when the policy is `djfm`,
+calls LeRobot's own function, then swaps in the in-memory dataset only when the policy is `djfm`
+(or its baseline `djfm_ddpm`),
 `--policy.in_memory_dataset` is true (the default), and the dataset is supported (no videos,
 images or language columns, fixed-shape columns, under `--policy.in_memory_max_gb`). In every
 other case LeRobot's datasets pass through untouched.
@@ -222,8 +223,10 @@ class InMemoryLeRobotDataset(torch.utils.data.Dataset):
 
 
 def maybe_in_memory(dataset, policy_cfg) -> Any:
-    """`InMemoryLeRobotDataset(dataset)` when the djfm config asks for it and the dataset allows it."""
-    if dataset is None or getattr(policy_cfg, "type", None) != "djfm":
+    """`InMemoryLeRobotDataset(dataset)` when a djfm / djfm_ddpm config asks for it and the dataset allows it."""
+    from lerobot_djfm.policy_common import StateOnlyConfig
+
+    if dataset is None or not isinstance(policy_cfg, StateOnlyConfig):
         return dataset
     if not getattr(policy_cfg, "in_memory_dataset", False):
         return dataset
@@ -350,7 +353,7 @@ def _wrap_factory(original):
 def install_train_hook() -> None:
     """Wraps `make_train_eval_datasets` in LeRobot's factory and in lerobot-train if it is loaded.
 
-    Idempotent. The wrapper is a pass-through unless the policy is djfm with in_memory_dataset on.
+    Idempotent. The wrapper is a pass-through unless the policy is djfm / djfm_ddpm with in_memory_dataset on.
     """
     try:
         from lerobot.datasets import factory

@@ -1,23 +1,27 @@
 """What the plugin's two state-only policy types share: `djfm` and its Diffusion baseline `djfm_ddpm`.
 
-Config side (`StateOnlyConfigMixin`): validation of the network/chunking/optimizer fields, the
-state and action features, the optimizer preset and delta indices. Each config class still
-declares all of its own fields, because its config.json is a schema that checkpoints are parsed
-against strictly. Policy side (`StateOnlyPolicyMixin`): the network, the state concatenation, the
-action queue, strict loading with the saved processors, and the Hub push with a model card.
+Config side (`StateOnlyConfig`, a PreTrainedConfig dataclass base): the network, chunking,
+optimizer and training-speed fields with their validation, the state and action features, the
+optimizer preset and delta indices; each policy type adds its own fields and checks them in
+`check_own_fields`. Policy side (`StateOnlyPolicyMixin`): the network, the state concatenation,
+the action queue, strict loading with the saved processors, and the Hub push with a model card.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import sys
 from collections import deque
+from dataclasses import dataclass, field
 from pathlib import Path
 from tempfile import TemporaryDirectory
 
 import torch
+from draccus.utils import ParsingError
 from huggingface_hub import HfApi
-from lerobot.configs.types import FeatureType
+from lerobot.configs.policies import PreTrainedConfig
+from lerobot.configs.types import FeatureType, NormalizationMode
 from lerobot.optim.optimizers import AdamWConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from safetensors import SafetensorError
@@ -51,10 +55,85 @@ def check_positive(name: str, value, *, allow_zero: bool = False) -> None:
         raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
 
 
-class StateOnlyConfigMixin:
-    """Behaviour of a state-only MLP policy config. The class using it declares the fields
-    obs_encoder_dims, velocity_dims, activation, time_embedding, time_embedding_dim, chunk_size,
-    n_action_steps and optimizer_{lr,betas,eps,weight_decay,grad_clip_norm}."""
+class DjfmConfigError(ParsingError):
+    """An invalid config value met while draccus builds the config (CLI or config.json).
+
+    draccus turns a ValueError raised while it instantiates a config into "Couldn't instantiate
+    class DenseJumpFlowConfig using the given arguments.", and `lerobot-train --policy.type=djfm`
+    prints only that line. A ParsingError passes through with its text, so the user sees which
+    field is wrong and why. Built directly in Python, the config raises a plain ValueError.
+    """
+
+
+def _built_by_draccus(depth: int = 6) -> bool:
+    """True when the config is being instantiated by draccus's decoder (a few frames up)."""
+    frame = sys._getframe(2)
+    for _ in range(depth):
+        if frame is None:
+            return False
+        if frame.f_globals.get("__name__", "").startswith("draccus."):
+            return True
+        frame = frame.f_back
+    return False
+
+
+@dataclass
+class StateOnlyConfig(PreTrainedConfig):
+    """What a state-only MLP policy config holds whatever its generative model (djfm, djfm_ddpm).
+
+    Subclasses register a policy type, add their own fields and validate them in `check_own_fields`.
+    """
+
+    # Network: an observation encoder MLP, then an MLP on [noisy action chunk, time, obs feature].
+    obs_encoder_dims: tuple[int, ...] = (128, 128)
+    velocity_dims: tuple[int, ...] = (256, 256)
+    activation: str = "relu"
+    # How t enters the MLP: the raw scalar, or a sinusoidal embedding of `time_embedding_dim`.
+    time_embedding: str = "scalar"
+    time_embedding_dim: int = 32
+
+    # Action chunking: predict `chunk_size` actions per inference, execute the first `n_action_steps`.
+    chunk_size: int = 1
+    n_action_steps: int = 1
+
+    normalization_mapping: dict[str, NormalizationMode] = field(
+        default_factory=lambda: {
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            "ACTION": NormalizationMode.MEAN_STD,
+        }
+    )
+
+    # Optimizer preset (the paper: AdamW, lr 1e-4; the rest are torch / LeRobot defaults).
+    optimizer_lr: float = 1e-4
+    optimizer_betas: tuple[float, float] = (0.9, 0.999)
+    optimizer_eps: float = 1e-8
+    optimizer_weight_decay: float = 1e-2
+    optimizer_grad_clip_norm: float = 10.0
+
+    # A user's local training should not try to reach the Hub unless asked.
+    push_to_hub: bool = False
+
+    # --- Training speed (lerobot-train only: no effect on the model, checkpoints or inference) ---
+    # Serve training frames from tensors read once, a batch per gather, instead of LeRobotDataset's
+    # per-sample reads: the same samples, keys, dtypes, delta-timestamp chunks, padding and shuffling
+    # (LeRobot's own sampler). See lerobot_djfm/fast_data.py and docs/performance.md. Datasets with
+    # images, videos or language columns, or larger than `in_memory_max_gb`, use LeRobot's reader.
+    in_memory_dataset: bool = True
+    in_memory_max_gb: float = 4.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        try:
+            self.check_shared_fields()
+            self.check_own_fields()
+        except ValueError as err:
+            if _built_by_draccus():
+                raise DjfmConfigError(str(err)) from err
+            raise
+
+    def check_own_fields(self) -> None:
+        """Validates the subclass's own fields (raise ValueError naming the value and what is allowed)."""
 
     def check_shared_fields(self) -> None:
         """Validates (and normalises to tuples) the fields every state-only config has."""
@@ -87,6 +166,9 @@ class StateOnlyConfigMixin:
         if len(betas) != 2 or not all(isinstance(b, (int, float)) and 0.0 <= b < 1.0 for b in betas):
             raise ValueError(f"optimizer_betas must be two numbers in [0, 1), got {list(betas)}")
         self.optimizer_betas = betas
+        if not isinstance(self.in_memory_dataset, bool):
+            raise ValueError(f"in_memory_dataset must be true or false, got {self.in_memory_dataset!r}")
+        check_positive("in_memory_max_gb", self.in_memory_max_gb)
 
     @property
     def state_keys(self) -> list[str]:
@@ -164,7 +246,7 @@ def make_network(config) -> VelocityNetwork:
 class StateOnlyPolicyMixin:
     """Policy behaviour shared by djfm and djfm_ddpm; put it before PreTrainedPolicy in the bases.
 
-    The class using it has `self.config` (a StateOnlyConfigMixin config) and `self.model` (from
+    The class using it has `self.config` (a StateOnlyConfig) and `self.model` (from
     `make_network`), and defines `forward`, `predict_action_chunk` and `model_card`.
     """
 

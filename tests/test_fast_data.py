@@ -167,7 +167,7 @@ def _djfm_cfg(**kw):
     return DenseJumpFlowConfig(device="cpu", **kw)
 
 
-def test_hook_swaps_in_memory_data_only_for_djfm_with_the_flag_on(tiny_root):
+def test_hook_swaps_in_memory_data_only_for_djfm_policies_with_the_flag_on(tiny_root):
     from lerobot.datasets import factory
 
     assert getattr(factory.make_train_eval_datasets, "_djfm_wrapped", False), "installed at plugin import"
@@ -182,6 +182,13 @@ def test_hook_swaps_in_memory_data_only_for_djfm_with_the_flag_on(tiny_root):
     cfg = _Cfg(_djfm_cfg(in_memory_dataset=False))
     assert wrapped(cfg)[0] is ref and cfg.num_workers == 4
     cfg = _Cfg(_djfm_cfg(in_memory_max_gb=1e-9))  # too big for the cap: LeRobot's reader
+    assert wrapped(cfg)[0] is ref and cfg.num_workers == 4
+
+    from lerobot_djfm.ddpm import DDPMBaselineConfig
+
+    cfg = _Cfg(DDPMBaselineConfig(device="cpu"))  # the Diffusion baseline trains from memory too
+    assert isinstance(wrapped(cfg)[0], InMemoryLeRobotDataset) and cfg.num_workers == 0
+    cfg = _Cfg(DDPMBaselineConfig(device="cpu", in_memory_dataset=False))
     assert wrapped(cfg)[0] is ref and cfg.num_workers == 4
 
     class OtherPolicy:

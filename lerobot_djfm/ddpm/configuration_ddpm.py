@@ -10,31 +10,24 @@ needs images; this one is state-only, like djfm. `num_inference_steps`, `eta` an
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from lerobot.configs.policies import PreTrainedConfig
-from lerobot.configs.types import NormalizationMode
 
-from lerobot_djfm.configuration_djfm import DjfmConfigError, _built_by_draccus
 from lerobot_djfm.ddpm.schedule import check_num_inference_steps, check_schedule
-from lerobot_djfm.policy_common import StateOnlyConfigMixin, check_positive
+from lerobot_djfm.policy_common import StateOnlyConfig, check_positive
 
 
 @PreTrainedConfig.register_subclass("djfm_ddpm")
 @dataclass
-class DDPMBaselineConfig(StateOnlyConfigMixin, PreTrainedConfig):
+class DDPMBaselineConfig(StateOnlyConfig):
     """DDPM with epsilon prediction on state observations, on djfm's network and training setup.
 
     Defaults: DDPM's linear schedule (T = 1000, beta 1e-4 .. 0.02), ancestral DDPM sampling (eta = 1)
     with N = 16 network evaluations, no clipping, and the paper's MLP, horizon 1, AdamW lr 1e-4.
     """
 
-    # Network: the same as djfm's; its time input is the diffusion step k scaled to k / (T - 1).
-    obs_encoder_dims: tuple[int, ...] = (128, 128)
-    velocity_dims: tuple[int, ...] = (256, 256)
-    activation: str = "relu"
-    time_embedding: str = "scalar"
-    time_embedding_dim: int = 32
+    # Network and optimizer: djfm's (StateOnlyConfig); the time input is the diffusion step k / (T - 1).
 
     # Training: the forward process. With T = 100 these betas would keep 36% of the signal at the
     # last step (the sampler starts from pure noise), so the default is DDPM's T = 1000.
@@ -50,39 +43,13 @@ class DDPMBaselineConfig(StateOnlyConfigMixin, PreTrainedConfig):
     eta: float = 1.0
     clip_sample_range: float | None = None
 
-    chunk_size: int = 1
-    n_action_steps: int = 1
-
-    normalization_mapping: dict[str, NormalizationMode] = field(
-        default_factory=lambda: {
-            "STATE": NormalizationMode.MEAN_STD,
-            "ENV": NormalizationMode.MEAN_STD,
-            "ACTION": NormalizationMode.MEAN_STD,
-        }
-    )
-
-    optimizer_lr: float = 1e-4
-    optimizer_betas: tuple[float, float] = (0.9, 0.999)
-    optimizer_eps: float = 1e-8
-    optimizer_weight_decay: float = 1e-2
-    optimizer_grad_clip_norm: float = 10.0
-
-    push_to_hub: bool = False
-
-    def __post_init__(self):
-        super().__post_init__()
-        try:
-            self.check_shared_fields()
-            check_schedule(self.num_train_timesteps, self.beta_start, self.beta_end)
-            check_num_inference_steps(self.num_inference_steps, self.num_train_timesteps)
-            if isinstance(self.eta, bool) or not isinstance(self.eta, (int, float)) or not 0.0 <= self.eta <= 1.0:
-                raise ValueError(f"eta must be a number in [0, 1] (1 = DDPM, 0 = DDIM), got {self.eta!r}")
-            if self.clip_sample_range is not None:
-                check_positive("clip_sample_range", self.clip_sample_range)
-        except ValueError as err:
-            if _built_by_draccus():  # as djfm: lerobot-train then prints the reason, not draccus's generic line
-                raise DjfmConfigError(str(err)) from err
-            raise
+    def check_own_fields(self) -> None:
+        check_schedule(self.num_train_timesteps, self.beta_start, self.beta_end)
+        check_num_inference_steps(self.num_inference_steps, self.num_train_timesteps)
+        if isinstance(self.eta, bool) or not isinstance(self.eta, (int, float)) or not 0.0 <= self.eta <= 1.0:
+            raise ValueError(f"eta must be a number in [0, 1] (1 = DDPM, 0 = DDIM), got {self.eta!r}")
+        if self.clip_sample_range is not None:
+            check_positive("clip_sample_range", self.clip_sample_range)
 
     @property
     def variant(self) -> str:
