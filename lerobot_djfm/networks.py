@@ -21,12 +21,27 @@ _ACTIVATIONS = {"relu": nn.ReLU, "gelu": nn.GELU, "silu": nn.SiLU, "mish": nn.Mi
 _FUNCTIONAL = {nn.ReLU: torch.relu, nn.GELU: F.gelu, nn.SiLU: F.silu, nn.Mish: F.mish, nn.Tanh: torch.tanh}
 
 
-def mlp(in_dim: int, hidden_dims: Sequence[int], out_dim: int | None, activation: str) -> nn.Sequential:
-    """Linear + activation for each hidden width, then an optional linear output layer."""
+def mlp(
+    in_dim: int,
+    hidden_dims: Sequence[int],
+    out_dim: int | None,
+    activation: str,
+    *,
+    dropout: float = 0.0,
+    layer_norm: bool = False,
+) -> nn.Sequential:
+    """Linear (+ LayerNorm) + activation (+ Dropout) for each hidden width, then an optional linear
+    output layer. LayerNorm and Dropout modules exist only when asked for, so the default network
+    (and its state-dict keys) is the paper's plain Linear/activation stack."""
     layers: list[nn.Module] = []
     width = in_dim
     for hidden in hidden_dims:
-        layers += [nn.Linear(width, hidden), _ACTIVATIONS[activation]()]
+        layers.append(nn.Linear(width, hidden))
+        if layer_norm:
+            layers.append(nn.LayerNorm(hidden))
+        layers.append(_ACTIVATIONS[activation]())
+        if dropout > 0.0:
+            layers.append(nn.Dropout(dropout))
         width = hidden
     if out_dim is not None:
         layers.append(nn.Linear(width, out_dim))
@@ -66,9 +81,12 @@ class VelocityNetwork(nn.Module):
         activation: str = "relu",
         time_embedding: str = "scalar",
         time_embedding_dim: int = 32,
+        dropout: float = 0.0,
+        layer_norm: bool = False,
     ):
         super().__init__()
-        self.obs_encoder = mlp(state_dim, obs_encoder_dims, None, activation)
+        extras = dict(dropout=dropout, layer_norm=layer_norm)
+        self.obs_encoder = mlp(state_dim, obs_encoder_dims, None, activation, **extras)
         if time_embedding == "sinusoidal":
             self.time_embed: nn.Module = SinusoidalTimeEmbedding(time_embedding_dim)
             time_dim = time_embedding_dim
@@ -76,7 +94,7 @@ class VelocityNetwork(nn.Module):
             self.time_embed = ScalarTime()
             time_dim = 1
         in_dim = flat_action_dim + time_dim + obs_encoder_dims[-1]
-        self.velocity_mlp = mlp(in_dim, velocity_dims, flat_action_dim, activation)
+        self.velocity_mlp = mlp(in_dim, velocity_dims, flat_action_dim, activation, **extras)
 
     def encode_obs(self, state: Tensor) -> Tensor:
         return self.obs_encoder(state)
@@ -88,30 +106,40 @@ class VelocityNetwork(nn.Module):
         return self.velocity(a_t, t, self.encode_obs(state))
 
     # --- inference: the Euler loop with the step-invariant work done once ---------------------------
-    def _fused_layers(self) -> list[tuple[Tensor, Tensor, object]] | None:
-        """[(weight, bias, activation or None)] of the velocity MLP, or None when it is not the stock
-        nn.Sequential of Linear/activation layers without hooks (then the reference loop runs, so a
-        wrapped or hooked MLP sees every call)."""
+    def _fused_layers(self) -> list[tuple[Tensor, Tensor, tuple | None, object]] | None:
+        """[(weight, bias, layer norm or None, activation or None)] of the velocity MLP, or None when
+        it is not the stock nn.Sequential of Linear [LayerNorm] activation [Dropout] layers without
+        hooks (then the reference loop runs, so a wrapped or hooked MLP sees every call). A Dropout
+        in training mode also gets the reference loop (it must draw its mask); in eval mode it is the
+        identity and is skipped. A layer norm is (normalized_shape, weight, bias, eps)."""
         seq = self.velocity_mlp
         if type(seq) is not nn.Sequential or nn.modules.module._global_forward_hooks or (
             nn.modules.module._global_forward_pre_hooks
         ):
             return None
-        layers: list[tuple[Tensor, Tensor, object]] = []
+        layers: list[list] = []
         for module in seq:
             if module._forward_hooks or module._forward_pre_hooks:
                 return None
-            if type(module) is nn.Linear and module.bias is not None:
-                layers.append((module.weight, module.bias, None))
-            elif type(module) in _FUNCTIONAL and layers and layers[-1][2] is None:
-                if type(module) is nn.GELU and module.approximate != "none":
+            kind = type(module)
+            last = layers[-1] if layers else None
+            if kind is nn.Linear and module.bias is not None:
+                layers.append([module.weight, module.bias, None, None])
+            elif kind is nn.LayerNorm and last is not None and last[2] is None and last[3] is None:
+                if module.weight is None or module.bias is None or len(module.normalized_shape) != 1:
                     return None
-                layers[-1] = (layers[-1][0], layers[-1][1], _FUNCTIONAL[type(module)])
+                last[2] = (module.normalized_shape, module.weight, module.bias, module.eps)
+            elif kind in _FUNCTIONAL and last is not None and last[3] is None:
+                if kind is nn.GELU and module.approximate != "none":
+                    return None
+                last[3] = _FUNCTIONAL[kind]
+            elif kind is nn.Dropout and last is not None and not module.training:
+                continue  # F.dropout(x, training=False) returns x itself
             else:
                 return None
-        if seq._forward_hooks or seq._forward_pre_hooks or not layers or layers[-1][2] is not None:
+        if seq._forward_hooks or seq._forward_pre_hooks or not layers or layers[-1][2:] != [None, None]:
             return None
-        return layers
+        return [tuple(layer) for layer in layers]
 
     def _solver_plan(self, grid: list[float], action_dim: int, dtype: torch.dtype, device: torch.device):
         """Weight views, step sizes and the first layer's time term for `grid`, or None (reference loop).
@@ -127,14 +155,14 @@ class VelocityNetwork(nn.Module):
         if not grad:
             try:
                 key = (tuple(grid), action_dim, dtype, device) + tuple(
-                    (id(t), t.data_ptr(), t._version) for layer in layers for t in layer[:2]
+                    (id(t), t.data_ptr(), t._version) for layer in layers for t in _layer_tensors(layer)
                 )
             except RuntimeError:  # inference tensors keep no version counter: do not cache
                 key = None
             cached = getattr(self, "_plan_cache", None)
             if key is not None and cached is not None and cached[0] == key:
                 return cached[1]
-        first_w, first_b, first_act = layers[0]
+        first_w, first_b, first_norm, first_act = layers[0]
         times = torch.tensor(grid[:-1], dtype=dtype, device=device)
         time_feat = self.time_embed(times)  # (K, time_dim)
         time_dim = time_feat.shape[1]
@@ -143,8 +171,9 @@ class VelocityNetwork(nn.Module):
             "w_obs": first_w[:, action_dim + time_dim :].t(),
             "bias": first_b,
             "time_term": F.linear(time_feat, first_w[:, action_dim : action_dim + time_dim]).unsqueeze(1),
+            "norm": first_norm,
             "act": first_act,
-            "rest": [(w.t(), b, act) for w, b, act in layers[1:]],
+            "rest": [(w.t(), b, norm, act) for w, b, norm, act in layers[1:]],
             "dts": [float(t_next) - float(t_now) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)],
         }
         if key is not None:
@@ -168,15 +197,25 @@ class VelocityNetwork(nn.Module):
             return euler_integrate(lambda a, t: self.velocity(a, t, obs_feature), noise, grid)
         # (K, B, H): bias + obs term + time term of the first layer, for every step
         step_bias = torch.addmm(plan["bias"], obs_feature, plan["w_obs"]).unsqueeze(0) + plan["time_term"]
-        w_action, first_act, rest = plan["w_action"], plan["act"], plan["rest"]
+        w_action, first_norm, first_act, rest = plan["w_action"], plan["norm"], plan["act"], plan["rest"]
         x = noise
         for bias, dt in zip(step_bias.unbind(0), plan["dts"], strict=True):
             h = torch.addmm(bias, x, w_action)
+            if first_norm is not None:
+                h = F.layer_norm(h, *first_norm)
             if first_act is not None:
                 h = first_act(h)
-            for w_t, b, act in rest:
+            for w_t, b, norm, act in rest:
                 h = torch.addmm(b, h, w_t)
+                if norm is not None:
+                    h = F.layer_norm(h, *norm)
                 if act is not None:
                     h = act(h)
             x = torch.add(x, h, alpha=dt)  # x + dt * v in one kernel
         return x
+
+
+def _layer_tensors(layer: tuple) -> tuple[Tensor, ...]:
+    """The weight tensors of one fused layer (its Linear's, then its LayerNorm's): the plan cache key."""
+    weight, bias, norm, _ = layer
+    return (weight, bias) if norm is None else (weight, bias, norm[1], norm[2])

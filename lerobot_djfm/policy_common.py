@@ -47,6 +47,11 @@ def check_choice(name: str, value: str, valid: tuple[str, ...]) -> None:
         raise ValueError(f"unknown {name} {value!r}; valid: {', '.join(valid)}")
 
 
+def _is_real(value) -> bool:
+    """A finite int or float (not a bool)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def check_positive(name: str, value, *, allow_zero: bool = False) -> None:
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     ok = ok and (value >= 0 if allow_zero else value > 0)
@@ -91,6 +96,11 @@ class StateOnlyConfig(PreTrainedConfig):
     # How t enters the MLP: the raw scalar, or a sinusoidal embedding of `time_embedding_dim`.
     time_embedding: str = "scalar"
     time_embedding_dim: int = 32
+    # Regularisation beyond the paper (off by default: the paper's plain MLPs): Dropout(p) after every
+    # hidden activation (training only; the identity in eval and inference), and LayerNorm after every
+    # hidden Linear, before its activation. Both apply to the obs encoder and the velocity MLP.
+    dropout: float = 0.0
+    layer_norm: bool = False
 
     # Action chunking: predict `chunk_size` actions per inference, execute the first `n_action_steps`.
     chunk_size: int = 1
@@ -145,6 +155,10 @@ class StateOnlyConfig(PreTrainedConfig):
             self.time_embedding_dim < 2 or self.time_embedding_dim % 2
         ):
             raise ValueError(f"time_embedding_dim must be an even integer >= 2, got {self.time_embedding_dim!r}")
+        if not _is_real(self.dropout) or not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"dropout must be a number in [0, 1) (0 = off, the paper), got {self.dropout!r}")
+        if not isinstance(self.layer_norm, bool):
+            raise ValueError(f"layer_norm must be true or false, got {self.layer_norm!r}")
         for name in ("chunk_size", "n_action_steps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -240,6 +254,8 @@ def make_network(config) -> VelocityNetwork:
         activation=config.activation,
         time_embedding=config.time_embedding,
         time_embedding_dim=config.time_embedding_dim,
+        dropout=config.dropout,
+        layer_norm=config.layer_norm,
     )
 
 

@@ -1,0 +1,189 @@
+"""The training recipe beyond the paper (issue #10), each option off by default (= the paper):
+dropout and LayerNorm in the MLPs, observation noise, an LR schedule with warm-up, an EMA of the
+weights, and ACT-style temporal ensembling of action chunks. Shared by djfm and djfm_ddpm."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from lerobot.configs.types import FeatureType, PolicyFeature
+from torch import nn
+
+from lerobot_djfm import DDPMBaselineConfig, DDPMBaselinePolicy, DenseJumpFlowConfig, DenseJumpFlowPolicy
+from lerobot_djfm.flow.integrate import euler_integrate
+from lerobot_djfm.flow.time_grids import make_time_grid
+
+STATE, ACT = 5, 3
+POLICIES = [(DenseJumpFlowConfig, DenseJumpFlowPolicy), (DDPMBaselineConfig, DDPMBaselinePolicy)]
+# The fused loop regroups the first layer's sum (action + time + obs terms): float32 rounding only.
+TOL = dict(atol=2e-5, rtol=1e-5)
+
+
+def make_config(config_cls=DenseJumpFlowConfig, **kw):
+    kw.setdefault("obs_encoder_dims", (16, 16))
+    kw.setdefault("velocity_dims", (32, 32))
+    return config_cls(
+        device="cpu",
+        input_features={"observation.state": PolicyFeature(FeatureType.STATE, (STATE,))},
+        output_features={"action": PolicyFeature(FeatureType.ACTION, (ACT,))},
+        **kw,
+    )
+
+
+def make_policy(config_cls=DenseJumpFlowConfig, policy_cls=DenseJumpFlowPolicy, seed=0, **kw):
+    torch.manual_seed(seed)
+    return policy_cls(make_config(config_cls, **kw))
+
+
+def batch(n=8, seed=0, chunk=None):
+    g = torch.Generator().manual_seed(seed)
+    shape = (n, ACT) if chunk is None else (n, chunk, ACT)
+    return {"observation.state": torch.randn(n, STATE, generator=g), "action": torch.randn(*shape, generator=g)}
+
+
+def perturbed(policy, seed=1):
+    """Non-trivial weights everywhere (LayerNorm's included), so every term matters."""
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for p in policy.parameters():
+            p.add_(0.2 * torch.randn(p.shape, generator=g))
+    return policy
+
+
+# --- config validation ------------------------------------------------------------------------------
+@pytest.mark.parametrize("config_cls", [DenseJumpFlowConfig, DDPMBaselineConfig])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"dropout": 1.0}, r"dropout must be a number in \[0, 1\) \(0 = off, the paper\), got 1.0"),
+        ({"dropout": -0.1}, r"dropout must be a number in \[0, 1\).*got -0.1"),
+        ({"dropout": float("nan")}, r"dropout must be a number in \[0, 1\).*got nan"),
+        ({"dropout": True}, r"dropout must be a number in \[0, 1\).*got True"),
+        ({"layer_norm": "yes"}, r"layer_norm must be true or false, got 'yes'"),
+    ],
+)
+def test_invalid_recipe_values_are_refused_naming_the_value(config_cls, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        config_cls(**kwargs)
+
+
+@pytest.mark.parametrize("config_cls", [DenseJumpFlowConfig, DDPMBaselineConfig])
+def test_recipe_defaults_are_the_papers(config_cls):
+    cfg = config_cls()
+    assert (cfg.dropout, cfg.layer_norm) == (0.0, False)
+
+
+# --- dropout and layer norm ---------------------------------------------------------------------------
+def module_types(seq: nn.Sequential) -> list[str]:
+    return [type(m).__name__ for m in seq]
+
+
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
+def test_layer_norm_and_dropout_modules_sit_where_documented(config_cls, policy_cls):
+    plain = make_policy(config_cls, policy_cls).model
+    assert module_types(plain.velocity_mlp) == ["Linear", "ReLU", "Linear", "ReLU", "Linear"]  # the paper's
+    net = make_policy(config_cls, policy_cls, dropout=0.25, layer_norm=True, activation="gelu").model
+    hidden = ["Linear", "LayerNorm", "GELU", "Dropout"]
+    assert module_types(net.obs_encoder) == hidden * 2
+    assert module_types(net.velocity_mlp) == hidden * 2 + ["Linear"]
+    assert all(m.p == 0.25 for m in net.modules() if isinstance(m, nn.Dropout))
+    norms = [m for m in net.modules() if isinstance(m, nn.LayerNorm)]
+    assert [m.normalized_shape for m in norms] == [(16,), (16,), (32,), (32,)]
+    # LayerNorm's affine parameters are trained (they are parameters of the policy, seen by the optimizer)
+    ln_policy = make_policy(config_cls, policy_cls, layer_norm=True)
+    optimised = {id(p) for p in ln_policy.get_optim_params()}
+    assert all(id(m.weight) in optimised for m in ln_policy.modules() if isinstance(m, nn.LayerNorm))
+
+
+def test_layer_norm_normalises_each_hidden_pre_activation():
+    net = perturbed(make_policy(layer_norm=True)).model
+    with torch.no_grad():
+        for m in net.modules():  # unit gain, zero shift: the normalised values themselves
+            if isinstance(m, nn.LayerNorm):
+                m.weight.fill_(1.0)
+                m.bias.zero_()
+    seen = []
+    handles = [m.register_forward_hook(lambda m, i, o: seen.append(o)) for m in net.modules() if isinstance(m, nn.LayerNorm)]
+    net(torch.randn(6, ACT), torch.rand(6), torch.randn(6, STATE))
+    for h in handles:
+        h.remove()
+    assert len(seen) == 4
+    for out in seen:
+        torch.testing.assert_close(out.mean(-1), torch.zeros(6), atol=1e-5, rtol=0)
+        torch.testing.assert_close(out.var(-1, unbiased=False), torch.ones(6), atol=1e-3, rtol=0)
+
+
+def without_dropout(seq: nn.Sequential) -> nn.Sequential:
+    return nn.Sequential(*[m for m in seq if not isinstance(m, nn.Dropout)])
+
+
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
+def test_dropout_acts_in_training_and_is_the_identity_in_eval(config_cls, policy_cls):
+    policy = perturbed(make_policy(config_cls, policy_cls, dropout=0.5))
+    net = policy.model
+    a, t, s = torch.randn(16, ACT), torch.rand(16), torch.randn(16, STATE)
+    plain = without_dropout(net.velocity_mlp)
+    with torch.no_grad():
+        expected = plain(torch.cat([a, net.time_embed(t), without_dropout(net.obs_encoder)(s)], -1))
+        policy.train()
+        first, second = net(a, t, s), net(a, t, s)
+        assert not torch.allclose(first, second)  # a fresh mask per call
+        assert not torch.allclose(first, expected)
+        policy.eval()
+        assert torch.equal(net(a, t, s), expected)
+    # The loss trains through dropout; inference switches the policy to eval itself.
+    policy.train()
+    loss, _ = policy.forward(batch())
+    loss.backward()
+    assert torch.isfinite(loss)
+    noise = torch.randn(4, ACT)
+    state = {"observation.state": s[:4]}
+    policy.train()
+    torch.manual_seed(2)  # DDPM's ancestral steps draw noise too
+    got = policy.predict_action_chunk(state, noise=noise)
+    assert not policy.training
+    torch.manual_seed(2)
+    assert torch.equal(got, policy.predict_action_chunk(state, noise=noise))  # no dropout mask drawn
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(layer_norm=True),
+        dict(dropout=0.3),
+        dict(layer_norm=True, dropout=0.1, activation="gelu", time_embedding="sinusoidal", time_embedding_dim=8),
+        dict(layer_norm=True, activation="tanh", chunk_size=4, n_action_steps=2, solver="euler", num_inference_steps=16),
+    ],
+)
+def test_fused_inference_loop_matches_the_reference_with_norm_and_dropout(kw):
+    policy = perturbed(make_policy(**kw)).eval()
+    cfg = policy.config
+    state = torch.randn(5, STATE)
+    noise = torch.randn(5, cfg.chunk_size * ACT)
+    grid = make_time_grid(cfg.solver, cfg.num_inference_steps, cfg.jump_t)
+    with torch.no_grad():
+        feat = policy.model.encode_obs(state)
+        expected = euler_integrate(lambda a, t: policy.model.velocity(a, t, feat), noise, grid)
+        assert policy.model._fused_layers() is not None  # eval: the fused loop handles these layers
+        policy.model.velocity = None  # the fused loop must not fall back to the reference
+        got = policy.predict_action_chunk({"observation.state": state}, noise=noise)
+    torch.testing.assert_close(got.reshape(5, -1), expected, **TOL)
+    assert not torch.allclose(got.reshape(5, -1), noise)
+
+
+def test_dropout_in_training_mode_gets_the_reference_loop_with_its_masks():
+    policy = perturbed(make_policy(dropout=0.5))
+    policy.train()
+    assert policy.model._fused_layers() is None  # a training Dropout must draw masks
+    grid = make_time_grid("dense_jump", 4, 0.5)
+    state, noise = torch.randn(3, STATE), torch.randn(3, ACT)
+    results = []
+    with torch.no_grad():
+        for fused_entry in (True, False):
+            torch.manual_seed(5)
+            feat = policy.model.encode_obs(state)
+            if fused_entry:
+                results.append(policy.model.integrate(noise, feat, grid))
+            else:
+                results.append(euler_integrate(lambda a, t: policy.model.velocity(a, t, feat), noise, grid))
+    assert torch.equal(*results)  # the same calls in the same order: the same masks
