@@ -106,7 +106,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         batch = _checked_batch(self.config, batch, self._dtype(), with_action=True)
         state = self._state(batch)
         a1 = self._flat_actions(batch)
-        a0, t = self._training_draws(a1)
+        a0, t, obs_noise = self._training_draws(a1, state)
+        state = self._with_obs_noise(state, obs_noise)
         a_t = (1.0 - t[:, None]) * a0 + t[:, None] * a1
         error = (self.model(a_t, t, state) - (a1 - a0)) ** 2
         loss, info = self._reduce_loss(error, batch, reduction)
@@ -121,8 +122,9 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         weight = getattr(first, "weight", None)
         return weight.dtype if isinstance(weight, Tensor) else next(self.parameters()).dtype
 
-    def _training_draws(self, a1: Tensor) -> tuple[Tensor, Tensor]:
-        """The noise a0 ~ N(0, I) and times t for one loss evaluation.
+    def _training_draws(self, a1: Tensor, state: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor | None]:
+        """The noise a0 ~ N(0, I), times t and (with `obs_noise_std` > 0 in training, given `state`)
+        the observation noise N(0, I) of `state`'s shape, for one loss evaluation; else None for it.
 
         Under lerobot-train (once `update()` has counted a step, or a checkpoint's step was
         restored), the draws are a pure function of (torch's seed, optimizer step, rank): they do
@@ -131,21 +133,25 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         takes one number from the global RNG whenever an iterator starts, which a resumed run does
         mid-epoch and an uninterrupted run does not), and gives each DDP rank its own noise
         (accelerate seeds every rank alike). Otherwise (plain `forward` calls, eval) they come from
-        torch's global RNG as usual.
+        torch's global RNG as usual. The observation noise is drawn last, so a0 and t are the same
+        with it or without it.
         """
         cfg = self.config
         batch_size = a1.shape[0]
+        with_obs = state is not None and self.training and cfg.obs_noise_std > 0.0
         if not (self.training and self._step_keyed_noise):
             a0 = torch.randn_like(a1)
             t = sample_time(cfg.time_sampling, batch_size, alpha=cfg.beta_alpha, device=a1.device, dtype=a1.dtype)
-            return a0, t
+            return a0, t, (torch.randn_like(state) if with_obs else None)
         seed = _mix_seed(torch.initial_seed(), self._optimizer_steps, self._forwards_in_step, _rank())
         self._forwards_in_step += 1  # a second forward in the same step (no update() between) draws anew
         with torch.random.fork_rng(devices=[]):  # CPU generator only; restored on exit
             torch.random.default_generator.manual_seed(seed)
             a0 = torch.randn(a1.shape, dtype=a1.dtype)
             t = sample_time(cfg.time_sampling, batch_size, alpha=cfg.beta_alpha, device="cpu", dtype=a1.dtype)
-        return a0.to(a1.device, non_blocking=True), t.to(a1.device, non_blocking=True)
+            obs = torch.randn(state.shape, dtype=state.dtype) if with_obs else None
+        obs = obs.to(state.device, non_blocking=True) if obs is not None else None
+        return a0.to(a1.device, non_blocking=True), t.to(a1.device, non_blocking=True), obs
 
     def _non_finite_loss_message(self, value: float, batch: dict[str, Tensor]) -> str:
         inputs = [*self.config.state_keys, ACTION]

@@ -101,6 +101,10 @@ class StateOnlyConfig(PreTrainedConfig):
     # hidden Linear, before its activation. Both apply to the obs encoder and the velocity MLP.
     dropout: float = 0.0
     layer_norm: bool = False
+    # Std of Gaussian noise added to the (normalised) state in training only (0 = off, the paper): a
+    # smoothness prior on the policy. Never in eval or inference. djfm draws it with its step-keyed
+    # training noise, so a resumed run draws exactly what the uninterrupted one did.
+    obs_noise_std: float = 0.0
 
     # Action chunking: predict `chunk_size` actions per inference, execute the first `n_action_steps`.
     chunk_size: int = 1
@@ -159,6 +163,7 @@ class StateOnlyConfig(PreTrainedConfig):
             raise ValueError(f"dropout must be a number in [0, 1) (0 = off, the paper), got {self.dropout!r}")
         if not isinstance(self.layer_norm, bool):
             raise ValueError(f"layer_norm must be true or false, got {self.layer_norm!r}")
+        check_positive("obs_noise_std", self.obs_noise_std, allow_zero=True)
         for name in ("chunk_size", "n_action_steps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -375,6 +380,18 @@ class StateOnlyPolicyMixin:
     def _state(self, batch: dict[str, Tensor]) -> Tensor:
         parts = [batch[key] for key in self.config.state_keys]
         return parts[0] if len(parts) == 1 else torch.cat(parts, dim=-1)
+
+    def _with_obs_noise(self, state: Tensor, noise: Tensor | None = None) -> Tensor:
+        """The state the loss conditions on: + obs_noise_std x N(0, I) in training mode, else itself.
+
+        `noise` is the N(0, I) draw to use (djfm's step-keyed one); None draws from torch's RNG.
+        """
+        std = self.config.obs_noise_std
+        if not (self.training and std > 0.0):
+            return state
+        if noise is None:
+            noise = torch.randn_like(state)
+        return state + std * noise
 
     def _flat_actions(self, batch: dict[str, Tensor]) -> Tensor:
         """The training target as (B, chunk_size x A), from (B, A) at horizon 1 or (B, H, A)."""

@@ -60,6 +60,8 @@ def perturbed(policy, seed=1):
         ({"dropout": float("nan")}, r"dropout must be a number in \[0, 1\).*got nan"),
         ({"dropout": True}, r"dropout must be a number in \[0, 1\).*got True"),
         ({"layer_norm": "yes"}, r"layer_norm must be true or false, got 'yes'"),
+        ({"obs_noise_std": -0.1}, r"obs_noise_std must be a finite number >= 0, got -0.1"),
+        ({"obs_noise_std": float("inf")}, r"obs_noise_std must be a finite number >= 0, got inf"),
     ],
 )
 def test_invalid_recipe_values_are_refused_naming_the_value(config_cls, kwargs, message):
@@ -70,7 +72,7 @@ def test_invalid_recipe_values_are_refused_naming_the_value(config_cls, kwargs, 
 @pytest.mark.parametrize("config_cls", [DenseJumpFlowConfig, DDPMBaselineConfig])
 def test_recipe_defaults_are_the_papers(config_cls):
     cfg = config_cls()
-    assert (cfg.dropout, cfg.layer_norm) == (0.0, False)
+    assert (cfg.dropout, cfg.layer_norm, cfg.obs_noise_std) == (0.0, False, 0.0)
 
 
 # --- dropout and layer norm ---------------------------------------------------------------------------
@@ -187,3 +189,69 @@ def test_dropout_in_training_mode_gets_the_reference_loop_with_its_masks():
             else:
                 results.append(euler_integrate(lambda a, t: policy.model.velocity(a, t, feat), noise, grid))
     assert torch.equal(*results)  # the same calls in the same order: the same masks
+
+
+# --- observation noise --------------------------------------------------------------------------------
+def encoder_inputs(policy):
+    """Records what the obs encoder receives (the state the loss or the sampler conditions on)."""
+    seen = []
+    policy.model.obs_encoder.register_forward_hook(lambda m, inputs, out: seen.append(inputs[0].clone()))
+    return seen
+
+
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
+def test_obs_noise_is_added_in_training_only(config_cls, policy_cls):
+    std = 0.5
+    policy = make_policy(config_cls, policy_cls, obs_noise_std=std)
+    seen = encoder_inputs(policy)
+    b = batch(n=4096)
+    state = b["observation.state"]
+    policy.train()
+    policy.forward(b)
+    noise = (seen[-1] - state) / std
+    assert abs(noise.mean().item()) < 0.01 and abs(noise.std().item() - 1.0) < 0.01  # std x N(0, I)
+    policy.eval()  # e.g. a validation loss: the clean state
+    policy.forward(b)
+    assert torch.equal(seen[-1], state)
+    policy.train()  # inference switches to eval: the clean state
+    policy.predict_action_chunk({"observation.state": state[:3]})
+    assert torch.equal(seen[-1], state[:3])
+    policy.select_action({"observation.state": state[:3]})
+    assert torch.equal(seen[-1], state[:3])
+
+
+def test_obs_noise_off_changes_nothing_in_the_djfm_loss():
+    b = batch()
+    losses = []
+    for std in (0.0, 0.3):
+        policy = make_policy(obs_noise_std=std)
+        policy.train()
+        policy.update()  # step-keyed draws, as under lerobot-train
+        losses.append(policy.forward(b)[0].item())
+        policy._forwards_in_step = 0
+        a0, t, obs = policy._training_draws(b["action"], b["observation.state"])
+        assert (obs is None) == (std == 0.0)
+        if std:  # the flow noise and times do not depend on the observation noise (drawn last)
+            assert torch.equal(a0, draws[0]) and torch.equal(t, draws[1])
+        draws = (a0, t)
+    assert losses[0] != losses[1]  # the noise reaches the loss
+
+
+def test_djfm_obs_noise_is_step_keyed_so_a_resumed_run_draws_the_same():
+    policy = make_policy(obs_noise_std=0.2)
+    seen = encoder_inputs(policy)
+    policy.train()
+    for _ in range(3):
+        policy.update()
+    b = batch()
+    torch.manual_seed(0)
+    policy.forward(b)
+    reference = seen[-1]
+    torch.manual_seed(0)  # same seed, but other code took other numbers from the global RNG
+    torch.rand(7)
+    policy._forwards_in_step = 0
+    policy.forward(b)
+    assert torch.equal(seen[-1], reference)
+    policy.update()  # the next step draws new noise
+    policy.forward(b)
+    assert not torch.equal(seen[-1], reference)

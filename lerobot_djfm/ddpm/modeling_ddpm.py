@@ -82,6 +82,7 @@ class DDPMBaselinePolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         a0 = self._flat_actions(batch)
         eps = torch.randn_like(a0)
         k = torch.randint(0, self.config.num_train_timesteps, (a0.shape[0],), device=a0.device)
+        state = self._with_obs_noise(state)  # training only; drawn after eps and k
         x_k = schedule.add_noise(a0, eps, self.alpha_bar[k])
         error = (self.model(x_k, self._time_input(k, a0.dtype), state) - eps) ** 2
         return self._reduce_loss(error, batch, reduction)
