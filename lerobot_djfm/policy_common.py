@@ -23,6 +23,11 @@ from huggingface_hub import HfApi
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import FeatureType, NormalizationMode
 from lerobot.optim.optimizers import AdamWConfig
+from lerobot.optim.schedulers import (
+    ConstantWithWarmupSchedulerConfig,
+    CosineDecayWithWarmupSchedulerConfig,
+    LRSchedulerConfig,
+)
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from safetensors import SafetensorError
 from torch import Tensor
@@ -32,6 +37,7 @@ from lerobot_djfm.networks import VelocityNetwork
 
 ACTIVATIONS = ("relu", "gelu", "silu", "mish", "tanh")
 TIME_EMBEDDINGS = ("scalar", "sinusoidal")
+SCHEDULERS = ("none", "cosine", "constant_with_warmup")
 STATE_KEYS = (OBS_STATE, OBS_ENV_STATE)
 
 
@@ -124,6 +130,21 @@ class StateOnlyConfig(PreTrainedConfig):
     optimizer_eps: float = 1e-8
     optimizer_weight_decay: float = 1e-2
     optimizer_grad_clip_norm: float = 10.0
+    # Weight decay (AdamW's, decoupled) is `optimizer_weight_decay` above: 0.01 is torch's AdamW
+    # default, which the paper does not change; an ablation knob (--policy.optimizer_weight_decay=0).
+
+    # Learning-rate schedule, built by LeRobot from `get_scheduler_preset` (the paper: "none", a
+    # constant optimizer_lr). "cosine" is LeRobot's cosine_decay_with_warmup: a linear warm-up from
+    # lr / (W + 1) over `scheduler_warmup_steps` W, and a cosine from optimizer_lr at step 0 down to
+    # `scheduler_min_lr` at step `scheduler_decay_steps` D (held after it; the warm-up replaces the
+    # cosine's first W steps). D = None decays over the run's --steps exactly. A D larger than --steps
+    # is LeRobot's auto-scaling case: W and D are both scaled by steps / D, so the schedule still
+    # completes. "constant_with_warmup" is LeRobot's: lr x step / W for the first W steps (0 at step
+    # 0), then optimizer_lr. Only with lerobot-train's default --use_policy_training_preset=true.
+    scheduler: str = "none"
+    scheduler_warmup_steps: int = 0
+    scheduler_decay_steps: int | None = None
+    scheduler_min_lr: float = 0.0
 
     # A user's local training should not try to reach the Hub unless asked.
     push_to_hub: bool = False
@@ -181,6 +202,7 @@ class StateOnlyConfig(PreTrainedConfig):
         check_positive("optimizer_eps", self.optimizer_eps)
         check_positive("optimizer_weight_decay", self.optimizer_weight_decay, allow_zero=True)
         check_positive("optimizer_grad_clip_norm", self.optimizer_grad_clip_norm)
+        self.check_scheduler_fields()
         betas = tuple(self.optimizer_betas)
         if len(betas) != 2 or not all(isinstance(b, (int, float)) and 0.0 <= b < 1.0 for b in betas):
             raise ValueError(f"optimizer_betas must be two numbers in [0, 1), got {list(betas)}")
@@ -188,6 +210,35 @@ class StateOnlyConfig(PreTrainedConfig):
         if not isinstance(self.in_memory_dataset, bool):
             raise ValueError(f"in_memory_dataset must be true or false, got {self.in_memory_dataset!r}")
         check_positive("in_memory_max_gb", self.in_memory_max_gb)
+
+    def check_scheduler_fields(self) -> None:
+        check_choice("scheduler", self.scheduler, SCHEDULERS)
+        warmup, decay, min_lr = self.scheduler_warmup_steps, self.scheduler_decay_steps, self.scheduler_min_lr
+        if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
+            raise ValueError(f"scheduler_warmup_steps must be an integer >= 0, got {warmup!r}")
+        if decay is not None and (isinstance(decay, bool) or not isinstance(decay, int) or decay < 1):
+            raise ValueError(f"scheduler_decay_steps must be an integer >= 1, or null for the run's --steps; got {decay!r}")
+        if not _is_real(min_lr) or not 0.0 <= min_lr <= self.optimizer_lr:
+            raise ValueError(
+                f"scheduler_min_lr must be a number in [0, optimizer_lr = {self.optimizer_lr}], got {min_lr!r}"
+            )
+        # A field the chosen schedule ignores is refused (a forgotten --policy.scheduler=cosine).
+        unused = {
+            "none": {"scheduler_warmup_steps": warmup != 0, "scheduler_decay_steps": decay is not None,
+                     "scheduler_min_lr": min_lr != 0.0},
+            "constant_with_warmup": {"scheduler_decay_steps": decay is not None, "scheduler_min_lr": min_lr != 0.0},
+            "cosine": {},
+        }[self.scheduler]
+        for name, is_set in unused.items():
+            if is_set:
+                raise ValueError(
+                    f"{name}={getattr(self, name)!r} has no effect with scheduler={self.scheduler!r}: "
+                    f"it applies to {'cosine' if name != 'scheduler_warmup_steps' else 'cosine and constant_with_warmup'}"
+                )
+        if self.scheduler == "cosine" and decay is not None and warmup >= decay:
+            raise ValueError(
+                f"scheduler_warmup_steps ({warmup}) must be smaller than scheduler_decay_steps ({decay})"
+            )
 
     @property
     def state_keys(self) -> list[str]:
@@ -231,7 +282,17 @@ class StateOnlyConfig(PreTrainedConfig):
             grad_clip_norm=self.optimizer_grad_clip_norm,
         )
 
-    def get_scheduler_preset(self) -> None:
+    def get_scheduler_preset(self) -> LRSchedulerConfig | None:
+        """The LR schedule lerobot-train builds (with --steps) and saves in train_config.json."""
+        if self.scheduler == "constant_with_warmup":
+            return ConstantWithWarmupSchedulerConfig(num_warmup_steps=self.scheduler_warmup_steps)
+        if self.scheduler == "cosine":
+            common = dict(
+                num_warmup_steps=self.scheduler_warmup_steps, peak_lr=self.optimizer_lr, decay_lr=self.scheduler_min_lr
+            )
+            if self.scheduler_decay_steps is None:
+                return CosineDecayToRunEndSchedulerConfig(**common)
+            return CosineDecayWithWarmupSchedulerConfig(num_decay_steps=self.scheduler_decay_steps, **common)
         return None
 
     @property
@@ -246,6 +307,35 @@ class StateOnlyConfig(PreTrainedConfig):
     @property
     def reward_delta_indices(self) -> None:
         return None
+
+
+@LRSchedulerConfig.register_subclass("djfm_cosine_decay_with_warmup")
+@dataclass
+class CosineDecayToRunEndSchedulerConfig(LRSchedulerConfig):
+    """LeRobot's cosine_decay_with_warmup with its decay length set to the run's --steps.
+
+    LeRobot builds a scheduler with `build(optimizer, num_training_steps=cfg.steps)`; this fills in
+    `num_decay_steps = num_training_steps` and builds LeRobot's own CosineDecayWithWarmupSchedulerConfig
+    (same LambdaLR, same state_dict), so --steps can change without editing the schedule. Registered
+    with LeRobot's scheduler choices, so a train_config.json holding it resumes (`--resume=true`).
+    """
+
+    num_warmup_steps: int = 0
+    peak_lr: float = 1e-4
+    decay_lr: float = 0.0
+
+    def build(self, optimizer, num_training_steps: int):
+        if self.num_warmup_steps >= num_training_steps:
+            raise ValueError(
+                f"scheduler_warmup_steps ({self.num_warmup_steps}) must be smaller than the run's --steps "
+                f"({num_training_steps}), over which the cosine decays (scheduler_decay_steps = null)"
+            )
+        return CosineDecayWithWarmupSchedulerConfig(
+            num_warmup_steps=self.num_warmup_steps,
+            num_decay_steps=num_training_steps,
+            peak_lr=self.peak_lr,
+            decay_lr=self.decay_lr,
+        ).build(optimizer, num_training_steps)
 
 
 def make_network(config) -> VelocityNetwork:

@@ -62,6 +62,16 @@ def perturbed(policy, seed=1):
         ({"layer_norm": "yes"}, r"layer_norm must be true or false, got 'yes'"),
         ({"obs_noise_std": -0.1}, r"obs_noise_std must be a finite number >= 0, got -0.1"),
         ({"obs_noise_std": float("inf")}, r"obs_noise_std must be a finite number >= 0, got inf"),
+        ({"scheduler": "linear"}, r"unknown scheduler 'linear'; valid: none, cosine, constant_with_warmup"),
+        ({"scheduler": "cosine", "scheduler_warmup_steps": -1}, r"scheduler_warmup_steps must be an integer >= 0, got -1"),
+        ({"scheduler": "cosine", "scheduler_decay_steps": 0}, r"scheduler_decay_steps must be an integer >= 1, or null"),
+        ({"scheduler": "cosine", "scheduler_min_lr": 1e-3}, r"scheduler_min_lr must be a number in \[0, optimizer_lr = 0.0001\], got 0.001"),
+        ({"scheduler": "cosine", "scheduler_warmup_steps": 100, "scheduler_decay_steps": 100},
+         r"scheduler_warmup_steps \(100\) must be smaller than scheduler_decay_steps \(100\)"),
+        ({"scheduler_warmup_steps": 100}, r"scheduler_warmup_steps=100 has no effect with scheduler='none'"),
+        ({"scheduler_decay_steps": 100}, r"scheduler_decay_steps=100 has no effect with scheduler='none'"),
+        ({"scheduler": "constant_with_warmup", "scheduler_min_lr": 1e-6},
+         r"scheduler_min_lr=1e-06 has no effect with scheduler='constant_with_warmup': it applies to cosine"),
     ],
 )
 def test_invalid_recipe_values_are_refused_naming_the_value(config_cls, kwargs, message):
@@ -73,6 +83,9 @@ def test_invalid_recipe_values_are_refused_naming_the_value(config_cls, kwargs, 
 def test_recipe_defaults_are_the_papers(config_cls):
     cfg = config_cls()
     assert (cfg.dropout, cfg.layer_norm, cfg.obs_noise_std) == (0.0, False, 0.0)
+    assert (cfg.scheduler, cfg.scheduler_warmup_steps, cfg.scheduler_decay_steps, cfg.scheduler_min_lr) == ("none", 0, None, 0.0)
+    assert cfg.get_scheduler_preset() is None  # a constant lr, as in the paper
+    assert cfg.optimizer_weight_decay == 0.01 and cfg.get_optimizer_preset().weight_decay == 0.01  # torch AdamW's
 
 
 # --- dropout and layer norm ---------------------------------------------------------------------------
@@ -255,3 +268,90 @@ def test_djfm_obs_noise_is_step_keyed_so_a_resumed_run_draws_the_same():
     policy.update()  # the next step draws new noise
     policy.forward(b)
     assert not torch.equal(seen[-1], reference)
+
+
+# --- learning-rate schedules (LeRobot's own scheduler objects) -----------------------------------------
+def lr_trace(cfg, num_training_steps: int, at: list[int]) -> dict[int, float]:
+    """The lr each optimizer step uses, as lerobot-train drives them: optimizer.step(), then scheduler.step()."""
+    params = [nn.Parameter(torch.zeros(2))]
+    optimizer = cfg.get_optimizer_preset().build(params)
+    scheduler = cfg.get_scheduler_preset().build(optimizer, num_training_steps)
+    out = {}
+    for step in range(max(at) + 1):
+        out[step] = optimizer.param_groups[0]["lr"]
+        params[0].grad = torch.ones(2)
+        optimizer.step()
+        scheduler.step()
+    return {step: out[step] for step in at}
+
+
+def cosine(lr, min_lr, step, decay):
+    import math
+
+    return min_lr + (lr - min_lr) * 0.5 * (1 + math.cos(math.pi * step / decay))
+
+
+def test_cosine_schedule_warms_up_then_decays_to_the_min_lr():
+    from lerobot.optim.schedulers import CosineDecayWithWarmupSchedulerConfig
+
+    lr, min_lr = 1e-3, 1e-5
+    cfg = DenseJumpFlowConfig(optimizer_lr=lr, scheduler="cosine", scheduler_warmup_steps=10,
+                              scheduler_decay_steps=100, scheduler_min_lr=min_lr)
+    preset = cfg.get_scheduler_preset()
+    assert type(preset) is CosineDecayWithWarmupSchedulerConfig  # LeRobot's own
+    assert (preset.num_warmup_steps, preset.num_decay_steps, preset.peak_lr, preset.decay_lr) == (10, 100, lr, min_lr)
+    got = lr_trace(cfg, 1000, [0, 5, 9, 10, 50, 100, 400])
+    expected = {
+        0: lr / 11,  # LeRobot's warm-up starts at lr / (W + 1)
+        5: lr * (1 - (10 / 11) * 0.5),
+        9: lr * 10 / 11,  # end of warm-up
+        10: cosine(lr, min_lr, 10, 100),  # the cosine runs from step 0; the warm-up replaced its first W steps
+        50: cosine(lr, min_lr, 50, 100),
+        100: min_lr,  # end of decay
+        400: min_lr,  # held afterwards
+    }
+    for step, value in expected.items():
+        assert got[step] == pytest.approx(value, rel=1e-9), step
+
+
+def test_cosine_schedule_without_decay_steps_decays_over_the_runs_steps():
+    lr = 2e-4
+    cfg = DenseJumpFlowConfig(optimizer_lr=lr, scheduler="cosine", scheduler_warmup_steps=4)
+    assert cfg.get_scheduler_preset().type == "djfm_cosine_decay_with_warmup"
+    for steps in (40, 80):  # --steps changes, the schedule follows
+        got = lr_trace(cfg, steps, [0, 3, steps // 2, steps])
+        assert got[0] == pytest.approx(lr / 5) and got[3] == pytest.approx(lr * 4 / 5)
+        assert got[steps // 2] == pytest.approx(lr / 2)  # halfway down the cosine
+        assert got[steps] == pytest.approx(0.0, abs=1e-15)  # scheduler_min_lr = 0 reached at --steps
+    with pytest.raises(ValueError, match=r"scheduler_warmup_steps \(4\) must be smaller than the run's --steps \(4\)"):
+        lr_trace(cfg, 4, [0])
+
+
+def test_cosine_schedule_longer_than_the_run_is_scaled_by_lerobot():
+    """LeRobot 0.6.1: num_decay_steps > --steps scales warm-up and decay by steps / num_decay_steps."""
+    lr = 1e-3
+    cfg = DenseJumpFlowConfig(optimizer_lr=lr, scheduler="cosine", scheduler_warmup_steps=10, scheduler_decay_steps=100)
+    got = lr_trace(cfg, 50, [0, 4, 25, 50])
+    assert got[0] == pytest.approx(lr / 6) and got[4] == pytest.approx(lr * 5 / 6)  # W: 10 -> 5
+    assert got[25] == pytest.approx(cosine(lr, 0.0, 25, 50)) and got[50] == pytest.approx(0.0, abs=1e-15)  # D: 100 -> 50
+
+
+def test_constant_with_warmup_schedule():
+    from lerobot.optim.schedulers import ConstantWithWarmupSchedulerConfig
+
+    lr = 1e-4
+    cfg = DDPMBaselineConfig(optimizer_lr=lr, scheduler="constant_with_warmup", scheduler_warmup_steps=4)
+    assert type(cfg.get_scheduler_preset()) is ConstantWithWarmupSchedulerConfig
+    got = lr_trace(cfg, 100, [0, 2, 3, 4, 99])
+    assert got == pytest.approx({0: 0.0, 2: lr / 2, 3: lr * 3 / 4, 4: lr, 99: lr})  # LeRobot's: 0 at step 0
+
+
+def test_the_run_length_schedule_is_a_registered_lerobot_scheduler_choice():
+    """train_config.json stores it by type name; --resume=true decodes it back through draccus."""
+    import draccus
+    from lerobot.optim.schedulers import LRSchedulerConfig
+
+    preset = DenseJumpFlowConfig(scheduler="cosine", scheduler_warmup_steps=7, scheduler_min_lr=1e-6).get_scheduler_preset()
+    encoded = draccus.encode(preset, LRSchedulerConfig)
+    assert encoded["type"] == "djfm_cosine_decay_with_warmup"
+    assert draccus.decode(LRSchedulerConfig, encoded) == preset
