@@ -26,6 +26,15 @@ from pathlib import Path
 
 import torch
 
+from lerobot_djfm.analysis.heldout import (
+    check_training_split,
+    dataset_keys,
+    load_djfm_policy,
+    load_frames,
+    normalised_frames,
+    normaliser_stats,
+    split_episodes,
+)
 from lerobot_djfm.analysis.velocity_field import KNN_QUERIES, check_t_grid, field_cosines, nearest_rows, summarize
 
 log = logging.getLogger("djfm-analyze")
@@ -49,75 +58,19 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def load_frames(dataset_root: Path, repo_id: str, keys: list[str]) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
-    """The dataset's columns `keys` (raw units) and each frame's episode index, read once."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    dataset = LeRobotDataset(repo_id, root=dataset_root)
-    columns = dataset.hf_dataset.select_columns([*keys, "episode_index"]).with_format("torch")[:]
-    return {k: columns[k].float() for k in keys}, columns["episode_index"].long()
-
-
-def split_episodes(episode_index: torch.Tensor, heldout: int) -> tuple[list[int], list[int]]:
-    """(training episodes, held-out episodes): the last `heldout` episodes are held out."""
-    episodes = sorted(int(e) for e in torch.unique(episode_index))
-    if not 1 <= heldout < len(episodes):
-        raise ValueError(f"--heldout-episodes must be in [1, {len(episodes) - 1}] for a dataset of {len(episodes)} episodes, got {heldout}")
-    return episodes[:-heldout], episodes[-heldout:]
-
-
-def check_training_split(checkpoint: Path, dataset_root: Path, train_eps: list[int], heldout_eps: list[int]) -> str:
-    """Refuses a checkpoint trained on held-out episodes of this dataset; says what could be checked."""
-    path = checkpoint / "train_config.json"
-    if not path.is_file():
-        return "no train_config.json: the training episodes could not be checked"
-    dataset = json.loads(path.read_text()).get("dataset", {})
-    root = dataset.get("root")
-    if root is None or Path(root).resolve() != dataset_root.resolve():
-        return f"trained on another dataset folder ({root}): the split could not be checked against it"
-    trained = dataset.get("episodes")
-    if trained is None:
-        raise ValueError(f"{checkpoint} was trained on every episode of {dataset_root}, the held-out ones {heldout_eps} included")
-    leaked = sorted(set(trained) & set(heldout_eps))
-    if leaked:
-        raise ValueError(f"{checkpoint} was trained on held-out episodes {leaked} of {dataset_root}")
-    if sorted(trained) != train_eps:
-        return f"trained on episodes {sorted(trained)}; the nearest-neighbour pool is episodes {train_eps}"
-    return "trained on exactly the training episodes"
-
-
-def _normaliser_stats(policy) -> dict:
-    for step in policy.preprocessor.steps:
-        if step.__class__.__name__ == "NormalizerProcessorStep":
-            return step.stats
-    raise ValueError("the checkpoint's preprocessor has no normaliser step")
-
-
 def analyze_checkpoint(checkpoint: Path, frames, episode_index, train_eps, heldout_eps, t_grid, knn_query, seed):
     """Cosine rows for one checkpoint, plus what was checked about it."""
     from lerobot.utils.constants import ACTION
 
-    from lerobot_djfm import DenseJumpFlowPolicy
-
-    config_path = checkpoint / "config.json"
-    policy_type = json.loads(config_path.read_text()).get("type") if config_path.is_file() else None
-    if policy_type != "djfm":
-        raise ValueError(f"{checkpoint} is a {policy_type!r} checkpoint: djfm-analyze reads a djfm velocity field")
-    policy = DenseJumpFlowPolicy.from_pretrained(checkpoint, strict=True)
-    policy.eval()
+    policy = load_djfm_policy(checkpoint, "djfm-analyze reads a djfm velocity field")
     cfg = policy.config
     if cfg.chunk_size != 1:
         raise ValueError(f"{checkpoint} predicts chunks of {cfg.chunk_size}: the analysis is for horizon 1")
     train_mask = torch.isin(episode_index, torch.tensor(train_eps))
     held_mask = torch.isin(episode_index, torch.tensor(heldout_eps))
-
-    def normalised(mask):
-        batch = policy.preprocessor({**{k: frames[k][mask] for k in cfg.state_keys}, ACTION: frames[ACTION][mask]})
-        return policy._state(batch), batch[ACTION]
-
-    state, a1 = normalised(held_mask)
-    _, train_actions = normalised(train_mask)
-    stats = _normaliser_stats(policy)[ACTION]
+    state, a1 = normalised_frames(policy, frames, held_mask)
+    _, train_actions = normalised_frames(policy, frames, train_mask)
+    stats = normaliser_stats(policy)[ACTION]
     raw_train = frames[ACTION][train_mask]
     stats_match = bool(
         torch.allclose(torch.as_tensor(stats["mean"]).float(), raw_train.mean(0), rtol=1e-3, atol=1e-4)
@@ -187,13 +140,8 @@ def main(argv: list[str] | None = None) -> int:
         check_t_grid(args.t_grid)
     except ValueError as err:
         parser.error(str(err))
-    from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
-
     try:
-        from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
-
-        features = LeRobotDatasetMetadata(args.repo_id, root=args.dataset_root).features
-        keys = [k for k in (OBS_STATE, OBS_ENV_STATE, ACTION) if k in features]
+        keys = dataset_keys(args.dataset_root, args.repo_id)
         frames, episode_index = load_frames(args.dataset_root, args.repo_id, keys)
         train_eps, heldout_eps = split_episodes(episode_index, args.heldout_episodes)
         rows_by_model, models = {}, []
