@@ -42,6 +42,7 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         config.validate_features()
         self.config = config
         self.model = make_network(config)
+        self._init_ema()  # with ema_decay: `model` is the average that acts, `raw_model` is trained
         # Optimizer steps taken, counted by `update()` (lerobot-train calls it after every step) and
         # restored from a LeRobot checkpoint's training_state on load: names the step in the
         # non-finite-loss error and keys the training noise (see `_training_draws`).
@@ -73,7 +74,9 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         return policy
 
     def update(self) -> None:
-        """Called by lerobot-train after every optimizer step: counts it (cheap, no tensor work)."""
+        """Called by lerobot-train after every optimizer step: counts it (cheap, no tensor work) and
+        updates the EMA of the weights when there is one."""
+        self._update_ema()
         self._optimizer_steps += 1
         self._step_keyed_noise = True
         self._forwards_in_step = 0
@@ -109,7 +112,7 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         a0, t, obs_noise = self._training_draws(a1, state)
         state = self._with_obs_noise(state, obs_noise)
         a_t = (1.0 - t[:, None]) * a0 + t[:, None] * a1
-        error = (self.model(a_t, t, state) - (a1 - a0)) ** 2
+        error = (self._loss_network()(a_t, t, state) - (a1 - a0)) ** 2
         loss, info = self._reduce_loss(error, batch, reduction)
         if self.training and not math.isfinite(info["loss"]):
             raise FloatingPointError(self._non_finite_loss_message(info["loss"], batch))

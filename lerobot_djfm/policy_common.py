@@ -9,7 +9,9 @@ the action queue, strict loading with the saved processors, and the Hub push wit
 
 from __future__ import annotations
 
+import copy
 import json
+import logging
 import math
 import sys
 from collections import deque
@@ -32,6 +34,7 @@ from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from safetensors import SafetensorError
 from torch import Tensor
 
+from lerobot_djfm.ema import check_ema_decay, ema_decay_at, ema_update_
 from lerobot_djfm.hub import load_eval_results, load_processors_for
 from lerobot_djfm.networks import VelocityNetwork
 
@@ -39,6 +42,8 @@ ACTIVATIONS = ("relu", "gelu", "silu", "mish", "tanh")
 TIME_EMBEDDINGS = ("scalar", "sinusoidal")
 SCHEDULERS = ("none", "cosine", "constant_with_warmup")
 STATE_KEYS = (OBS_STATE, OBS_ENV_STATE)
+
+logger = logging.getLogger(__name__)
 
 
 def check_dims(name: str, dims) -> tuple[int, ...]:
@@ -124,6 +129,12 @@ class StateOnlyConfig(PreTrainedConfig):
         }
     )
 
+    # Exponential moving average of the weights (None = off, the paper). After every optimizer step
+    # the averaged copy moves towards the trained weights with decay min(ema_decay, (1+k)/(10+k))
+    # (lerobot_djfm/ema.py); inference and evaluation use the average. Checkpoints hold both (the
+    # average as `model.*`, the trained weights as `raw_model.*`), so --resume=true continues exactly.
+    ema_decay: float | None = None
+
     # Optimizer preset (the paper: AdamW, lr 1e-4; the rest are torch / LeRobot defaults).
     optimizer_lr: float = 1e-4
     optimizer_betas: tuple[float, float] = (0.9, 0.999)
@@ -185,6 +196,7 @@ class StateOnlyConfig(PreTrainedConfig):
         if not isinstance(self.layer_norm, bool):
             raise ValueError(f"layer_norm must be true or false, got {self.layer_norm!r}")
         check_positive("obs_noise_std", self.obs_noise_std, allow_zero=True)
+        check_ema_decay(self.ema_decay)
         for name in ("chunk_size", "n_action_steps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -354,6 +366,28 @@ def make_network(config) -> VelocityNetwork:
     )
 
 
+def _ema_load_pre_hook(module, state_dict, prefix, *args) -> None:
+    """Lets a checkpoint saved with the other ema_decay setting load (load_state_dict pre-hook).
+
+    A checkpoint without an EMA into a policy with one: the averaged and trained copies both start
+    from its weights (a fresh average, warm-up from step 0). A checkpoint with an EMA into a policy
+    without: its averaged weights (the ones it acted with) load; its trained copy is not used.
+    """
+    raw, model = prefix + "raw_model.", prefix + "model."
+    has_raw = any(key.startswith(raw) for key in state_dict)
+    if module.config.ema_decay is not None and not has_raw:
+        if not any(key.startswith(model) for key in state_dict):
+            return  # not a policy state dict: let load_state_dict report what is missing
+        for key in [k for k in state_dict if k.startswith(model)]:
+            state_dict[raw + key[len(model):]] = state_dict[key]
+        state_dict.setdefault(prefix + "ema_step", torch.zeros(1, dtype=torch.long))
+        logger.info("%s: the checkpoint has no EMA; the average starts from its weights", module.name)
+    elif module.config.ema_decay is None and has_raw:
+        for key in [k for k in state_dict if k.startswith(raw) or k == prefix + "ema_step"]:
+            del state_dict[key]
+        logger.info("%s: ema_decay is null: loading the checkpoint's averaged weights, not its trained copy", module.name)
+
+
 class StateOnlyPolicyMixin:
     """Policy behaviour shared by djfm and djfm_ddpm; put it before PreTrainedPolicy in the bases.
 
@@ -461,7 +495,41 @@ class StateOnlyPolicyMixin:
         )
 
     def get_optim_params(self):
+        """What the optimizer trains: every parameter, or with an EMA only the trained copy's."""
+        if self.config.ema_decay is not None:
+            return self.raw_model.parameters()
         return self.parameters()
+
+    # --- EMA of the weights -------------------------------------------------------------------------
+    def _init_ema(self) -> None:
+        """Call once `self.model` is built. With `ema_decay`, the network built becomes `raw_model`
+        (trained by the optimizer) and `model` an averaged copy (what acts), plus the count of
+        averaging updates (`ema_step`) for the warm-up; all three are in the state dict, so
+        checkpoints hold both weight sets and resume exactly."""
+        self.register_load_state_dict_pre_hook(_ema_load_pre_hook)
+        if self.config.ema_decay is None:
+            return
+        trained = self.model
+        self.model = copy.deepcopy(trained).requires_grad_(False)  # no RNG draw: the same init
+        self.raw_model = trained
+        self.register_buffer("ema_step", torch.zeros(1, dtype=torch.long))
+
+    def _loss_network(self):
+        """The network `forward` evaluates: the trained one in training mode, else the one that acts."""
+        if self.training and self.config.ema_decay is not None:
+            return self.raw_model
+        return self.model
+
+    def _update_ema(self) -> None:
+        if self.config.ema_decay is None:
+            return
+        decay = ema_decay_at(self.config.ema_decay, int(self.ema_step))
+        ema_update_(list(self.model.parameters()), list(self.raw_model.parameters()), decay)
+        self.ema_step += 1
+
+    def update(self) -> None:
+        """Called by lerobot-train after every optimizer step: the EMA update (nothing without one)."""
+        self._update_ema()
 
     def reset(self) -> None:
         """Drops queued actions: called by LeRobot at every episode start."""

@@ -62,6 +62,10 @@ def perturbed(policy, seed=1):
         ({"layer_norm": "yes"}, r"layer_norm must be true or false, got 'yes'"),
         ({"obs_noise_std": -0.1}, r"obs_noise_std must be a finite number >= 0, got -0.1"),
         ({"obs_noise_std": float("inf")}, r"obs_noise_std must be a finite number >= 0, got inf"),
+        ({"ema_decay": 1.0}, r"ema_decay must be a number in \(0, 1\), e.g. 0.999, or null for no EMA; got 1.0"),
+        ({"ema_decay": 0.0}, r"ema_decay must be a number in \(0, 1\).*got 0.0"),
+        ({"ema_decay": float("nan")}, r"ema_decay must be a number in \(0, 1\).*got nan"),
+        ({"ema_decay": True}, r"ema_decay must be a number in \(0, 1\).*got True"),
         ({"scheduler": "linear"}, r"unknown scheduler 'linear'; valid: none, cosine, constant_with_warmup"),
         ({"scheduler": "cosine", "scheduler_warmup_steps": -1}, r"scheduler_warmup_steps must be an integer >= 0, got -1"),
         ({"scheduler": "cosine", "scheduler_decay_steps": 0}, r"scheduler_decay_steps must be an integer >= 1, or null"),
@@ -82,7 +86,7 @@ def test_invalid_recipe_values_are_refused_naming_the_value(config_cls, kwargs, 
 @pytest.mark.parametrize("config_cls", [DenseJumpFlowConfig, DDPMBaselineConfig])
 def test_recipe_defaults_are_the_papers(config_cls):
     cfg = config_cls()
-    assert (cfg.dropout, cfg.layer_norm, cfg.obs_noise_std) == (0.0, False, 0.0)
+    assert (cfg.dropout, cfg.layer_norm, cfg.obs_noise_std, cfg.ema_decay) == (0.0, False, 0.0, None)
     assert (cfg.scheduler, cfg.scheduler_warmup_steps, cfg.scheduler_decay_steps, cfg.scheduler_min_lr) == ("none", 0, None, 0.0)
     assert cfg.get_scheduler_preset() is None  # a constant lr, as in the paper
     assert cfg.optimizer_weight_decay == 0.01 and cfg.get_optimizer_preset().weight_decay == 0.01  # torch AdamW's
@@ -355,3 +359,198 @@ def test_the_run_length_schedule_is_a_registered_lerobot_scheduler_choice():
     encoded = draccus.encode(preset, LRSchedulerConfig)
     assert encoded["type"] == "djfm_cosine_decay_with_warmup"
     assert draccus.decode(LRSchedulerConfig, encoded) == preset
+
+
+# --- EMA of the weights: the math ---------------------------------------------------------------------
+def test_ema_decay_warm_up_exact_values():
+    from lerobot_djfm.ema import ema_decay_at
+
+    assert ema_decay_at(0.999, 0) == 0.1  # the first update keeps 10% of the initialisation
+    assert ema_decay_at(0.999, 8) == 0.5
+    assert ema_decay_at(0.999, 90) == 0.91
+    assert ema_decay_at(0.999, 8990) == 0.999 == ema_decay_at(0.999, 10**6)  # (1 + 8990) / 9000
+    assert ema_decay_at(0.5, 7) == 8 / 17 and ema_decay_at(0.5, 8) == 0.5 == ema_decay_at(0.5, 9)
+    with pytest.raises(ValueError, match="step must be >= 0, got -1"):
+        ema_decay_at(0.9, -1)
+
+
+def test_ema_update_exact_cases():
+    from lerobot_djfm.ema import ema_update_
+
+    avg, cur = [torch.tensor([1.0, 2.0]), torch.tensor([[4.0]])], [torch.tensor([3.0, 0.0]), torch.tensor([[8.0]])]
+    ema_update_(avg, cur, 0.5)
+    assert torch.equal(avg[0], torch.tensor([2.0, 1.0])) and torch.equal(avg[1], torch.tensor([[6.0]]))
+    ema_update_(avg, cur, 0.75)  # 0.75 x 2 + 0.25 x 3, 0.75 x 1 + 0.25 x 0, 0.75 x 6 + 0.25 x 8
+    assert torch.equal(avg[0], torch.tensor([2.25, 0.75])) and torch.equal(avg[1], torch.tensor([[6.5]]))
+    assert torch.equal(cur[0], torch.tensor([3.0, 0.0]))  # the trained tensors are left alone
+    x = [torch.zeros(3)]
+    for k in range(1, 11):  # towards a constant 1 with decay 1/2: 1 - 2^-k, exactly
+        ema_update_(x, [torch.ones(3)], 0.5)
+        assert torch.equal(x[0], torch.full((3,), 1.0 - 2.0**-k))
+    with pytest.raises(ValueError, match="2 averaged tensors for 1 trained ones"):
+        ema_update_(avg, cur[:1], 0.5)
+    with pytest.raises(ValueError, match=r"averaged tensor of shape \(2,\) for a trained one of shape \(3,\)"):
+        ema_update_(avg[:1], [torch.zeros(3)], 0.5)
+
+
+# --- EMA in the policies -------------------------------------------------------------------------------
+def train_steps(policy, optimizer, n, chunk=None, first_seed=0):
+    """n real lerobot-train-like steps: forward, backward, optimizer step, then policy.update()."""
+    policy.train()
+    trained = []
+    for i in range(n):
+        loss, _ = policy.forward(batch(seed=first_seed + i, chunk=chunk))
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        policy.update()
+        trained.append([p.detach().clone() for p in policy.raw_model.parameters()])
+    return trained
+
+
+def hand_average(initial, trained_after_each_step, decay):
+    """The EMA in float64 from its definition: a <- d_k a + (1 - d_k) w_k, d_k = min(decay, (1+k)/(10+k))."""
+    avg = [p.double() for p in initial]
+    for k, weights in enumerate(trained_after_each_step):
+        d = min(decay, (1 + k) / (10 + k))
+        avg = [d * a + (1 - d) * w.double() for a, w in zip(avg, weights, strict=True)]
+    return avg
+
+
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
+def test_ema_averages_the_trained_weights_over_real_updates(config_cls, policy_cls):
+    decay = 0.6
+    policy = make_policy(config_cls, policy_cls, ema_decay=decay)
+    raw, ema = list(policy.raw_model.parameters()), list(policy.model.parameters())
+    assert all(torch.equal(a, b) for a, b in zip(raw, ema, strict=True))  # the average starts at the init
+    assert all(not p.requires_grad for p in ema) and all(p.requires_grad for p in raw)
+    optimised = list(policy.get_optim_params())
+    assert {id(p) for p in optimised} == {id(p) for p in raw}  # the optimizer only sees the trained copy
+    initial = [p.detach().clone() for p in raw]
+    optimizer = torch.optim.AdamW(optimised, lr=1e-2)
+    trained = train_steps(policy, optimizer, 12)
+    assert int(policy.ema_step) == 12
+    for got, want, now in zip(policy.model.parameters(), hand_average(initial, trained, decay), trained[-1], strict=True):
+        torch.testing.assert_close(got.double(), want, atol=1e-6, rtol=1e-6)
+        assert not torch.allclose(got, now, atol=1e-4)  # the average lags the trained weights
+    assert all(p.grad is None for p in policy.model.parameters())  # the loss trains the raw copy only
+
+
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
+def test_ema_acts_and_scores_with_the_average(config_cls, policy_cls):
+    policy = make_policy(config_cls, policy_cls, ema_decay=0.5)
+    train_steps(policy, torch.optim.AdamW(policy.get_optim_params(), lr=1e-2), 5)
+    plain = make_policy(config_cls, policy_cls)  # the same network without EMA, given the averaged weights
+    plain.model.load_state_dict(policy.model.state_dict())
+    state, noise = {"observation.state": torch.randn(4, STATE)}, torch.randn(4, ACT)
+    results = []
+    for p in (policy, plain):
+        torch.manual_seed(3)
+        results.append(p.predict_action_chunk(state, noise=noise))
+    assert torch.equal(*results)
+    raw_actions = policy.raw_model.integrate(noise, policy.raw_model.encode_obs(state["observation.state"]), [0.0, 0.5, 1.0])
+    assert not torch.allclose(results[0].reshape(4, -1), raw_actions)
+    policy.eval()  # an eval-mode loss (e.g. LeRobot's validation loss) scores the average
+    plain.eval()
+    losses = []
+    for p in (policy, plain):
+        torch.manual_seed(4)
+        losses.append(p.forward(batch())[0].item())
+    assert losses[0] == losses[1]
+
+
+def test_ema_inference_follows_each_update():
+    """The fused loop's cached plan is keyed on weight versions: the in-place EMA update invalidates it."""
+    policy = perturbed(make_policy(ema_decay=0.5))
+    state, noise = {"observation.state": torch.randn(3, STATE)}, torch.randn(3, ACT)
+    before = policy.predict_action_chunk(state, noise=noise)
+    train_steps(policy, torch.optim.SGD(policy.get_optim_params(), lr=0.1), 1)
+    after = policy.predict_action_chunk(state, noise=noise)
+    cfg = policy.config
+    grid = make_time_grid(cfg.solver, cfg.num_inference_steps, cfg.jump_t)
+    with torch.no_grad():
+        feat = policy.model.encode_obs(state["observation.state"])
+        expected = euler_integrate(lambda a, t: policy.model.velocity(a, t, feat), noise, grid)
+    assert not torch.allclose(after, before)
+    torch.testing.assert_close(after.reshape(3, -1), expected, **TOL)
+
+
+def save_lerobot_checkpoint(policy, optimizer, directory, step):
+    """What lerobot-train writes: pretrained_model (weights, config) and training_state."""
+    from lerobot.common.train_utils import save_training_state
+
+    policy.save_pretrained(directory / "pretrained_model")
+    save_training_state(directory, step, optimizer, None, num_processes=1, batch_size=8)
+    return directory / "pretrained_model"
+
+
+def test_ema_checkpoint_holds_both_weight_sets_and_loads_them(tmp_path):
+    from safetensors.torch import load_file
+
+    decay = 0.7
+    policy = make_policy(ema_decay=decay)
+    initial = [p.detach().clone() for p in policy.raw_model.parameters()]
+    optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=1e-2)
+    trained = train_steps(policy, optimizer, 6)
+    ckpt = save_lerobot_checkpoint(policy, optimizer, tmp_path / "000006", 6)
+
+    saved = load_file(ckpt / "model.safetensors")
+    names = [name for name, _ in policy.model.named_parameters()]
+    averaged = hand_average(initial, trained, decay)
+    for name, want, raw_now in zip(names, averaged, trained[-1], strict=True):
+        torch.testing.assert_close(saved[f"model.{name}"].double(), want, atol=1e-6, rtol=1e-6)  # the EMA weights
+        assert torch.equal(saved[f"raw_model.{name}"], raw_now)  # and the trained ones, for --resume
+    assert saved["ema_step"].tolist() == [6]
+
+    loaded = DenseJumpFlowPolicy.from_pretrained(ckpt, load_processors=False)
+    for key, value in policy.state_dict().items():
+        assert torch.equal(loaded.state_dict()[key], value), key
+    state, noise = {"observation.state": torch.randn(4, STATE)}, torch.randn(4, ACT)
+    assert torch.equal(loaded.predict_action_chunk(state, noise=noise), policy.predict_action_chunk(state, noise=noise))
+
+
+def test_ema_resume_from_a_checkpoint_continues_bit_identically(tmp_path):
+    """Save mid-run, load as lerobot-train --resume does (from_pretrained + load_training_state), go on:
+    the same raw weights, EMA and optimizer state as the run that never stopped."""
+    from lerobot.common.train_utils import load_training_state
+
+    policy = make_policy(ema_decay=0.8, obs_noise_std=0.1, dropout=0.1)
+    optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=1e-2)
+    train_steps(policy, optimizer, 4)
+    ckpt = save_lerobot_checkpoint(policy, optimizer, tmp_path / "000004", 4)
+    torch.manual_seed(99)  # dropout masks come from torch's global RNG, which LeRobot restores on resume
+    rng = torch.get_rng_state()
+    train_steps(policy, optimizer, 5, first_seed=4)
+
+    torch.manual_seed(0)  # a new process
+    resumed = DenseJumpFlowPolicy.from_pretrained(ckpt, load_processors=False)
+    assert resumed._optimizer_steps == 4 and int(resumed.ema_step) == 4
+    resumed_optimizer = torch.optim.AdamW(resumed.get_optim_params(), lr=1e-2)
+    step, resumed_optimizer, _ = load_training_state(ckpt.parent, resumed_optimizer, None)
+    assert step == 4
+    torch.set_rng_state(rng)
+    train_steps(resumed, resumed_optimizer, 5, first_seed=4)
+    for key, value in policy.state_dict().items():
+        assert torch.equal(resumed.state_dict()[key], value), key
+    assert int(resumed.ema_step) == 9
+
+
+def test_checkpoints_load_across_ema_settings(tmp_path):
+    from lerobot.configs.policies import PreTrainedConfig
+
+    plain = perturbed(make_policy())
+    plain.save_pretrained(tmp_path / "plain")
+    config = PreTrainedConfig.from_pretrained(tmp_path / "plain", cli_overrides=["--ema_decay=0.99"])
+    with_ema = DenseJumpFlowPolicy.from_pretrained(tmp_path / "plain", config=config, load_processors=False)
+    for (name, value), raw, ema in zip(plain.model.state_dict().items(), with_ema.raw_model.parameters(),
+                                       with_ema.model.parameters(), strict=True):
+        assert torch.equal(raw, value) and torch.equal(ema, value), name  # a fresh average from those weights
+    assert int(with_ema.ema_step) == 0
+
+    train_steps(with_ema, torch.optim.SGD(with_ema.get_optim_params(), lr=0.1), 2)
+    with_ema.save_pretrained(tmp_path / "ema")
+    config = PreTrainedConfig.from_pretrained(tmp_path / "ema", cli_overrides=["--ema_decay=null"])
+    without = DenseJumpFlowPolicy.from_pretrained(tmp_path / "ema", config=config, load_processors=False)
+    assert not hasattr(without, "raw_model")
+    for name, value in with_ema.model.state_dict().items():
+        assert torch.equal(without.model.state_dict()[name], value), name  # the averaged weights it acted with

@@ -28,6 +28,7 @@ class DDPMBaselinePolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         config.validate_features()
         self.config = config
         self.model = make_network(config)
+        self._init_ema()  # with ema_decay: `model` is the average that acts, `raw_model` is trained
         # Derived from the config, not saved: the checkpoint holds only the network's weights.
         betas = schedule.linear_betas(config.num_train_timesteps, config.beta_start, config.beta_end)
         self.register_buffer("alpha_bar", schedule.alpha_bars(betas), persistent=False)
@@ -84,7 +85,7 @@ class DDPMBaselinePolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         k = torch.randint(0, self.config.num_train_timesteps, (a0.shape[0],), device=a0.device)
         state = self._with_obs_noise(state)  # training only; drawn after eps and k
         x_k = schedule.add_noise(a0, eps, self.alpha_bar[k])
-        error = (self.model(x_k, self._time_input(k, a0.dtype), state) - eps) ** 2
+        error = (self._loss_network()(x_k, self._time_input(k, a0.dtype), state) - eps) ** 2
         return self._reduce_loss(error, batch, reduction)
 
     @torch.no_grad()
