@@ -177,18 +177,34 @@ def _plot(args, table: dict) -> None:
     plt.close(fig)
 
 
+def add_tuned_row(tune_json: Path) -> None:
+    """The "tuned" row: the base models evaluated at the jump_t that djfm-tune chose (its tune.json)."""
+    tune = json.loads(tune_json.read_text())
+    chosen = tune["chosen"]
+    ROWS["tuned"] = Row(
+        f"jump_t = {chosen['jump_t']:.3f} chosen by djfm-tune ({tune['method']} rule, held-out episodes; "
+        f"it picked N = {chosen['num_inference_steps']})",
+        eval_args=(f"{P}jump_t={chosen['jump_t']}",), retrain=False,
+    )
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("command", choices=["run", "report"])
     p.add_argument("task", choices=sorted(TASKS))
     p.add_argument("--base", type=Path, required=True, help="finished djfm-bench folder of the paper recipe")
     p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--rows", nargs="+", choices=list(ROWS), default=list(ROWS))
+    p.add_argument("--rows", nargs="+", choices=[*ROWS, "tuned"], default=list(ROWS))
+    p.add_argument("--tune-json", type=Path, help="a djfm-tune tune.json: adds the row 'tuned' (its jump_t)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0])
     p.add_argument("--steps", type=int, default=30000)
     p.add_argument("--eval-episodes", type=int, default=20)
     p.add_argument("--n-values", type=int, nargs="+", default=list(N_VALUES))
     args = p.parse_args(argv)
+    if args.tune_json:
+        add_tuned_row(args.tune_json)
+    elif "tuned" in args.rows:
+        p.error("row 'tuned' needs --tune-json")
     if not (args.base / "data" / "meta" / "info.json").is_file():
         p.error(f"--base {args.base} has no converted dataset (data/meta/info.json): run djfm-bench there first")
     if args.command == "run":
