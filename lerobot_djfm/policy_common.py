@@ -25,6 +25,7 @@ from huggingface_hub import HfApi
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import FeatureType, NormalizationMode
 from lerobot.optim.optimizers import AdamWConfig
+from lerobot.policies.act.modeling_act import ACTTemporalEnsembler
 from lerobot.optim.schedulers import (
     ConstantWithWarmupSchedulerConfig,
     CosineDecayWithWarmupSchedulerConfig,
@@ -120,6 +121,11 @@ class StateOnlyConfig(PreTrainedConfig):
     # Action chunking: predict `chunk_size` actions per inference, execute the first `n_action_steps`.
     chunk_size: int = 1
     n_action_steps: int = 1
+    # Temporal ensembling (ACT's, None = off): predict a chunk at every step and execute the weighted
+    # average of every prediction made for the current step, weights exp(-coeff x i) with i = 0 for
+    # the oldest (0 = uniform, > 0 favours older predictions; ACT uses 0.01). Needs n_action_steps = 1.
+    # An inference choice: override it at eval time (--policy.temporal_ensemble_coeff=0.01).
+    temporal_ensemble_coeff: float | None = None
 
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {
@@ -206,6 +212,18 @@ class StateOnlyConfig(PreTrainedConfig):
                 f"n_action_steps ({self.n_action_steps}) cannot exceed chunk_size ({self.chunk_size}): "
                 "only chunk_size actions are predicted per inference"
             )
+        if self.temporal_ensemble_coeff is not None:
+            if not _is_real(self.temporal_ensemble_coeff):
+                raise ValueError(
+                    f"temporal_ensemble_coeff must be a finite number (e.g. 0.01), or null for no ensembling; "
+                    f"got {self.temporal_ensemble_coeff!r}"
+                )
+            if self.n_action_steps != 1:
+                raise ValueError(
+                    f"temporal_ensemble_coeff needs n_action_steps = 1 (a chunk is predicted at every step and "
+                    f"averaged with the earlier chunks' predictions for that step), got n_action_steps = "
+                    f"{self.n_action_steps}; set --policy.n_action_steps=1 or temporal_ensemble_coeff=null"
+                )
         if self.n_obs_steps != 1:
             raise ValueError(
                 f"{self.type} conditions on the current observation only: n_obs_steps must be 1, got {self.n_obs_steps}"
@@ -532,8 +550,11 @@ class StateOnlyPolicyMixin:
         self._update_ema()
 
     def reset(self) -> None:
-        """Drops queued actions: called by LeRobot at every episode start."""
+        """Drops queued actions and the temporal ensemble: called by LeRobot at every episode start."""
         self._action_queue: deque[Tensor] = deque([], maxlen=self.config.n_action_steps)
+        coeff = self.config.temporal_ensemble_coeff
+        # LeRobot's own ensembler (ACT's), rebuilt from the current config
+        self._temporal_ensembler = None if coeff is None else ACTTemporalEnsembler(coeff, self.config.chunk_size)
 
     def _state(self, batch: dict[str, Tensor]) -> Tensor:
         parts = [batch[key] for key in self.config.state_keys]
@@ -590,9 +611,12 @@ class StateOnlyPolicyMixin:
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], noise: Tensor | None = None, **kwargs) -> Tensor:
-        """One action per env (B, A); a new chunk is predicted when the queue runs out."""
+        """One action per env (B, A); a new chunk is predicted when the queue runs out, or at every
+        step with temporal ensembling (then the ensemble's average for this step)."""
         if self.training:
             self.eval()
+        if self._temporal_ensembler is not None:
+            return self._temporal_ensembler.update(self.predict_action_chunk(batch, noise=noise))
         if len(self._action_queue) == 0:
             chunk = self.predict_action_chunk(batch, noise=noise)[:, : self.config.n_action_steps]
             self._action_queue.extend(chunk.transpose(0, 1))

@@ -66,6 +66,11 @@ def perturbed(policy, seed=1):
         ({"ema_decay": 0.0}, r"ema_decay must be a number in \(0, 1\).*got 0.0"),
         ({"ema_decay": float("nan")}, r"ema_decay must be a number in \(0, 1\).*got nan"),
         ({"ema_decay": True}, r"ema_decay must be a number in \(0, 1\).*got True"),
+        ({"chunk_size": 4, "n_action_steps": 2, "temporal_ensemble_coeff": 0.01},
+         r"temporal_ensemble_coeff needs n_action_steps = 1 .*got n_action_steps = 2"),
+        ({"chunk_size": 4, "temporal_ensemble_coeff": float("inf")},
+         r"temporal_ensemble_coeff must be a finite number \(e.g. 0.01\), or null for no ensembling; got inf"),
+        ({"chunk_size": 4, "temporal_ensemble_coeff": "0.01"}, r"temporal_ensemble_coeff must be a finite number.*got '0.01'"),
         ({"scheduler": "linear"}, r"unknown scheduler 'linear'; valid: none, cosine, constant_with_warmup"),
         ({"scheduler": "cosine", "scheduler_warmup_steps": -1}, r"scheduler_warmup_steps must be an integer >= 0, got -1"),
         ({"scheduler": "cosine", "scheduler_decay_steps": 0}, r"scheduler_decay_steps must be an integer >= 1, or null"),
@@ -87,6 +92,7 @@ def test_invalid_recipe_values_are_refused_naming_the_value(config_cls, kwargs, 
 def test_recipe_defaults_are_the_papers(config_cls):
     cfg = config_cls()
     assert (cfg.dropout, cfg.layer_norm, cfg.obs_noise_std, cfg.ema_decay) == (0.0, False, 0.0, None)
+    assert cfg.temporal_ensemble_coeff is None
     assert (cfg.scheduler, cfg.scheduler_warmup_steps, cfg.scheduler_decay_steps, cfg.scheduler_min_lr) == ("none", 0, None, 0.0)
     assert cfg.get_scheduler_preset() is None  # a constant lr, as in the paper
     assert cfg.optimizer_weight_decay == 0.01 and cfg.get_optimizer_preset().weight_decay == 0.01  # torch AdamW's
@@ -554,3 +560,83 @@ def test_checkpoints_load_across_ema_settings(tmp_path):
     assert not hasattr(without, "raw_model")
     for name, value in with_ema.model.state_dict().items():
         assert torch.equal(without.model.state_dict()[name], value), name  # the averaged weights it acted with
+
+
+# --- temporal ensembling -------------------------------------------------------------------------------
+def identity_flow_policy(**kw):
+    """A real djfm policy whose network is all zeros, sampled with one Euler step: the chunk it
+    predicts is exactly the noise it is given, so a test chooses the chunks."""
+    policy = make_policy(solver="euler", num_inference_steps=1, **kw)
+    with torch.no_grad():
+        for p in policy.parameters():
+            p.zero_()
+    return policy
+
+
+def known_chunk(t, batch_size=2, chunk=3):
+    """Chunk predicted at step t: entry j (for step t + j) = 10 t + j, plus 100 x env index."""
+    values = torch.tensor([[100.0 * b + 10.0 * t + j for j in range(chunk)] for b in range(batch_size)])
+    return values[:, :, None].expand(batch_size, chunk, ACT).contiguous()
+
+
+def offline_ensemble(chunks, t, coeff):
+    """ACT's weighted average of every prediction for step t: weights exp(-coeff i), i = 0 the oldest."""
+    import math
+
+    preds = [(s, chunks[s][:, t - s].double()) for s in range(len(chunks)) if 0 <= t - s < chunks[s].shape[1]]
+    weights = [math.exp(-coeff * i) for i in range(len(preds))]
+    return sum(w * p for w, (_, p) in zip(weights, preds, strict=True)) / sum(weights)
+
+
+@pytest.mark.parametrize("coeff", [0.0, 0.5, -0.3])
+def test_temporal_ensembling_is_exact_on_a_known_sequence_of_chunks(coeff):
+    import math
+
+    policy = identity_flow_policy(chunk_size=3, temporal_ensemble_coeff=coeff)
+    obs = {"observation.state": torch.randn(2, STATE)}
+    chunks = [known_chunk(t) for t in range(6)]
+    assert torch.equal(policy.predict_action_chunk(obs, noise=chunks[1]), chunks[1])  # the chunks are the known ones
+    got = [policy.select_action(obs, noise=chunk) for chunk in chunks]
+    w1, w2 = math.exp(-coeff), math.exp(-2 * coeff)
+    by_hand = {0: 0.0, 1: (1 + 10 * w1) / (1 + w1), 2: (2 + 11 * w1 + 20 * w2) / (1 + w1 + w2),
+               3: (12 + 21 * w1 + 30 * w2) / (1 + w1 + w2), 5: (32 + 41 * w1 + 50 * w2) / (1 + w1 + w2)}
+    for t, value in by_hand.items():  # env 0; env 1 is the same + 100
+        torch.testing.assert_close(got[t][0].double(), torch.full((ACT,), value, dtype=torch.float64), atol=1e-4, rtol=1e-6)
+        torch.testing.assert_close(got[t][1].double(), torch.full((ACT,), value + 100, dtype=torch.float64), atol=1e-4, rtol=1e-6)
+    for t in range(6):
+        assert got[t].shape == (2, ACT)
+        torch.testing.assert_close(got[t].double(), offline_ensemble(chunks, t, coeff), atol=1e-4, rtol=1e-6)
+
+    policy.reset()  # a new episode: nothing of the old chunks remains
+    fresh = known_chunk(7)
+    assert torch.equal(policy.select_action(obs, noise=fresh), fresh[:, 0])
+
+
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
+def test_temporal_ensembling_averages_the_policys_own_predictions(config_cls, policy_cls):
+    policy = perturbed(make_policy(config_cls, policy_cls, chunk_size=4, temporal_ensemble_coeff=0.1))
+    recorded = []
+    real_predict = policy.predict_action_chunk
+
+    def recording_predict(batch, noise=None, **kwargs):  # the real method, its outputs kept
+        chunk = real_predict(batch, noise=noise, **kwargs)
+        recorded.append(chunk.clone())
+        return chunk
+
+    policy.predict_action_chunk = recording_predict
+    policy.reset()
+    obs = [{"observation.state": torch.randn(3, STATE)} for _ in range(7)]
+    got = [policy.select_action(o) for o in obs]
+    assert len(recorded) == 7  # a new chunk at every step
+    for t in range(7):
+        torch.testing.assert_close(got[t].double(), offline_ensemble(recorded, t, 0.1), atol=1e-5, rtol=1e-5)
+    assert not torch.allclose(got[3], recorded[3][:, 0])  # really an average, not the newest chunk
+
+
+def test_without_ensembling_the_action_queue_is_unchanged():
+    policy = identity_flow_policy(chunk_size=3, n_action_steps=2)
+    obs = {"observation.state": torch.randn(2, STATE)}
+    got = [policy.select_action(obs, noise=known_chunk(t)) for t in range(4)]
+    # chunk 0 gives steps 0, 1; the noise of step 2 (chunk "2") gives steps 2, 3
+    for t, (chunk_t, j) in enumerate([(0, 0), (0, 1), (2, 0), (2, 1)]):
+        assert torch.equal(got[t], known_chunk(chunk_t)[:, j])
