@@ -6,6 +6,7 @@ unnormalises them); this module only sees the model's space.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -109,10 +110,12 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         batch = _checked_batch(self.config, batch, self._dtype(), with_action=True)
         state = self._state(batch)
         a1 = self._flat_actions(batch)
-        a0, t, obs_noise = self._training_draws(a1, state)
+        a0, t, obs_noise, dropout_seed = self._training_draws(a1, state)
         state = self._with_obs_noise(state, obs_noise)
         a_t = (1.0 - t[:, None]) * a0 + t[:, None] * a1
-        error = (self._loss_network()(a_t, t, state) - (a1 - a0)) ** 2
+        with _seeded_rng(dropout_seed, a1.device):  # dropout masks: step-keyed too (None: torch's RNG)
+            velocity = self._loss_network()(a_t, t, state)
+        error = (velocity - (a1 - a0)) ** 2
         loss, info = self._reduce_loss(error, batch, reduction)
         if self.training and not math.isfinite(info["loss"]):
             raise FloatingPointError(self._non_finite_loss_message(info["loss"], batch))
@@ -125,9 +128,12 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         weight = getattr(first, "weight", None)
         return weight.dtype if isinstance(weight, Tensor) else next(self.parameters()).dtype
 
-    def _training_draws(self, a1: Tensor, state: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor | None]:
-        """The noise a0 ~ N(0, I), times t and (with `obs_noise_std` > 0 in training, given `state`)
-        the observation noise N(0, I) of `state`'s shape, for one loss evaluation; else None for it.
+    def _training_draws(
+        self, a1: Tensor, state: Tensor | None = None
+    ) -> tuple[Tensor, Tensor, Tensor | None, int | None]:
+        """The random draws of one loss evaluation: the noise a0 ~ N(0, I), the times t, the
+        observation noise N(0, I) of `state`'s shape (with `obs_noise_std` > 0 in training, given
+        `state`; else None) and the seed of the network's dropout masks (None: torch's RNG).
 
         Under lerobot-train (once `update()` has counted a step, or a checkpoint's step was
         restored), the draws are a pure function of (torch's seed, optimizer step, rank): they do
@@ -136,8 +142,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         takes one number from the global RNG whenever an iterator starts, which a resumed run does
         mid-epoch and an uninterrupted run does not), and gives each DDP rank its own noise
         (accelerate seeds every rank alike). Otherwise (plain `forward` calls, eval) they come from
-        torch's global RNG as usual. The observation noise is drawn last, so a0 and t are the same
-        with it or without it.
+        torch's global RNG as usual. The observation noise is drawn last and the dropout masks from
+        a seed of their own, so a0 and t are the same with these options or without them.
         """
         cfg = self.config
         batch_size = a1.shape[0]
@@ -145,16 +151,17 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         if not (self.training and self._step_keyed_noise):
             a0 = torch.randn_like(a1)
             t = sample_time(cfg.time_sampling, batch_size, alpha=cfg.beta_alpha, device=a1.device, dtype=a1.dtype)
-            return a0, t, (torch.randn_like(state) if with_obs else None)
-        seed = _mix_seed(torch.initial_seed(), self._optimizer_steps, self._forwards_in_step, _rank())
+            return a0, t, (torch.randn_like(state) if with_obs else None), None
+        key = (torch.initial_seed(), self._optimizer_steps, self._forwards_in_step, _rank())
         self._forwards_in_step += 1  # a second forward in the same step (no update() between) draws anew
         with torch.random.fork_rng(devices=[]):  # CPU generator only; restored on exit
-            torch.random.default_generator.manual_seed(seed)
+            torch.random.default_generator.manual_seed(_mix_seed(*key))
             a0 = torch.randn(a1.shape, dtype=a1.dtype)
             t = sample_time(cfg.time_sampling, batch_size, alpha=cfg.beta_alpha, device="cpu", dtype=a1.dtype)
             obs = torch.randn(state.shape, dtype=state.dtype) if with_obs else None
         obs = obs.to(state.device, non_blocking=True) if obs is not None else None
-        return a0.to(a1.device, non_blocking=True), t.to(a1.device, non_blocking=True), obs
+        dropout_seed = _mix_seed(*key, 1) if cfg.dropout > 0.0 else None
+        return a0.to(a1.device, non_blocking=True), t.to(a1.device, non_blocking=True), obs, dropout_seed
 
     def _non_finite_loss_message(self, value: float, batch: dict[str, Tensor]) -> str:
         inputs = [*self.config.state_keys, ACTION]
@@ -315,6 +322,23 @@ def _guard_gloo_teardown() -> None:
     destroy_process_group.__wrapped__ = original
     destroy_process_group.__doc__ = original.__doc__
     dist.destroy_process_group = destroy_process_group
+
+
+@contextlib.contextmanager
+def _seeded_rng(seed: int | None, device: torch.device):
+    """Runs the block with torch's CPU generator (and `device`'s, if CUDA) seeded with `seed`, and
+    restores both after it; `seed` None runs it on torch's RNG as it is. Other devices' generators
+    are left alone (their dropout masks then come from their own RNG)."""
+    if seed is None:
+        yield
+        return
+    cuda = device.type == "cuda"
+    index = (device.index if device.index is not None else torch.cuda.current_device()) if cuda else None
+    with torch.random.fork_rng(devices=[index] if cuda else [], device_type="cuda"):
+        torch.random.default_generator.manual_seed(seed)
+        if cuda:
+            torch.cuda.default_generators[index].manual_seed(seed)
+        yield
 
 
 def _rank() -> int:

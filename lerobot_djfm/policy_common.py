@@ -110,7 +110,8 @@ class StateOnlyConfig(PreTrainedConfig):
     time_embedding_dim: int = 32
     # Regularisation beyond the paper (off by default: the paper's plain MLPs): Dropout(p) after every
     # hidden activation (training only; the identity in eval and inference), and LayerNorm after every
-    # hidden Linear, before its activation. Both apply to the obs encoder and the velocity MLP.
+    # hidden Linear, before its activation. Both apply to the obs encoder and the velocity MLP. Under
+    # lerobot-train djfm draws the dropout masks from its step-keyed seed, so a resumed run is exact.
     dropout: float = 0.0
     layer_norm: bool = False
     # Std of Gaussian noise added to the (normalised) state in training only (0 = off, the paper): a

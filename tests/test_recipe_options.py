@@ -196,6 +196,37 @@ def test_fused_inference_loop_matches_the_reference_with_norm_and_dropout(kw):
     assert not torch.allclose(got.reshape(5, -1), noise)
 
 
+def test_djfm_dropout_masks_are_step_keyed_so_a_resumed_run_draws_the_same():
+    b = batch()
+    policy = make_policy(dropout=0.5)
+    policy.train()
+    losses = []
+    for extra_draws in (0, 3):  # e.g. a DataLoader iterator taking its base seed in only one of two runs
+        torch.manual_seed(0)
+        torch.rand(extra_draws)
+        policy._forwards_in_step = 0
+        losses.append(policy.forward(b)[0].item())
+    assert losses[0] != losses[1]  # before any update(): torch's RNG, as in plain forward calls
+    policy.update()
+    keyed = []
+    for extra_draws in (0, 3):
+        torch.manual_seed(0)
+        torch.rand(extra_draws)
+        policy._forwards_in_step = 0
+        before = torch.get_rng_state()
+        keyed.append(policy.forward(b)[0].item())
+        assert torch.equal(torch.get_rng_state(), before)  # the global RNG is left alone
+    assert keyed[0] == keyed[1]
+    no_dropout = make_policy()  # the same weights, no dropout: the same a0 and t, so only the masks differ
+    no_dropout.train()
+    no_dropout.update()
+    assert no_dropout.forward(b)[0].item() != keyed[0]
+    assert no_dropout._training_draws(b["action"])[3] is None
+    policy._forwards_in_step = no_dropout._forwards_in_step = 0
+    for x, y in zip(policy._training_draws(b["action"])[:2], no_dropout._training_draws(b["action"])[:2], strict=True):
+        assert torch.equal(x, y)
+
+
 def test_dropout_in_training_mode_gets_the_reference_loop_with_its_masks():
     policy = perturbed(make_policy(dropout=0.5))
     policy.train()
@@ -252,7 +283,7 @@ def test_obs_noise_off_changes_nothing_in_the_djfm_loss():
         policy.update()  # step-keyed draws, as under lerobot-train
         losses.append(policy.forward(b)[0].item())
         policy._forwards_in_step = 0
-        a0, t, obs = policy._training_draws(b["action"], b["observation.state"])
+        a0, t, obs, _ = policy._training_draws(b["action"], b["observation.state"])
         assert (obs is None) == (std == 0.0)
         if std:  # the flow noise and times do not depend on the observation noise (drawn last)
             assert torch.equal(a0, draws[0]) and torch.equal(t, draws[1])
