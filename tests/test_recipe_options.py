@@ -98,6 +98,51 @@ def test_recipe_defaults_are_the_papers(config_cls):
     assert cfg.optimizer_weight_decay == 0.01 and cfg.get_optimizer_preset().weight_decay == 0.01  # torch AdamW's
 
 
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--policy.ema_decay=1.5"], "ema_decay must be a number in (0, 1), e.g. 0.999, or null for no EMA; got 1.5"),
+        (["--policy.chunk_size=4", "--policy.n_action_steps=2", "--policy.temporal_ensemble_coeff=0.01"],
+         "temporal_ensemble_coeff needs n_action_steps = 1"),
+        (["--policy.scheduler=cosin"], "unknown scheduler 'cosin'; valid: none, cosine, constant_with_warmup"),
+    ],
+)
+def test_lerobot_train_cli_names_a_bad_recipe_value(monkeypatch, capsys, args, message):
+    import sys
+
+    from lerobot.scripts import lerobot_train as entry
+
+    monkeypatch.setattr(sys, "argv", ["lerobot-train", "--policy.type=djfm", "--dataset.repo_id=local/x",
+                                      "--dataset.root=/nonexistent", "--policy.device=cpu", *args])
+    with pytest.raises(SystemExit) as exit_info:
+        entry.train()
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 1 and message in err, err
+
+
+NEW_FIELDS = ("dropout", "layer_norm", "obs_noise_std", "ema_decay", "scheduler", "scheduler_warmup_steps",
+              "scheduler_decay_steps", "scheduler_min_lr", "temporal_ensemble_coeff")
+
+
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
+def test_a_checkpoint_saved_before_these_fields_loads_and_acts_as_before(tmp_path, config_cls, policy_cls):
+    import json
+
+    policy = perturbed(make_policy(config_cls, policy_cls))
+    policy.save_pretrained(tmp_path)
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert set(NEW_FIELDS) <= saved.keys()
+    (tmp_path / "config.json").write_text(json.dumps({k: v for k, v in saved.items() if k not in NEW_FIELDS}))
+    loaded = policy_cls.from_pretrained(tmp_path, load_processors=False)
+    assert all(getattr(loaded.config, name) == getattr(config_cls(), name) for name in NEW_FIELDS)
+    assert loaded.state_dict().keys() == policy.state_dict().keys()  # the paper's network, no EMA copy
+    obs, noise = {"observation.state": torch.randn(2, STATE)}, torch.randn(2, ACT)
+    torch.manual_seed(0)
+    expected = policy.select_action(obs, noise=noise)
+    torch.manual_seed(0)
+    assert torch.equal(loaded.select_action(obs, noise=noise), expected)
+
+
 # --- dropout and layer norm ---------------------------------------------------------------------------
 def module_types(seq: nn.Sequential) -> list[str]:
     return [type(m).__name__ for m in seq]
@@ -671,3 +716,119 @@ def test_without_ensembling_the_action_queue_is_unchanged():
     # chunk 0 gives steps 0, 1; the noise of step 2 (chunk "2") gives steps 2, 3
     for t, (chunk_t, j) in enumerate([(0, 0), (0, 1), (2, 0), (2, 1)]):
         assert torch.equal(got[t], known_chunk(chunk_t)[:, j])
+
+
+# --- everything at once through lerobot-train: chunked + ensembled, EMA, cosine, noise, norm, dropout ----
+RECIPE_ARGS = (
+    "--policy.chunk_size=4", "--policy.n_action_steps=1", "--policy.temporal_ensemble_coeff=0.01",
+    "--policy.ema_decay=0.9", "--policy.scheduler=cosine", "--policy.scheduler_warmup_steps=3",
+    "--policy.scheduler_min_lr=1e-5", "--policy.optimizer_lr=1e-3", "--policy.obs_noise_std=0.05",
+    "--policy.layer_norm=true", "--policy.dropout=0.1",
+)
+
+
+def lerobot_train(monkeypatch, *args):
+    import sys
+
+    from lerobot.scripts import lerobot_train as entry
+
+    monkeypatch.setattr(sys, "argv", ["lerobot-train", *args])
+    entry.main()
+
+
+@pytest.fixture(scope="module")
+def recipe_runs(tmp_path_factory):
+    """Run A: 20 steps, checkpoints at 10 and 20. Run B: A's step-10 checkpoint resumed to 20."""
+    import json
+    import os
+    import shutil
+
+    from helpers import make_tiny_dataset, use_cli_env
+
+    tmp = tmp_path_factory.mktemp("recipe")
+    monkeypatch = pytest.MonkeyPatch()
+    use_cli_env(monkeypatch, tmp)
+    # 400 frames / batch 8 = 50 steps per epoch: the resume lands in epoch 0 (see test_resilience's xfail)
+    root = make_tiny_dataset(tmp / "data", n_episodes=4, episode_len=100)
+    run_a, run_b = tmp / "A", tmp / "B"
+    try:
+        lerobot_train(
+            monkeypatch, "--policy.type=djfm", "--dataset.repo_id=local/djfm_tiny", f"--dataset.root={root}",
+            "--steps=20", "--batch_size=8", "--num_workers=0", "--log_freq=10", "--save_freq=10", "--seed=5",
+            f"--output_dir={run_a}", "--policy.device=cpu", "--policy.obs_encoder_dims=[32]",
+            "--policy.velocity_dims=[64,64]", *RECIPE_ARGS,
+        )
+        shutil.copytree(run_a, run_b, symlinks=True)
+        shutil.rmtree(run_b / "checkpoints" / "000020")
+        (run_b / "checkpoints" / "last").unlink()
+        os.symlink("000010", run_b / "checkpoints" / "last")
+        config = run_b / "checkpoints" / "last" / "pretrained_model" / "train_config.json"
+        cfg = json.loads(config.read_text())
+        cfg["output_dir"] = str(run_b)
+        config.write_text(json.dumps(cfg, indent=4))
+        lerobot_train(monkeypatch, f"--config_path={config}", "--resume=true")
+    finally:
+        monkeypatch.undo()
+    return {"A": run_a, "B": run_b, "root": root}
+
+
+@pytest.mark.slow
+def test_recipe_through_lerobot_train_resumes_bit_identically(recipe_runs):
+    import json
+
+    from safetensors.torch import load_file
+
+    ckpt_a = recipe_runs["A"] / "checkpoints" / "000020"
+    ckpt_b = recipe_runs["B"] / "checkpoints" / "000020"
+    train_cfg = json.loads((ckpt_a / "pretrained_model" / "train_config.json").read_text())
+    assert train_cfg["scheduler"]["type"] == "djfm_cosine_decay_with_warmup"  # the policy's preset, saved
+    assert train_cfg["policy"]["ema_decay"] == 0.9 and train_cfg["policy"]["temporal_ensemble_coeff"] == 0.01
+
+    weights_a = load_file(ckpt_a / "pretrained_model" / "model.safetensors")
+    weights_b = load_file(ckpt_b / "pretrained_model" / "model.safetensors")
+    assert weights_a.keys() == weights_b.keys()
+    for key in weights_a:
+        assert torch.equal(weights_a[key], weights_b[key]), key  # raw, EMA and step count: bit-identical
+    assert weights_a["ema_step"].tolist() == [20]
+    half = load_file(recipe_runs["A"] / "checkpoints" / "000010" / "pretrained_model" / "model.safetensors")
+    assert half["ema_step"].tolist() == [10]
+    assert not torch.equal(half["raw_model.velocity_mlp.0.weight"], weights_a["raw_model.velocity_mlp.0.weight"])
+    assert not torch.equal(weights_a["model.velocity_mlp.0.weight"], weights_a["raw_model.velocity_mlp.0.weight"])
+    optim_a = load_file(ckpt_a / "training_state" / "optimizer_state.safetensors")
+    optim_b = load_file(ckpt_b / "training_state" / "optimizer_state.safetensors")
+    assert all(torch.equal(optim_a[k], optim_b[k]) for k in optim_a)
+
+    # The LR schedule LeRobot ran: cosine over --steps = 20 from 1e-3 down to 1e-5.
+    sched_a = json.loads((ckpt_a / "training_state" / "scheduler_state.json").read_text())
+    assert sched_a == json.loads((ckpt_b / "training_state" / "scheduler_state.json").read_text())
+    assert sched_a["last_epoch"] == 20 and sched_a["_last_lr"] == pytest.approx([1e-5])
+    sched_half = json.loads((recipe_runs["A"] / "checkpoints" / "000010" / "training_state" / "scheduler_state.json").read_text())
+    assert sched_half["_last_lr"] == pytest.approx([cosine(1e-3, 1e-5, 10, 20)])
+
+
+@pytest.mark.slow
+def test_recipe_checkpoint_acts_with_the_average_and_ensembles(recipe_runs):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ckpt = recipe_runs["A"] / "checkpoints" / "last" / "pretrained_model"
+    policy = DenseJumpFlowPolicy.from_pretrained(ckpt)
+    cfg = policy.config
+    assert (cfg.chunk_size, cfg.n_action_steps, cfg.temporal_ensemble_coeff, cfg.ema_decay) == (4, 1, 0.01, 0.9)
+    assert not policy.training and int(policy.ema_step) == 20
+    data = LeRobotDataset("local/djfm_tiny", root=recipe_runs["root"])
+    chunks = []
+    real_predict = policy.predict_action_chunk
+    policy.predict_action_chunk = lambda batch, noise=None, **kw: chunks.append(real_predict(batch, noise=noise)) or chunks[-1]
+    policy.reset()
+    actions = []
+    torch.manual_seed(0)
+    for i in range(6):
+        obs = policy.preprocessor({"observation.state": data[i]["observation.state"]})
+        actions.append(policy.select_action(obs))  # normalised space: compare with the chunks as predicted
+    assert len(chunks) == 6 and all(c.shape == (1, 4, ACT) for c in chunks)
+    for t in range(6):
+        torch.testing.assert_close(actions[t].double(), offline_ensemble(chunks, t, 0.01), atol=1e-5, rtol=1e-5)
+    unnormalised = policy.postprocessor(actions[-1])
+    assert unnormalised.shape == (1, ACT) and torch.isfinite(unnormalised).all()
+    policy.reset()
+    assert policy._temporal_ensembler.ensembled_actions is None  # a new episode starts a new ensemble
