@@ -1,10 +1,12 @@
 """What the plugin's two state-only policy types share: `djfm` and its Diffusion baseline `djfm_ddpm`.
 
 Config side (`StateOnlyConfig`, a PreTrainedConfig dataclass base): the network, chunking,
-optimizer and training-speed fields with their validation, the state and action features, the
-optimizer preset and delta indices; each policy type adds its own fields and checks them in
-`check_own_fields`. Policy side (`StateOnlyPolicyMixin`): the network, the state concatenation,
-the action queue, strict loading with the saved processors, and the Hub push with a model card.
+optimizer, training-recipe (dropout, layer norm, observation noise, EMA, LR schedule, temporal
+ensembling) and training-speed fields with their validation, the state and action features, the
+optimizer and scheduler presets and delta indices; each policy type adds its own fields and checks
+them in `check_own_fields`. Policy side (`StateOnlyPolicyMixin`): the network and its EMA copy, the
+state concatenation and observation noise, the action queue or temporal ensemble, strict loading
+with the saved processors, and the Hub push with a model card.
 """
 
 from __future__ import annotations
@@ -25,12 +27,12 @@ from huggingface_hub import HfApi
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import FeatureType, NormalizationMode
 from lerobot.optim.optimizers import AdamWConfig
-from lerobot.policies.act.modeling_act import ACTTemporalEnsembler
 from lerobot.optim.schedulers import (
     ConstantWithWarmupSchedulerConfig,
     CosineDecayWithWarmupSchedulerConfig,
     LRSchedulerConfig,
 )
+from lerobot.policies.act.modeling_act import ACTTemporalEnsembler
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from safetensors import SafetensorError
 from torch import Tensor
