@@ -738,12 +738,13 @@ def lerobot_train(monkeypatch, *args):
 
 @pytest.fixture(scope="module")
 def recipe_runs(tmp_path_factory):
-    """Run A: 20 steps, checkpoints at 10 and 20. Run B: A's step-10 checkpoint resumed to 20."""
+    """Run A (in-process): 20 steps, checkpoints at 10 and 20. Run B: A's step-10 checkpoint resumed
+    to 20 by `lerobot-train --resume=true` in a new process."""
     import json
     import os
     import shutil
 
-    from helpers import make_tiny_dataset, use_cli_env
+    from helpers import make_tiny_dataset, run_cli, use_cli_env
 
     tmp = tmp_path_factory.mktemp("recipe")
     monkeypatch = pytest.MonkeyPatch()
@@ -766,7 +767,8 @@ def recipe_runs(tmp_path_factory):
         cfg = json.loads(config.read_text())
         cfg["output_dir"] = str(run_b)
         config.write_text(json.dumps(cfg, indent=4))
-        lerobot_train(monkeypatch, f"--config_path={config}", "--resume=true")
+        # a fresh process, as a real resume: the plugin is discovered and the saved scheduler choice decoded
+        run_cli(["lerobot-train", f"--config_path={config}", "--resume=true"], tmp)
     finally:
         monkeypatch.undo()
     return {"A": run_a, "B": run_b, "root": root}
