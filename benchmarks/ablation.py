@@ -56,7 +56,8 @@ ROWS: dict[str, Row] = {
     "obsnoise": Row("Gaussian observation noise, std 0.05 (normalised units), training only", (f"{P}obs_noise_std=0.05",)),
     "chunk4": Row("action chunks of 4, temporal ensembling (coeff 0.01), a new chunk every step",
                   (f"{P}chunk_size=4", f"{P}n_action_steps=1", f"{P}temporal_ensemble_coeff=0.01")),
-    "recipe": Row("the final recipe (configs/<task>_recipe.json)", config="recipe"),
+    "recipe": Row("the final recipe (configs/<task>_recipe.json): uniform times + layer norm + EMA 0.999 + cosine 3e-4",
+                  model="uniform", config="recipe"),
 }
 
 
