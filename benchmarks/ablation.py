@@ -137,17 +137,18 @@ def report(args) -> None:
                              "reward_sd": c["reward_sd"], "success_pc": c["success_pc"], "success_lo": c["success_ci95"][0],
                              "success_hi": c["success_ci95"][1]})
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "ablation.md").write_text("\n".join(lines) + "\n")
-    with open(args.out / "ablation.csv", "w", newline="") as fh:
+    name = args.table_name
+    (args.out / f"{name}.md").write_text("\n".join(lines) + "\n")
+    with open(args.out / f"{name}.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(csv_rows[0]) if csv_rows else ["row"])
         writer.writeheader()
         writer.writerows(csv_rows)
-    (args.out / "ablation.json").write_text(json.dumps(
+    (args.out / f"{name}.json").write_text(json.dumps(
         {"task": args.task, "steps": args.steps, "seeds": list(args.seeds), "eval_episodes": args.eval_episodes,
          "rows": {k: {"what": ROWS[k].what, "train_args": ROWS[k].train_args, "eval_args": ROWS[k].eval_args} for k in table},
          "cells": csv_rows}, indent=2))
     _plot(args, table)
-    print((args.out / "ablation.md").read_text())
+    print((args.out / f"{name}.md").read_text())
 
 
 def _plot(args, table: dict) -> None:
@@ -174,7 +175,7 @@ def _plot(args, table: dict) -> None:
     ax_s.legend(fontsize=7, ncol=2)
     fig.suptitle(f"{args.task}: recipe ablation ({args.steps} steps, seeds {list(args.seeds)}, {args.eval_episodes} episodes)")
     fig.tight_layout()
-    fig.savefig(args.out / "ablation.png", dpi=110)
+    fig.savefig(args.out / f"{args.table_name}.png", dpi=110)
     plt.close(fig)
 
 
@@ -201,6 +202,7 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=30000)
     p.add_argument("--eval-episodes", type=int, default=20)
     p.add_argument("--n-values", type=int, nargs="+", default=list(N_VALUES))
+    p.add_argument("--table-name", default="ablation", help="base name of the .md/.csv/.json/.png written into --out")
     args = p.parse_args(argv)
     if args.tune_json:
         add_tuned_row(args.tune_json)

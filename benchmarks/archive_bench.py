@@ -15,7 +15,7 @@ from pathlib import Path
 TOP_FILES = ("table.md", "plot.png", "results.csv", "results.json", "plan.json")
 
 
-def archive(src: Path, dest: Path) -> None:
+def archive(src: Path, dest: Path, models: bool = True) -> None:
     if not (src / "eval").is_dir():
         raise SystemExit(f"error: {src} has no eval/ folder: not a djfm-bench output")
     tmp = dest.with_name(dest.name + ".tmp")
@@ -30,6 +30,8 @@ def archive(src: Path, dest: Path) -> None:
         shutil.copy2(info, target)
     for done in src.glob("train/*/DONE"):
         run = done.parent
+        if run.is_symlink() or not models:  # a linked model (ablation.py's inference-only rows) is archived where it lives
+            continue
         target = tmp / run.relative_to(src)
         target.mkdir(parents=True, exist_ok=True)
         shutil.copy2(done, target / "DONE")
@@ -43,8 +45,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("src", type=Path)
     parser.add_argument("dest", type=Path)
+    parser.add_argument("--no-models", action="store_true", help="results only: skip the trained pretrained_model folders")
     args = parser.parse_args()
-    archive(args.src, args.dest)
+    archive(args.src, args.dest, models=not args.no_models)
     print(f"{args.src} -> {args.dest}")
 
 
