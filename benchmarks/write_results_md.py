@@ -1,6 +1,99 @@
 """Writes docs/results.md from the archived djfm-bench tables (docs/results/<run>/table.md); the prose
 states what this session measured and is rewritten by hand when the numbers change."""
+import csv
+from collections import defaultdict
 from pathlib import Path
+
+
+def field_table(run: str, t_values=(0.0, 0.25, 0.5, 0.75, 0.9, 1.0)) -> str:
+    """The Fig. 2 numbers of a djfm-analyze run over several seeds: mean over seeds per sampler."""
+    rows = list(csv.DictReader(open(f"docs/results/{run}/velocity_field.csv")))
+    groups = defaultdict(list)
+    for r in rows:
+        groups[(r["model"].rsplit("_seed", 1)[0], round(float(r["t"]), 2))].append(r)
+    models = list(dict.fromkeys(r["model"].rsplit("_seed", 1)[0] for r in rows))
+    lines = ["| training times | " + " | ".join(f"t={t:g}" for t in t_values) + " |", "|---|" + "---|" * len(t_values)]
+    for model in models:
+        cells = []
+        for t in t_values:
+            g = groups[(model, t)]
+            ce = sum(float(r["cos_expert_mean"]) for r in g) / len(g)
+            ck = sum(float(r["cos_knn_mean"]) for r in g) / len(g)
+            pcs = [float(r["knn_closer_pc"]) for r in g]
+            cells.append(f"{ce:.2f} / {ck:.2f} ({sum(pcs) / len(pcs):.0f}% [{min(pcs):.0f}-{max(pcs):.0f}])")
+        lines.append(f"| {model} ({len(groups[(model, t_values[0])])} seeds) | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def archived(path: str, missing: str = "(not run yet)") -> str:
+    """An archived table (docs/results/...), or a note that it is missing, so the page still builds."""
+    f = Path("docs/results") / path
+    return f.read_text() if f.is_file() else missing + "\n"
+
+
+def ablation_block(task: str, title: str) -> str:
+    return f"""**{title}: one change at a time (seed 0)**
+
+{archived(f"ablation_{task}/ablation.md")}
+![{title} ablation](results/ablation_{task}/ablation.png)
+
+**{title}: the final recipe vs the paper's recipe, seeds 0-2**
+
+{archived(f"ablation_{task}/recipe_vs_paper.md")}
+![{title} recipe vs paper](results/ablation_{task}/recipe_vs_paper.png)
+"""
+
+
+ABLATION_FINDINGS = """(findings: written when the rows are in)"""
+ABLATION_LONG = ""
+
+ABLATION = f"""## Beyond the paper: a recipe ablation
+
+Issue #10's goal: at every N in {{1, 2, 4, 16, 64}}, Walker2d return >= 98% of the expert's (4,340) with
+survival >= 98%, and pen success >= the expert's 87%, over 5 seeds x 100 episodes. Each row below
+changes one thing in the paper's FM-DJbeta recipe (`configs/<task>_beta.json`) and is trained and
+evaluated by `djfm-bench` through lerobot-train / lerobot-eval on the same data, steps (30k), eval
+episodes (20 per seed and cell) and solver (dense-jump, jump_t 0.5 unless the row says otherwise) as
+the benchmark above. The "paper" and "uniform" rows are the benchmark's own FM-DJbeta and FM-DJ
+models (not retrained); the jump rows and "tuned" evaluate those same Beta models with another
+jump_t. The screening is **one training seed** per row (20 episodes: a +/-20-point interval on a
+success rate), so it can only flag large effects; the final recipe is then run on seeds 0-2 and
+compared with the paper's recipe on the same seeds.
+
+{ABLATION_FINDINGS}
+
+{ablation_block("walker2d", "Walker2d-v5")}
+{ablation_block("pen", "AdroitHandPenSparse-v1")}
+{ABLATION_LONG}
+
+Commands (`--base` is the benchmark folder above: its data and its Beta/uniform models are reused):
+
+```bash
+# djfm-tune on the seed-0 Beta model, with held-out episodes (the datasets of the velocity-field section)
+djfm-tune runs/walker2d_30k/train/beta_seed0/checkpoints/030000/pretrained_model --dry-run --heldout-episodes 2 \\
+  --dataset-root runs/analysis_data/walker2d_10ep --repo-id local/walker2d_expert_10ep --out runs/tune_walker2d
+djfm-tune runs/pen_30k/train/beta_seed0/checkpoints/030000/pretrained_model --dry-run --heldout-episodes 2 \\
+  --dataset-root runs/analysis_data/pen_32ep --repo-id local/pen_expert_32ep --out runs/tune_pen
+for task in walker2d pen; do
+  python benchmarks/ablation.py run $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 1 2 --rows recipe
+  python benchmarks/ablation.py run $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 \\
+    --rows cosine ema layernorm obsnoise jump0.7 jump0.3 dropout wd0 sinusoidal alpha0.5 jump0.9 chunk4
+  python benchmarks/ablation.py run $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 \\
+    --tune-json runs/tune_$task/tune.json --rows tuned
+  python benchmarks/ablation.py report $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 \\
+    --tune-json runs/tune_$task/tune.json --rows paper uniform alpha0.5 jump0.3 jump0.7 jump0.9 tuned wd0 \\
+    sinusoidal ema cosine dropout layernorm obsnoise chunk4 recipe
+  python benchmarks/ablation.py report $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 1 2 \\
+    --rows paper uniform recipe --table-name recipe_vs_paper
+done
+# the Walker2d recipe at 100k steps (the recipe preset under the name djfm-bench reads):
+djfm-bench run walker2d --out runs/recipe100k_walker2d --seeds 0 1 2 --models uniform --solvers dense_jump \\
+  --eval-episodes 20 --steps 100000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
+  --config-dir runs/ablation_walker2d/recipe/config
+```
+"""
+
+
 w = Path("docs/results/walker2d_30k/table.md").read_text()
 p = Path("docs/results/pen_30k/table.md").read_text()
 hum_path = Path("docs/results/humanoid_pipeline/table.md")
@@ -17,11 +110,11 @@ raw outputs (every `eval_info.json`, `results.csv` / `results.json`, each model'
 | | the paper | here |
 |---|---|---|
 | training length | 5,000 epochs (Walker2d 312k, pen 234k steps) | **30,000 steps** = 514 epochs on Walker2d (10% of the paper's), 640 on pen (13%) |
-| training seeds | 5 per sampler | **3** per sampler (0, 1, 2) |
+| training seeds | 5 per sampler | **3** per sampler (0, 1, 2), and 3 for the Diffusion baseline |
 | eval episodes | 100 per seed and cell | **20** per seed and cell (60 per cell) |
 | checkpoint | best by validation rollouts | the last one |
 | data | first 8 Walker2d / 30 pen episodes | the same: `djfm/walker2d/expert-v0` first 8 (7,477 frames: episode 3 falls at step 477), `djfm/pen/expert-v0` first 30 (6,000 frames) |
-| network, optimizer | MLP 128-128 / 256-256, AdamW 1e-4, batch 128, horizon 1 | the same (`configs/<task>_<sampler>.json`) |
+| network, optimizer | MLP 128-128 / 256-256, AdamW 1e-4, batch 128, horizon 1 | the same (`configs/<task>_<sampler>.json`; Diffusion: `configs/<task>_ddpm.json`, the same network, DDPM epsilon prediction, linear betas 1e-4..0.02 over T = 1000, ancestral sampling on N strided steps) |
 
 The CPU budget forced the cuts: on this shared machine one model took 6-11 minutes per 30k steps
 (35-60 steps/s under a load of 5-10; about 260 steps/s on a quiet machine, docs/performance.md), and
@@ -65,6 +158,14 @@ in these tables is a result.** Returns are the exact episode return (`avg_return
   70-73%, returns 0.65-1.57 vs -0.92..-1.79), on Walker2d in 4 of 5 columns. Beta(0.2, 0.2) puts
   little training weight on mid-range t, where short-trained fields may still be poor; whether the
   ordering flips at the paper's budget is the open question for the full run.
+- **Diffusion is the weakest row at small N, as in the paper.** On pen it is useless at N=1-2
+  (3% / 12% success, return -19 / -17) and usable from N=4 (62-65%), below every flow row at every
+  N (the best flow cell at N=4..64 is 80%); the paper has it at 27-49%, so our Diffusion is better
+  than the paper's at N>=4 but the ordering is the same. On Walker2d it reaches 1,243-1,285 return
+  at N=16/64 (0-3% survival) against the paper's 1,732 (9%) / 2,738 (25%); the flow rows score
+  1,000-1,400 at the same N here, so at this budget Walker2d cannot separate Diffusion from FM at
+  N>=16, while at N<=4 Diffusion is far behind (7, -4, 622 vs 700-1,260). One DDPM step from pure
+  noise divides the epsilon error by sqrt(abar_999) = 0.0063 (docs/analysis.md), which is why N=1-2 fail.
 - **The N=1 and N=2 cells of Euler and dense-jump are identical** for the same models, as they must
   be (both grids are [0, 1] and [0, 0.5, 1] with jump_t = 0.5): a check of the runner and solvers.
 
@@ -80,13 +181,58 @@ stand-up / held metrics and the whole grid work on this task.
 
 {hum or "(the pipeline run had not finished when this page was written; its command is below.)"}
 
-## Velocity field and the Diffusion baseline
+## The velocity field of the benchmark models (the paper's Fig. 2)
 
-The paper's Fig. 2 analysis (`djfm-analyze`) and the Diffusion baseline (`djfm_ddpm`) are built and
-tested; docs/analysis.md has a short-budget, single-seed demonstration of both (Walker2d and pen,
-uniform vs Beta training). The Diffusion row of this table has **not** been run at the benchmark
-budget yet: `djfm-bench run <task> --out runs/<task>_30k --models ddpm ...` adds it.
+`djfm-analyze` on the 30k-step benchmark models above (all three seeds of each training sampler), on
+expert episodes they never saw: Walker2d episodes 8-9 of `djfm/walker2d/expert-v0` (2,000 frames; the
+models trained on episodes 0-7), pen episodes 30-31 of `djfm/pen/expert-v0` (400 frames; trained on
+0-29). The nearest-neighbour pool is every action of the training episodes; everything is in each
+model's own normalised space, with the same noise a0 per frame for every model and t. Cells:
+cos(v, a1 - a0) / cos(v, a_knn - a0), mean over frames and over the 3 seeds (in brackets: % of frames
+whose field points closer to the nearest training action than to the held-out expert's, mean over
+seeds [lowest-highest seed]).
 
+**Walker2d-v5**
+
+{field_table("analysis_walker2d_30k")}
+![Walker2d velocity field, benchmark models](results/analysis_walker2d_30k/velocity_field.png)
+
+**AdroitHandPenSparse-v1**
+
+{field_table("analysis_pen_30k")}
+![Pen velocity field, benchmark models](results/analysis_pen_30k/velocity_field.png)
+
+What it shows, and how it squares with the tables:
+- Early in t every model points at the held-out expert action (cos 0.98 on Walker2d, 0.89 on pen at
+  t = 0) far more than at the nearest training action (0.36 / 0.49): the field generalises first.
+- **Pen has the paper's signature, and Beta training removes most of it**: late in t (t >= 0.9)
+  16-17% of the uniform models' frames point closer to the nearest training action, against 5-8% for
+  the Beta models, with no overlap between the seeds' ranges; the Beta models also stay better aligned
+  with the held-out expert at t = 1 (0.71 vs 0.65). This is the mechanism the paper proposes.
+- **It does not carry over to closed loop at this budget**: the same Beta-trained pen models are the
+  worse ones in the table (FM-DJbeta 70-72% vs FM-DJ 80%). Less memorisation late in t is measured;
+  that it yields better rollouts is not, here.
+- Walker2d cannot separate the two: held-out actions lie close to training actions (docs/analysis.md:
+  median nearest-neighbour distance 0.165 vs 3.1 from the noise), so late in t both cosines coincide
+  and about half the frames fall on either side for both samplers. Beta keeps a better expert
+  alignment at t = 1 (0.60 vs 0.51), as on pen.
+
+Commands (the held-out datasets are the first 10 / 32 episodes, converted with djfm-prep):
+
+```bash
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 10 --output runs/analysis_data/walker2d_10ep --repo-id local/walker2d_expert_10ep
+djfm-prep minari djfm/pen/expert-v0 --episodes 32 --output runs/analysis_data/pen_32ep --repo-id local/pen_expert_32ep
+M=docs/results/walker2d_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/checkpoints/030000/pretrained_model \\
+  --labels uniform_seed{{0,1,2}} beta_seed{{0,1,2}} --dataset-root runs/analysis_data/walker2d_10ep \\
+  --repo-id local/walker2d_expert_10ep --heldout-episodes 2 --out docs/results/analysis_walker2d_30k
+M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/checkpoints/030000/pretrained_model \\
+  --labels uniform_seed{{0,1,2}} beta_seed{{0,1,2}} --dataset-root runs/analysis_data/pen_32ep \\
+  --repo-id local/pen_expert_32ep --heldout-episodes 2 --out docs/results/analysis_pen_30k
+```
+
+(The brace lists expand in the order uniform_seed0..2, beta_seed0..2, matching `--labels`.)
+
+{ABLATION}
 ## Commands
 
 ```bash
@@ -95,6 +241,9 @@ export MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) OMP_NUM_THREAD
 # --out folder; finished cells are skipped, so one invocation with all seeds gives the same grid):
 djfm-bench run walker2d --out runs/walker2d_30k --seeds 0 1 2 --steps 30000 --eval-episodes 20 --eval-batch-size 10
 djfm-bench run pen --out runs/pen_30k --seeds 0 1 2 --steps 30000 --eval-episodes 20 --eval-batch-size 10
+# the Diffusion rows (same folders: the flow cells are kept):
+djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
+djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench report runs/walker2d_30k --task walker2d && djfm-bench report runs/pen_30k --task pen
 python benchmarks/archive_bench.py runs/walker2d_30k docs/results/walker2d_30k
 python benchmarks/archive_bench.py runs/pen_30k docs/results/pen_30k
