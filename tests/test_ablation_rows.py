@@ -1,0 +1,85 @@
+"""benchmarks/ablation.py: every row's lerobot-train / lerobot-eval flags, applied to the paper preset
+the way LeRobot's parser applies them, change exactly the fields they name (a misspelt or stale flag
+would otherwise only fail half-way through an hour of training), and the rows that name a preset find it."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import draccus
+import pytest
+from lerobot.configs.policies import PreTrainedConfig
+
+import lerobot_djfm  # noqa: F401 - registers djfm
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load_ablation():
+    spec = importlib.util.spec_from_file_location("ablation_script", ROOT / "benchmarks" / "ablation.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while the file executes
+    spec.loader.exec_module(module)
+    return module
+
+
+ablation = _load_ablation()
+
+
+def _parse(preset: str, flags, tmp_path):
+    """The preset's policy section with the flags on top, through draccus as lerobot-train does."""
+    raw = json.loads((ROOT / "configs" / preset).read_text())["policy"]
+    base = draccus.decode(PreTrainedConfig, raw)
+    body = tmp_path / "policy.json"
+    body.write_text(json.dumps({k: v for k, v in raw.items() if k != "type"}))
+    args = [f.replace("--policy.", "--", 1) for f in flags]
+    return base, draccus.parse(type(base), config_path=str(body), args=args)
+
+
+def _changed(base, cfg) -> set[str]:
+    return {k for k in vars(base) if getattr(base, k) != getattr(cfg, k)}
+
+
+def _named(flags) -> set[str]:
+    return {f.removeprefix("--policy.").split("=", 1)[0] for f in flags}
+
+
+@pytest.mark.parametrize("task", ["walker2d", "pen"])
+@pytest.mark.parametrize("name", [n for n, r in ablation.ROWS.items() if r.train_args or r.eval_args])
+def test_row_flags_change_exactly_the_fields_they_name(name, task, tmp_path):
+    row = ablation.ROWS[name]
+    flags = row.train_args + row.eval_args
+    base, cfg = _parse(f"{task}_{row.model}.json", flags, tmp_path)
+    # chunk4's n_action_steps=1 is already the preset's value: a flag may restate a field, never miss one
+    assert _changed(base, cfg) and _changed(base, cfg) <= _named(flags), name
+    assert all(f.startswith("--policy.") for f in flags), "ablation rows change the policy only"
+
+
+@pytest.mark.parametrize("task", ["walker2d", "pen"])
+def test_rows_naming_a_preset_find_it(task):
+    for name, row in ablation.ROWS.items():
+        if row.config:
+            path = ROOT / "configs" / f"{task}_{row.config}.json"
+            assert path.is_file(), f"row {name!r} needs {path}"
+            assert json.loads(path.read_text())["policy"]["type"] == "djfm"
+
+
+def test_a_misspelt_row_flag_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        _parse("walker2d_beta.json", ["--policy.ema_decy=0.999"], tmp_path)
+    assert "unrecognized arguments: --ema_decy=0.999" in capsys.readouterr().err
+
+
+def test_tuned_row_takes_the_jump_point_djfm_tune_chose(tmp_path):
+    tune = tmp_path / "tune.json"
+    tune.write_text(json.dumps({"method": "jacobian", "chosen": {"solver": "dense_jump", "jump_t": 0.578125,
+                                                                 "num_inference_steps": 2}}))
+    ablation.add_tuned_row(tune)
+    try:
+        row = ablation.ROWS["tuned"]
+        assert not row.retrain and row.model == "beta"
+        base, cfg = _parse("walker2d_beta.json", row.eval_args, tmp_path)
+        assert _changed(base, cfg) == {"jump_t"} and cfg.jump_t == 0.578125
+    finally:
+        del ablation.ROWS["tuned"]
