@@ -158,11 +158,12 @@ def _plot(args, table: dict) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax_r, ax_s) = plt.subplots(1, 2, figsize=(11, 4.2))
+    colours = iter(plt.get_cmap("tab20").colors)  # 16 rows: tab10 would repeat colours
     for name, cells in table.items():
         ns = [n for n in args.n_values if n in cells]
         if not ns:
             continue
-        style = {"lw": 2.5, "color": "k"} if name in ("paper", "recipe") else {"lw": 1, "alpha": 0.8}
+        style = {"lw": 2.5, "color": "k"} if name in ("paper", "recipe") else {"lw": 1, "alpha": 0.8, "color": next(colours)}
         ls = "--" if name == "paper" else "-"
         ax_r.plot(ns, [cells[n]["reward_mean"] for n in ns], ls, marker="o", label=name, **style)
         ax_s.plot(ns, [cells[n]["success_pc"] for n in ns], ls, marker="o", label=name, **style)
