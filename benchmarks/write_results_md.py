@@ -44,8 +44,77 @@ def ablation_block(task: str, title: str) -> str:
 """
 
 
-ABLATION_FINDINGS = """(findings: written when the rows are in)"""
-ABLATION_LONG = ""
+def recipe_rows(task: str) -> str:
+    """The final recipe at 30k and (where run) 100k steps, seeds 0-2, in the benchmark tables' layout."""
+    head = "| recipe, steps | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
+    lines = []
+    for steps, run in (("30k", f"ablation_{task}/recipe"), ("100k", f"recipe100k_{task}")):
+        f = Path("docs/results") / run / "table.md"
+        if f.is_file():
+            row = next(line for line in f.read_text().splitlines() if line.startswith("| FM-DJ |"))
+            lines.append(row.replace("| FM-DJ |", f"| {steps} |", 1))
+        else:
+            lines.append(f"| {steps} | (not run) | | | | |")
+    return head + "\n".join(lines) + "\n"
+
+
+ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless the 3-seed table confirms it):
+- **The Walker2d screening is confounded by its baseline seed.** The paper row's seed-0 model is the
+  worst of the benchmark's three Beta models (returns 106-699; seeds 1 and 2 reach 1,290-2,003 and
+  660-736), so on Walker2d almost every retrained change "helps" against it. The uniform row's
+  seed 0 is, the other way round, its best seed (1,261-2,328 vs 321-1,196). Read the Walker2d rows
+  against each other, not against "paper".
+- **What helped on both tasks: the cosine schedule with warm-up** (peak 3e-4; Walker2d 26% mean
+  success, up to 2,797 return; pen 89%, 95% at N=4) **and layer norm** (Walker2d 11%, a flat
+  1,478-1,957 over N; pen 88%, 90% at N>=2). **Uniform training times** beat Beta(0.2, 0.2) on pen (82% vs 74%),
+  as in the benchmark's 3-seed table (FM-DJ vs FM-DJbeta); Beta(0.5, 0.5) lies between (pen 85%).
+- **What did not help, and was left out of the recipe:** dropout 0.1 (Walker2d 1%; pen 90% at N=1
+  falling to 65% at N=64), observation noise 0.05 (Walker2d 6%, pen 80%), chunks of 4 with temporal
+  ensembling (Walker2d 0% at a flat ~1,050, the worst retrained row; pen 84%), and moving the jump
+  point: 0.3, 0.7 and 0.9 are all at or below 0.5 on both tasks (pen 74 / 72 / 63% vs 74%).
+- **djfm-tune's choice is not better than the paper's 0.5 in closed loop.** Its Jacobian rule picks
+  jump_t = 0.578 on Walker2d (5% mean success vs 0%, 1,326 vs 699 at N=16: within one seed's noise)
+  and 0.938 on pen, where the field never gets stiff, and that choice loses (65% vs 74%). Its N rule
+  picks the smallest N within 2% of the best held-out action error: N = 2 on Walker2d and N = 1 on
+  pen, while N = 1 is the pen models' worst closed-loop budget (65%). Off-line action error does not
+  rank budgets the way rollouts do here; the tool is useful to look at a model's field, and its
+  choice should be checked with `lerobot-eval`.
+- **Mixed: the EMA (0.999)** helped the Walker2d seed (15%, up to 2,532) and not pen (72% vs 74%);
+  **no weight decay** helped Walker2d (19%) and was neutral on pen (82%); the **sinusoidal time
+  embedding** was the best Walker2d row (28%, 2,838 at N=16) and the worst pen row (65%). The recipe
+  was fixed before this rerun, from the previous session's single-seed screening (which had the EMA
+  at 19% on Walker2d and 71% on pen); no-weight-decay and the sinusoidal embedding are candidates
+  for the next round, not part of the preset.
+- **The final recipe** (uniform times + layer norm + EMA 0.999 + cosine 3e-4 with 1k warm-up;
+  `configs/<task>_recipe.json`) **is better than the paper's recipe on both tasks, over 3 seeds.**
+  Walker2d: 2,349-2,739 return at N >= 2 against 893-1,121, and 22-38% survival against 3-7%, with
+  non-overlapping intervals at N >= 2; every recipe seed beats every paper seed at N >= 2. Pen:
+  83-88% success at every N against 65-73%; at N = 1 it is 85% [74, 92] vs 65% [52, 76].
+- **The issue's goal is not met.** Walker2d needs 4,340 return and 98% survival at every N; the
+  recipe's best cells are 2,739 return (62% of the expert's 4,433) and 38% survival at 30k steps,
+  and 3,198 (72%) and 48% at 100k steps.
+  Pen needs >= 87% at every N; the recipe has 85 / 83 / 87 / 88 / 87% at N = 1 / 2 / 4 / 16 / 64,
+  so it is at the expert at N >= 4 and below it at N = 1 and 2, with intervals of +/-9 points. The
+  issue asks for 5 seeds x 100 episodes, and we ran 3 x 20. The budget is the main lever left: the
+  paper trains 10x longer (312k steps), and going from 30k to 100k steps raised every Walker2d cell.
+"""
+
+
+def recipe_section() -> str:
+    return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
+
+Each run's cosine schedule decays over its own steps. Wall time on the 2 shared cores, with 2-3 jobs
+at once: 3-4 minutes per 30k-step model, 17-18 minutes per 100k-step Walker2d model, 20-40 s per
+evaluation cell.
+
+Walker2d-v5:
+
+{recipe_rows("walker2d")}
+AdroitHandPenSparse-v1:
+
+{recipe_rows("pen")}
+"""
+
 
 ABLATION = f"""## Beyond the paper: a recipe ablation
 
@@ -64,7 +133,7 @@ compared with the paper's recipe on the same seeds.
 
 {ablation_block("walker2d", "Walker2d-v5")}
 {ablation_block("pen", "AdroitHandPenSparse-v1")}
-{ABLATION_LONG}
+{recipe_section()}
 
 Commands (`--base` is the benchmark folder above: its data and its Beta/uniform models are reused):
 
@@ -101,8 +170,9 @@ hum = hum_path.read_text() if hum_path.is_file() else None
 doc = f"""# Reproducing the paper's tables
 
 Everything here was produced by `djfm-bench` through LeRobot's own `lerobot-train` and `lerobot-eval`
-on this project's machine (2-core x86_64 VM, CPU only, shared with other jobs), on 2026-12-12. The
-raw outputs (every `eval_info.json`, `results.csv` / `results.json`, each model's final
+on this project's machine (2-core x86_64 VM, CPU only, shared with other jobs): the benchmark
+grids, the Diffusion rows and the velocity-field analysis on 2026-12-12, the recipe ablation on
+2026-12-16. The raw outputs (every `eval_info.json`, `results.csv` / `results.json`, each model's final
 `pretrained_model`) are under `docs/results/<run>/`; `benchmarks/archive_bench.py` copied them there.
 
 ## What was run, and what was cut
@@ -165,7 +235,8 @@ in these tables is a result.** Returns are the exact episode return (`avg_return
   at N=16/64 (0-3% survival) against the paper's 1,732 (9%) / 2,738 (25%); the flow rows score
   1,000-1,400 at the same N here, so at this budget Walker2d cannot separate Diffusion from FM at
   N>=16, while at N<=4 Diffusion is far behind (7, -4, 622 vs 700-1,260). One DDPM step from pure
-  noise divides the epsilon error by sqrt(abar_999) = 0.0063 (docs/analysis.md), which is why N=1-2 fail.
+  noise multiplies the epsilon error by 1/sqrt(abar_999) = 1/0.0063, about 160 (docs/analysis.md),
+  which is why N=1-2 fail.
 - **The N=1 and N=2 cells of Euler and dense-jump are identical** for the same models, as they must
   be (both grids are [0, 1] and [0, 0.5, 1] with jump_t = 0.5): a check of the runner and solvers.
 
