@@ -95,8 +95,16 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
   and 3,198 (72%) and 48% at 100k steps.
   Pen needs >= 87% at every N; the recipe has 85 / 83 / 87 / 88 / 87% at N = 1 / 2 / 4 / 16 / 64,
   so it is at the expert at N >= 4 and below it at N = 1 and 2, with intervals of +/-9 points. The
-  issue asks for 5 seeds x 100 episodes, and we ran 3 x 20. The budget is the main lever left: the
-  paper trains 10x longer (312k steps), and going from 30k to 100k steps raised every Walker2d cell.
+  issue asks for 5 seeds x 100 episodes, and we ran 3 x 20. On Walker2d the budget is the main
+  lever left: the paper trains 10x longer (312k steps), and going from 30k to 100k steps raised
+  every Walker2d cell (table below).
+- **On pen, longer training hurts the recipe, and brings back the paper's degradation with N.** At
+  100k steps (2,130 epochs of 30 episodes) the recipe scores 80 / 83 / 80 / 75 / 72% at N = 1..64,
+  below its 30k-step 85-88% from N = 4 on, and two of the three seeds now lose success as N grows
+  (seed 0: 85% at N = 2 to 60% at N = 64; seed 2: 75% to 65%; seed 1 holds at 85-95%). The recipe
+  trains with uniform times, the setting in which the paper reports this failure; whether Beta
+  times, or a checkpoint chosen by validation rollouts, hold it off at the paper's 234k steps is
+  the next question. So the pen recipe is a 30k-step recipe; its preset does not say so yet.
 """
 
 
