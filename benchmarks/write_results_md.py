@@ -104,7 +104,7 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
   (seed 0: 85% at N = 2 to 60% at N = 64; seed 2: 75% to 65%; seed 1 holds at 85-95%). The recipe
   trains with uniform times, the setting in which the paper reports this failure; whether Beta
   times, or a checkpoint chosen by validation rollouts, hold it off at the paper's 234k steps is
-  the next question. So the pen recipe is a 30k-step recipe; its preset does not say so yet.
+  the next question. So the pen recipe is a 30k-step recipe, and `configs/pen_recipe.json` trains for 30k steps.
 """
 
 
