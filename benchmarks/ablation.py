@@ -58,6 +58,11 @@ ROWS: dict[str, Row] = {
                   (f"{P}chunk_size=4", f"{P}n_action_steps=1", f"{P}temporal_ensemble_coeff=0.01")),
     "recipe": Row("the final recipe (configs/<task>_recipe.json): uniform times + layer norm + EMA 0.999 + cosine 3e-4",
                   model="uniform", config="recipe"),
+    # second round: the recipe plus a change that was mixed in the first round's screening
+    "recipe+wd0": Row("the final recipe without weight decay", (f"{P}optimizer_weight_decay=0.0",),
+                      model="uniform", config="recipe"),
+    "recipe+sinusoidal": Row("the final recipe with the sinusoidal time embedding", (f"{P}time_embedding=sinusoidal",),
+                             model="uniform", config="recipe"),
 }
 
 

@@ -50,7 +50,7 @@ def _named(flags) -> set[str]:
 def test_row_flags_change_exactly_the_fields_they_name(name, task, tmp_path):
     row = ablation.ROWS[name]
     flags = row.train_args + row.eval_args
-    base, cfg = _parse(f"{task}_{row.model}.json", flags, tmp_path)
+    base, cfg = _parse(f"{task}_{row.config or row.model}.json", flags, tmp_path)  # the preset the row starts from
     # chunk4's n_action_steps=1 is already the preset's value: a flag may restate a field, never miss one
     assert _changed(base, cfg) and _changed(base, cfg) <= _named(flags), name
     assert all(f.startswith("--policy.") for f in flags), "ablation rows change the policy only"
