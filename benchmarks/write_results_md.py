@@ -48,12 +48,13 @@ def recipe_rows(task: str) -> str:
     """The final recipe at 30k and (where run) 100k steps, seeds 0-2, in the benchmark tables' layout."""
     head = "| recipe, steps | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
     lines = []
-    for steps, run in (("30k", f"ablation_{task}/recipe"), ("100k", f"recipe100k_{task}")):
+    for steps, run in (("30k", f"ablation_{task}/recipe"), ("100k", f"recipe100k_{task}"),
+                       ("312k, seed 0 only", f"recipe312k_{task}")):
         f = Path("docs/results") / run / "table.md"
         if f.is_file():
             row = next(line for line in f.read_text().splitlines() if line.startswith("| FM-DJ |"))
             lines.append(row.replace("| FM-DJ |", f"| {steps} |", 1))
-        else:
+        elif "312k" not in steps:
             lines.append(f"| {steps} | (not run) | | | | |")
     return head + "\n".join(lines) + "\n"
 
@@ -92,7 +93,9 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
   83-88% success at every N against 65-73%; at N = 1 it is 85% [74, 92] vs 65% [52, 76].
 - **The issue's goal is not met.** Walker2d needs 4,340 return and 98% survival at every N; the
   recipe's best cells are 2,739 return (62% of the expert's 4,433) and 38% survival at 30k steps,
-  and 3,198 (72%) and 48% at 100k steps.
+  and 3,198 (72%) and 48% at 100k steps. One seed at the paper's 312k steps reaches 3,040-4,060
+  return and 35-80% survival (4,060 / 75% at N = 2, 3,993 / 80% at N = 64): near the paper's own
+  FM-DJbeta row (4,410-4,634, 82-90%) and still short of the goal, with one seed and 20 episodes.
   Pen needs >= 87% at every N; the recipe has 85 / 83 / 87 / 88 / 87% at N = 1 / 2 / 4 / 16 / 64,
   so it is at the expert at N >= 4 and below it at N = 1 and 2, with intervals of +/-9 points. The
   issue asks for 5 seeds x 100 episodes, and we ran 3 x 20. On Walker2d the budget is the main
@@ -112,8 +115,8 @@ def recipe_section() -> str:
     return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
 
 Each run's cosine schedule decays over its own steps. Wall time on the 2 shared cores, with 2-3 jobs
-at once: 3-4 minutes per 30k-step model, 17-18 minutes per 100k-step Walker2d model, 20-40 s per
-evaluation cell.
+at once: 3-4 minutes per 30k-step model, 17-18 minutes per 100k-step Walker2d model, 31 minutes for the
+312k-step one (about 170 steps/s), 20-40 s per evaluation cell.
 
 Walker2d-v5:
 
@@ -163,9 +166,15 @@ for task in walker2d pen; do
   python benchmarks/ablation.py report $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 1 2 \\
     --rows paper uniform recipe --table-name recipe_vs_paper
 done
-# the Walker2d recipe at 100k steps (the recipe preset under the name djfm-bench reads):
+# the recipe at 100k steps (the recipe preset under the name djfm-bench reads), and Walker2d at 312k, seed 0:
 djfm-bench run walker2d --out runs/recipe100k_walker2d --seeds 0 1 2 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 100000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
+  --config-dir runs/ablation_walker2d/recipe/config
+djfm-bench run pen --out runs/recipe100k_pen --seeds 0 1 2 --models uniform --solvers dense_jump \\
+  --eval-episodes 20 --steps 100000 --dataset-root runs/pen_30k/data --episodes 30 \\
+  --config-dir runs/ablation_pen/recipe/config
+djfm-bench run walker2d --out runs/recipe312k_walker2d --seeds 0 --models uniform --solvers dense_jump \\
+  --eval-episodes 20 --steps 312000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
   --config-dir runs/ablation_walker2d/recipe/config
 ```
 """
