@@ -37,7 +37,7 @@ def ablation_block(task: str, title: str) -> str:
 {archived(f"ablation_{task}/ablation.md")}
 ![{title} ablation](results/ablation_{task}/ablation.png)
 
-**{title}: the final recipe vs the paper's recipe, seeds 0-2**
+**{title}: the final recipe vs the paper's recipe, seeds 0-2** (Walker2d also has the second round)
 
 {archived(f"ablation_{task}/recipe_vs_paper.md")}
 ![{title} recipe vs paper](results/ablation_{task}/recipe_vs_paper.png)
@@ -84,8 +84,9 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
   **no weight decay** helped Walker2d (19%) and was neutral on pen (82%); the **sinusoidal time
   embedding** was the best Walker2d row (28%, 2,838 at N=16) and the worst pen row (65%). The recipe
   was fixed before this rerun, from the previous session's single-seed screening (which had the EMA
-  at 19% on Walker2d and 71% on pen); no-weight-decay and the sinusoidal embedding are candidates
-  for the next round, not part of the preset.
+  at 19% on Walker2d and 71% on pen); a second round put no-weight-decay and the sinusoidal embedding
+  on top of the recipe on Walker2d with 3 seeds, and **neither improves it** (mean success 22% and
+  28% vs the recipe's 26%; every cell within the intervals; second table below), so both stay out.
 - **The final recipe** (uniform times + layer norm + EMA 0.999 + cosine 3e-4 with 1k warm-up;
   `configs/<task>_recipe.json`) **is better than the paper's recipe on both tasks, over 3 seeds.**
   Walker2d: 2,349-2,739 return at N >= 2 against 893-1,121, and 22-38% survival against 3-7%, with
@@ -166,6 +167,11 @@ for task in walker2d pen; do
   python benchmarks/ablation.py report $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 1 2 \\
     --rows paper uniform recipe --table-name recipe_vs_paper
 done
+# second round, Walker2d, 3 seeds; then the 3-seed table again with its rows
+python benchmarks/ablation.py run walker2d --base runs/walker2d_30k --out runs/ablation_walker2d --seeds 0 1 2 \\
+  --rows recipe+sinusoidal recipe+wd0
+python benchmarks/ablation.py report walker2d --base runs/walker2d_30k --out runs/ablation_walker2d --seeds 0 1 2 \\
+  --rows paper uniform recipe recipe+sinusoidal recipe+wd0 --table-name recipe_vs_paper
 # the recipe at 100k steps (the recipe preset under the name djfm-bench reads), and Walker2d at 312k, seed 0:
 djfm-bench run walker2d --out runs/recipe100k_walker2d --seeds 0 1 2 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 100000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
