@@ -49,7 +49,7 @@ def recipe_rows(task: str) -> str:
     head = "| recipe, steps | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
     lines = []
     for steps, run in (("30k", f"ablation_{task}/recipe"), ("100k", f"recipe100k_{task}"),
-                       ("312k, seed 0 only", f"recipe312k_{task}")):
+                       ("312k, seeds 0-1", f"recipe312k_{task}")):
         f = Path("docs/results") / run / "table.md"
         if f.is_file():
             row = next(line for line in f.read_text().splitlines() if line.startswith("| FM-DJ |"))
@@ -94,9 +94,9 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
   83-88% success at every N against 65-73%; at N = 1 it is 85% [74, 92] vs 65% [52, 76].
 - **The issue's goal is not met.** Walker2d needs 4,340 return and 98% survival at every N; the
   recipe's best cells are 2,739 return (62% of the expert's 4,433) and 38% survival at 30k steps,
-  and 3,198 (72%) and 48% at 100k steps. One seed at the paper's 312k steps reaches 3,040-4,060
-  return and 35-80% survival (4,060 / 75% at N = 2, 3,993 / 80% at N = 64): near the paper's own
-  FM-DJbeta row (4,410-4,634, 82-90%) and still short of the goal, with one seed and 20 episodes.
+  and 3,198 (72%) and 48% at 100k steps. Two seeds at the paper's 312k steps reach 2,617-3,520
+  return and 32-65% survival (seed 0: 3,040-4,060 and 35-80%; seed 1: 2,193-3,048 and 30-50%):
+  closer to the paper's own FM-DJbeta row (4,410-4,634, 82-90%), still short of it and of the goal.
   Pen needs >= 87% at every N; the recipe has 85 / 83 / 87 / 88 / 87% at N = 1 / 2 / 4 / 16 / 64,
   so it is at the expert at N >= 4 and below it at N = 1 and 2, with intervals of +/-9 points. The
   issue asks for 5 seeds x 100 episodes, and we ran 3 x 20. On Walker2d the budget is the main
@@ -116,7 +116,7 @@ def recipe_section() -> str:
     return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
 
 Each run's cosine schedule decays over its own steps. Wall time on the 2 shared cores, with 2-3 jobs
-at once: 3-4 minutes per 30k-step model, 17-18 minutes per 100k-step Walker2d model, 31 minutes for the
+at once: 3-4 minutes per 30k-step model, 17-18 minutes per 100k-step Walker2d model, 28-31 minutes per
 312k-step one (about 170 steps/s), 20-40 s per evaluation cell.
 
 Walker2d-v5:
@@ -172,14 +172,14 @@ python benchmarks/ablation.py run walker2d --base runs/walker2d_30k --out runs/a
   --rows recipe+sinusoidal recipe+wd0
 python benchmarks/ablation.py report walker2d --base runs/walker2d_30k --out runs/ablation_walker2d --seeds 0 1 2 \\
   --rows paper uniform recipe recipe+sinusoidal recipe+wd0 --table-name recipe_vs_paper
-# the recipe at 100k steps (the recipe preset under the name djfm-bench reads), and Walker2d at 312k, seed 0:
+# the recipe at 100k steps (the recipe preset under the name djfm-bench reads), and Walker2d at 312k, seeds 0-1:
 djfm-bench run walker2d --out runs/recipe100k_walker2d --seeds 0 1 2 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 100000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
   --config-dir runs/ablation_walker2d/recipe/config
 djfm-bench run pen --out runs/recipe100k_pen --seeds 0 1 2 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 100000 --dataset-root runs/pen_30k/data --episodes 30 \\
   --config-dir runs/ablation_pen/recipe/config
-djfm-bench run walker2d --out runs/recipe312k_walker2d --seeds 0 --models uniform --solvers dense_jump \\
+djfm-bench run walker2d --out runs/recipe312k_walker2d --seeds 0 1 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 312000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
   --config-dir runs/ablation_walker2d/recipe/config
 ```
@@ -212,7 +212,7 @@ grids, the Diffusion rows and the velocity-field analysis on 2026-12-12, the rec
 The CPU budget forced the cuts: on this shared machine one model took 6-11 minutes per 30k steps
 (35-60 steps/s under a load of 5-10; about 260 steps/s on a quiet machine, docs/performance.md), and
 the 60 evaluations per task took about 30 minutes. The paper's budget (10 models x 312k steps per
-task, plus 5 x 100 episodes per cell) is about 10 CPU-hours per task here; it is the next step, with
+task, plus 5 x 100 episodes per cell) is about 5 hours of training per task here (a 312k-step model took 28-31 minutes on 2 cores on 2026-12-16) plus the evaluations; it is the next step, with
 the same command (below) and `--seeds 0 1 2 3 4 --eval-episodes 100` and no `--steps`.
 
 **With 60 episodes per cell a success rate is known to about +/-12 points (the bracketed 95% Wilson
