@@ -36,6 +36,10 @@ class Row:
     config: str | None = None  # another config file name in configs/ (a preset), instead of <task>_<model>.json
     retrain: bool = True  # False: evaluate the base folder's models with eval_args only
 
+    def preset(self, task: str) -> Path:
+        """The configs/ file this row starts from: its named preset, else the model kind's paper preset."""
+        return Path(__file__).resolve().parents[1] / "configs" / f"{task}_{self.config or self.model}.json"
+
 
 P = "--policy."
 ROWS: dict[str, Row] = {
@@ -77,7 +81,7 @@ def _bench(args, row_name: str, row: Row) -> list[str]:
         # djfm-bench reads <config-dir>/<task>_<model>.json: a folder holding the preset under that name
         cfg_dir = out / "config"
         cfg_dir.mkdir(parents=True, exist_ok=True)
-        source = Path(__file__).resolve().parents[1] / "configs" / f"{args.task}_{row.config}.json"
+        source = row.preset(args.task)
         if not source.is_file():
             raise FileNotFoundError(f"row {row_name!r} needs {source}")
         (cfg_dir / f"{args.task}_{row.model}.json").write_text(source.read_text())

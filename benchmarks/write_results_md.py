@@ -48,13 +48,14 @@ def recipe_rows(task: str) -> str:
     """The final recipe at 30k and (where run) 100k steps, seeds 0-2, in the benchmark tables' layout."""
     head = "| recipe, steps | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
     lines = []
-    for steps, run in (("30k", f"ablation_{task}/recipe"), ("100k", f"recipe100k_{task}"),
-                       ("312k, seeds 0-1", f"recipe312k_{task}")):
+    runs = (("30k", f"ablation_{task}/recipe", True), ("100k", f"recipe100k_{task}", True),
+            ("312k, seeds 0-1", f"recipe312k_{task}", False))  # False: only run on Walker2d, no row elsewhere
+    for steps, run, always in runs:
         f = Path("docs/results") / run / "table.md"
         if f.is_file():
             row = next(line for line in f.read_text().splitlines() if line.startswith("| FM-DJ |"))
             lines.append(row.replace("| FM-DJ |", f"| {steps} |", 1))
-        elif "312k" not in steps:
+        elif always:
             lines.append(f"| {steps} | (not run) | | | | |")
     return head + "\n".join(lines) + "\n"
 

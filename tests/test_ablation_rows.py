@@ -27,9 +27,9 @@ def _load_ablation():
 ablation = _load_ablation()
 
 
-def _parse(preset: str, flags, tmp_path):
+def _parse(preset: Path, flags, tmp_path):
     """The preset's policy section with the flags on top, through draccus as lerobot-train does."""
-    raw = json.loads((ROOT / "configs" / preset).read_text())["policy"]
+    raw = json.loads(preset.read_text())["policy"]
     base = draccus.decode(PreTrainedConfig, raw)
     body = tmp_path / "policy.json"
     body.write_text(json.dumps({k: v for k, v in raw.items() if k != "type"}))
@@ -50,7 +50,7 @@ def _named(flags) -> set[str]:
 def test_row_flags_change_exactly_the_fields_they_name(name, task, tmp_path):
     row = ablation.ROWS[name]
     flags = row.train_args + row.eval_args
-    base, cfg = _parse(f"{task}_{row.config or row.model}.json", flags, tmp_path)  # the preset the row starts from
+    base, cfg = _parse(row.preset(task), flags, tmp_path)
     # chunk4's n_action_steps=1 is already the preset's value: a flag may restate a field, never miss one
     assert _changed(base, cfg) and _changed(base, cfg) <= _named(flags), name
     assert all(f.startswith("--policy.") for f in flags), "ablation rows change the policy only"
@@ -60,14 +60,14 @@ def test_row_flags_change_exactly_the_fields_they_name(name, task, tmp_path):
 def test_rows_naming_a_preset_find_it(task):
     for name, row in ablation.ROWS.items():
         if row.config:
-            path = ROOT / "configs" / f"{task}_{row.config}.json"
+            path = row.preset(task)
             assert path.is_file(), f"row {name!r} needs {path}"
             assert json.loads(path.read_text())["policy"]["type"] == "djfm"
 
 
 def test_a_misspelt_row_flag_is_refused(tmp_path, capsys):
     with pytest.raises(SystemExit):
-        _parse("walker2d_beta.json", ["--policy.ema_decy=0.999"], tmp_path)
+        _parse(ROOT / "configs" / "walker2d_beta.json", ["--policy.ema_decy=0.999"], tmp_path)
     assert "unrecognized arguments: --ema_decy=0.999" in capsys.readouterr().err
 
 
@@ -79,7 +79,7 @@ def test_tuned_row_takes_the_jump_point_djfm_tune_chose(tmp_path):
     try:
         row = ablation.ROWS["tuned"]
         assert not row.retrain and row.model == "beta"
-        base, cfg = _parse("walker2d_beta.json", row.eval_args, tmp_path)
+        base, cfg = _parse(ROOT / "configs" / "walker2d_beta.json", row.eval_args, tmp_path)
         assert _changed(base, cfg) == {"jump_t"} and cfg.jump_t == 0.578125
     finally:
         del ablation.ROWS["tuned"]
