@@ -20,6 +20,10 @@ which has no batch statistics); that is what lets one forward-mode pass give eve
    averaged over the budgets N >= 2 (N = 1 does not depend on jump_t).
 3. `choose_n`: for that jump_t, the smallest N whose held-out action MSE is within a relative
    tolerance of the best N's (`sample_errors`): more velocity calls only where they buy accuracy.
+
+`choose_by_rollouts` ("rollouts" rule) does 2-3 on closed-loop scores (success or return of
+validation episodes) instead of open-loop action errors: held-out action error does not rank budgets
+the way rollouts do (docs/results.md), so this rule asks the env.
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ VelocityFn = Callable[[Tensor, Tensor], Tensor]  # (a (M, D), t (M,)) -> v (M, D
 IntegrateFn = Callable[[Tensor, list[float]], Tensor]  # (a0 (M, D), time grid) -> a at grid[-1]
 
 JACOBIAN_ESTIMATORS = ("exact", "hutchinson")
-METHODS = ("jacobian", "error")
+METHODS = ("jacobian", "error", "rollouts")
 
 
 def jacobian_frobenius(
@@ -231,3 +235,35 @@ def choose_jump_t_by_error(
     scores = {c: sum(e.values()) / len(e) for c, e in errors.items()}
     best = min(scores.values())
     return {"jump_t": next(c for c, s in scores.items() if s == best), "scores": scores, "errors": errors}
+
+
+def choose_by_rollouts(scores: Mapping[tuple[float, int], float], tolerance: float = 0.02, prefer_jump_t: float = 0.5) -> dict:
+    """The "rollouts" rule, on a table {(jump_t, N): validation score} (higher is better; N = 1
+    ignores jump_t, so its cell may carry any jump_t and counts for every candidate).
+
+    jump_t: the candidate with the highest score averaged over its N >= 2 (averaging over budgets
+    damps episode noise); ties go to the one nearest `prefer_jump_t` (the paper's 0.5: no move
+    without evidence). N: at that jump_t, the smallest N whose score is >= best - tolerance x |best|.
+    Returns {"jump_t", "num_inference_steps", "jump_scores": {jump_t: mean score}, "by_n": {N: score}}.
+    """
+    if not tolerance >= 0.0:
+        raise ValueError(f"tolerance must be >= 0 (relative to the best score), got {tolerance!r}")
+    if not scores:
+        raise ValueError("the rollout score table is empty")
+    single = [s for (_, n), s in scores.items() if n == 1]
+    jumps = sorted({float(j) for j, n in scores if n >= 2})
+    if not jumps:  # only N = 1 was tried: there is no jump point to choose
+        return {"jump_t": float(prefer_jump_t), "num_inference_steps": 1, "jump_scores": {}, "by_n": {1: single[0]}}
+    jump_scores = {}
+    for j in jumps:
+        cells = [s for (jj, n), s in scores.items() if n >= 2 and float(jj) == j]
+        jump_scores[j] = sum(cells) / len(cells)
+    top = max(jump_scores.values())
+    jump_t = min((j for j, s in jump_scores.items() if s == top), key=lambda j: (round(abs(j - prefer_jump_t), 9), j))
+    by_n = {n: s for (j, n), s in scores.items() if n >= 2 and float(j) == jump_t}
+    if single:
+        by_n[1] = single[0]
+    by_n = dict(sorted(by_n.items()))
+    best = max(by_n.values())
+    n = min(n for n, s in by_n.items() if s >= best - tolerance * abs(best))
+    return {"jump_t": jump_t, "num_inference_steps": n, "jump_scores": jump_scores, "by_n": by_n}

@@ -2,6 +2,8 @@
 
     djfm-tune outputs/walker_fmdjb/checkpoints/last/pretrained_model --dataset-root examples/walker2d_expert_8ep \\
         --repo-id local/walker2d_expert_8ep --heldout-episodes 2 --out outputs/tune_walker
+    djfm-tune outputs/walker_fmdjb/checkpoints/last/pretrained_model --method rollouts --task walker2d \\
+        --episodes 20 --metric return --out outputs/tune_walker_rollouts
 
 On the held-out frames (the last K episodes, as djfm-analyze; normalised with the checkpoint's own
 processors), from a0 ~ N(0, I) (--seed) per frame:
@@ -13,6 +15,12 @@ processors), from a0 ~ N(0, I) (--seed) per frame:
      a 0.05 grid with the lowest held-out action MSE averaged over the N >= 2 of --n-values;
   3. N: at that jump_t, the held-out action MSE (normalised units, the same a0 for every N) for each
      N of --n-values; the smallest N within --tolerance (relative, default 2%) of the best is chosen.
+--method rollouts (needs --task, not the dataset flags): LeRobot's own eval of the checkpoint for N = 1
+and each --jump-values x N >= 2 of --n-values (default 1 2 4 16 64), --episodes validation episodes
+each, seeded from --validation-seed (default 900000, far from djfm-bench's test seeds 100000 + s);
+score = success % or mean return (--metric). jump_t: the highest score averaged over N >= 2 (ties:
+nearest 0.5); N: the smallest whose score is >= best - tolerance x |best|. Finished cells are
+reused on a rerun (same weights, episodes, seed), so an interrupted tune resumes.
 Then config.json gets solver=dense_jump, jump_t and num_inference_steps (atomically; the first
 rewrite keeps the original as config.json.orig; --dry-run leaves the checkpoint untouched), and
 --out gets tune.json (profile, errors per N, choice, rule, settings) and tune.png.
@@ -32,7 +40,9 @@ from pathlib import Path
 
 import torch
 
-from lerobot_djfm.analysis import autotune
+from lerobot_djfm.analysis import autotune, rollouts
+from lerobot_djfm.bench.runner import VALIDATION_SEED_BASE
+from lerobot_djfm.bench.tasks import N_VALUES, TASKS
 from lerobot_djfm.analysis.heldout import (
     check_training_split,
     checkpoint_type,
@@ -45,6 +55,8 @@ from lerobot_djfm.analysis.heldout import (
 
 log = logging.getLogger("djfm-tune")
 DEFAULT_N_VALUES = [1, 2, 4, 8, 16, 32, 64]
+ROLLOUT_N_VALUES = list(N_VALUES)  # the benchmark's budgets: one lerobot-eval each
+ROLLOUT_JUMP_VALUES = [0.3, 0.5, 0.7]
 ERROR_RULE_CANDIDATES = [round(0.05 * i, 2) for i in range(1, 20)]
 REQUIRED_FILES = ("config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json")
 BACKUP_NAME = "config.json.orig"
@@ -53,12 +65,22 @@ BACKUP_NAME = "config.json.orig"
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="djfm-tune", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("checkpoint", type=Path, help="a djfm pretrained_model folder (config.json, model.safetensors, processors)")
-    p.add_argument("--dataset-root", type=Path, required=True, help="the LeRobotDataset folder")
-    p.add_argument("--repo-id", required=True, help="its repo id, e.g. local/walker2d_expert_8ep")
-    p.add_argument("--heldout-episodes", type=int, required=True, metavar="K", help="hold out the last K episodes")
+    p.add_argument("--dataset-root", type=Path, help="the LeRobotDataset folder (jacobian / error rules)")
+    p.add_argument("--repo-id", help="its repo id, e.g. local/walker2d_expert_8ep (jacobian / error rules)")
+    p.add_argument("--heldout-episodes", type=int, metavar="K", help="hold out the last K episodes (jacobian / error rules)")
     p.add_argument("--out", type=Path, required=True, help="folder for tune.json and tune.png")
     p.add_argument("--method", choices=autotune.METHODS, default="jacobian",
-                   help="jump_t from the Jacobian-norm profile (default) or from the held-out action error")
+                   help="jump_t from the Jacobian-norm profile (default), the held-out action error, or validation rollouts")
+    p.add_argument("--task", choices=sorted(TASKS), help="rollouts rule: the benchmark task whose env the checkpoint acts in")
+    p.add_argument("--episodes", type=int, default=20, help="rollouts rule: validation episodes per cell (default 20)")
+    p.add_argument("--jump-values", type=float, nargs="+", default=ROLLOUT_JUMP_VALUES,
+                   help="rollouts rule: candidate jump_t (default 0.3 0.5 0.7)")
+    p.add_argument("--metric", choices=rollouts.METRICS, default="success",
+                   help="rollouts rule: success %% (default) or mean episode return")
+    p.add_argument("--validation-seed", type=int, default=VALIDATION_SEED_BASE,
+                   help=f"rollouts rule: episode i of every cell is seeded this + i (default {VALIDATION_SEED_BASE})")
+    p.add_argument("--eval-batch-size", type=int, default=10, help="rollouts rule: envs per lerobot-eval vector env")
+    p.add_argument("--eval-arg", action="append", default=[], help="rollouts rule: extra lerobot-eval flag (repeatable)")
     p.add_argument("--ratio", type=float, default=2.0, help="jacobian rule: stiffness threshold, x the early mean (> 1; default 2)")
     p.add_argument("--early-t", type=float, default=0.1, help="jacobian rule: the early part is t <= this (default 0.1)")
     p.add_argument("--t-min", type=float, default=0.05, help="earliest jump_t allowed (default 0.05)")
@@ -67,8 +89,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--jacobian", choices=autotune.JACOBIAN_ESTIMATORS, default="exact",
                    help="exact Frobenius norm (D forward-mode products) or a Hutchinson estimate")
     p.add_argument("--probes", type=int, default=16, help="Rademacher probes per point for --jacobian hutchinson (default 16)")
-    p.add_argument("--n-values", type=int, nargs="+", default=DEFAULT_N_VALUES, help="budgets N to compare (default 1 2 4 8 16 32 64)")
-    p.add_argument("--tolerance", type=float, default=0.02, help="smallest N within this relative error of the best (default 0.02)")
+    p.add_argument("--n-values", type=int, nargs="+", default=None,
+                   help="budgets N to compare (default 1 2 4 8 16 32 64; rollouts rule 1 2 4 16 64)")
+    p.add_argument("--tolerance", type=float, default=0.02,
+                   help="smallest N within this relative distance of the best N's error / score (default 0.02)")
     p.add_argument("--seed", type=int, default=0, help="seed of the noise a0 (and of Hutchinson probes)")
     p.add_argument("--max-frames", type=int, default=None, metavar="M", help="use M evenly spaced held-out frames (default: all)")
     p.add_argument("--dry-run", action="store_true", help="write tune.json / tune.png only; leave the checkpoint untouched")
@@ -95,6 +119,8 @@ def check_args(args) -> str | None:
         return f"--path-steps {args.path_steps} puts no path time in [{args.t_min}, {args.t_max}]: use more steps"
     if args.probes < 1:
         return f"--probes must be an integer >= 1, got {args.probes}"
+    if args.n_values is None:
+        args.n_values = list(ROLLOUT_N_VALUES if args.method == "rollouts" else DEFAULT_N_VALUES)
     bad_n = [n for n in args.n_values if n < 1]
     if bad_n or len(set(args.n_values)) != len(args.n_values):
         return f"--n-values must be distinct integers >= 1, got {args.n_values}"
@@ -102,6 +128,21 @@ def check_args(args) -> str | None:
         return f"--method error needs an N >= 2 in --n-values (N = 1 does not depend on jump_t), got {args.n_values}"
     if args.tolerance < 0:
         return f"--tolerance must be >= 0 (relative to the best N's error), got {args.tolerance}"
+    if args.method == "rollouts":
+        if args.task is None:
+            return "--method rollouts needs --task (the env the checkpoint acts in): one of " + ", ".join(sorted(TASKS))
+        bad_jump = [j for j in args.jump_values if not 0.0 < j < 1.0]
+        if bad_jump or len(set(args.jump_values)) != len(args.jump_values):
+            return f"--jump-values must be distinct numbers in (0, 1), got {args.jump_values}"
+        if args.episodes < 1:
+            return f"--episodes must be >= 1, got {args.episodes}"
+        if args.eval_batch_size < 1:
+            return f"--eval-batch-size must be >= 1, got {args.eval_batch_size}"
+        return None
+    missing = [flag for flag, value in (("--dataset-root", args.dataset_root), ("--repo-id", args.repo_id),
+                                        ("--heldout-episodes", args.heldout_episodes)) if value is None]
+    if missing:
+        return f"--method {args.method} needs {', '.join(missing)} (the held-out data it measures the field on)"
     if args.heldout_episodes < 1:
         return f"--heldout-episodes must be >= 1, got {args.heldout_episodes}"
     if args.max_frames is not None and args.max_frames < 1:
@@ -246,13 +287,71 @@ def tune(args) -> dict:
     return result
 
 
+def tune_by_rollouts(args) -> dict:
+    """The rollouts rule: validation scores of every (jump_t, N) cell, then the choice."""
+    config = json.loads((args.checkpoint / "config.json").read_text())
+    previous = {k: config.get(k) for k in ("solver", "jump_t", "num_inference_steps")}
+    cells = rollouts.rollout_cells(args.jump_values, args.n_values)
+    log.info("rollouts rule: %d cells x %d validation episodes on %s", len(cells), args.episodes, TASKS[args.task].env_task)
+    table = rollouts.run_cells(args.checkpoint, TASKS[args.task], cells, args.out / "rollouts", args.episodes,
+                               args.validation_seed, args.eval_batch_size, args.eval_arg, log.info)
+    key = "pc_success" if args.metric == "success" else "avg_return"
+    rule = autotune.choose_by_rollouts({cell: r[key] for cell, r in table.items()}, args.tolerance)
+    for (jump_t, n), r in table.items():
+        log.info("jump_t=%g N=%d: success %.1f%%, return %.6g%s", jump_t, n, r["pc_success"], r["avg_return"],
+                 " (reused)" if r["reused"] else "")
+    return {
+        "previous": previous, "metric": args.metric,
+        "validation_episodes": {"per_cell": args.episodes, "seeds": [args.validation_seed, args.validation_seed + args.episodes - 1]},
+        "rollouts": [{"jump_t": j, "n": n, **{k: v for k, v in r.items() if k != "reused"}} for (j, n), r in table.items()],
+        "rollout_rule": {"jump_scores": [{"jump_t": j, "mean_score": v} for j, v in rule["jump_scores"].items()]},
+        "chosen": {"solver": "dense_jump", "jump_t": rule["jump_t"], "num_inference_steps": rule["num_inference_steps"]},
+    }
+
+
 RULES = {
+    "rollouts": ("jump_t: the candidate of jump_values with the highest validation score (success % or mean return) "
+                 "averaged over the N >= 2 of n_values; ties: the one nearest 0.5"),
+    "rollouts_n": "N: the smallest N of n_values whose validation score at jump_t is >= best - tolerance x |best|",
     "jacobian": ("jump_t: the last path time t in [t_min, t_max] before the mean over frames of ||dv/da_t||_F first "
                  "exceeds ratio x its mean over t <= early_t (the dense part stops where the field gets stiff)"),
     "error": ("jump_t: the candidate of 0.05..0.95 (within [t_min, t_max]) with the lowest held-out action MSE "
               "averaged over the N >= 2 of n_values"),
     "n": "N: the smallest N of n_values whose held-out action MSE at jump_t is <= (1 + tolerance) x the best",
 }
+
+
+def plot_rollouts(result: dict, args, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen, key = result["chosen"], "pc_success" if args.metric == "success" else "avg_return"
+    rows = result["rollouts"]
+    single = [r for r in rows if r["n"] == 1]
+    fig, ax = plt.subplots(figsize=(5.6, 3.9))
+    jumps = sorted({r["jump_t"] for r in rows if r["n"] >= 2})
+    for i, j in enumerate(jumps):
+        line = single + sorted((r for r in rows if r["n"] >= 2 and r["jump_t"] == j), key=lambda r: r["n"])
+        ax.plot([r["n"] for r in line], [r[key] for r in line], "o-", color=plt.cm.viridis(0.85 * i / max(1, len(jumps) - 1)),
+                label=f"jump_t = {j:g}")
+    pick = next(r for r in rows if r["n"] == chosen["num_inference_steps"] and (r["n"] == 1 or r["jump_t"] == chosen["jump_t"]))
+    ax.plot([pick["n"]], [pick[key]], "o", ms=13, mfc="none", color="k",
+            label=f"chosen: jump_t = {chosen['jump_t']:g}, N = {chosen['num_inference_steps']}")
+    ax.set_xscale("log", base=2)
+    ns = sorted({r["n"] for r in rows})
+    ax.set_xticks(ns, [str(n) for n in ns])
+    ax.set_xlabel("N (velocity evaluations)")
+    ax.set_ylabel("validation success %" if args.metric == "success" else "validation mean return")
+    ax.set_title(f"{args.episodes} validation episodes per cell (seeds from {args.validation_seed})", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.suptitle(str(args.checkpoint), fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def plot(result: dict, args, path: Path) -> None:
@@ -332,27 +431,32 @@ def main(argv: list[str] | None = None) -> int:
     _log_progress()
     try:
         check_checkpoint(args.checkpoint)
-        result = tune(args)
+        by_rollouts = args.method == "rollouts"
+        result = tune_by_rollouts(args) if by_rollouts else tune(args)
         written = None if args.dry_run else write_solver_config(args.checkpoint, result["chosen"]["jump_t"],
                                                                  result["chosen"]["num_inference_steps"])
-    except (ValueError, FileNotFoundError) as err:
+    except (ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
     settings = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
-    summary = {
-        "checkpoint": str(args.checkpoint), "dataset_root": str(args.dataset_root), "repo_id": args.repo_id,
-        "space": "the checkpoint's normalised action space", "method": args.method,
-        "rule": {"jump_t": RULES[args.method], "n": RULES["n"]}, "settings": settings,
-        **result, "written": written,
-    }
+    if by_rollouts:
+        where = {"task": args.task, "env": f"{TASKS[args.task].env_type}/{TASKS[args.task].env_task}"}
+        rule = {"jump_t": RULES["rollouts"], "n": RULES["rollouts_n"]}
+    else:
+        where = {"dataset_root": str(args.dataset_root), "repo_id": args.repo_id, "space": "the checkpoint's normalised action space"}
+        rule = {"jump_t": RULES[args.method], "n": RULES["n"]}
+    summary = {"checkpoint": str(args.checkpoint), **where, "method": args.method, "rule": rule, "settings": settings,
+               **result, "written": written}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "tune.json").write_text(json.dumps(summary, indent=2))
-    plot(result, args, args.out / "tune.png")
+    (plot_rollouts if by_rollouts else plot)(result, args, args.out / "tune.png")
     chosen = result["chosen"]
     print(f"jump_t = {chosen['jump_t']:g}, num_inference_steps = {chosen['num_inference_steps']} "
           f"(was solver={result['previous']['solver']}, jump_t={result['previous']['jump_t']:g}, "
           f"num_inference_steps={result['previous']['num_inference_steps']})")
-    for e in result["errors"]:
+    for r in result.get("rollouts", []):
+        print(f"  jump_t = {r['jump_t']:g}, N = {r['n']:>3}: validation success {r['pc_success']:.1f}%, return {r['avg_return']:.6g}")
+    for e in result.get("errors", []):
         print(f"  N = {e['n']:>3}: held-out MSE {e['mse']:.6g}")
     if written:
         print(f"wrote {written['config']} (original kept as {written['backup']})")

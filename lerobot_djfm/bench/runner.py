@@ -23,6 +23,10 @@ log = logging.getLogger("djfm-bench")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 # lerobot-eval always writes 10 videos: with these its frames are tiny black images (docs/performance.md).
 NO_VIDEO_ARGS = ("--env.render=false", "--env.render_width=16", "--env.render_height=16")
+# The benchmark's test episodes of a model trained with seed s are seeded TEST_SEED_BASE + s + i;
+# djfm-tune's validation rollouts start far from them (VALIDATION_SEED_BASE).
+TEST_SEED_BASE = 100_000
+VALIDATION_SEED_BASE = 900_000
 
 
 @dataclass
@@ -156,6 +160,18 @@ def train_one(plan: BenchPlan, model: str, seed: int, steps: int, save_freq: int
     return final
 
 
+def lerobot_eval_command(checkpoint: Path, task: Task, policy_args: Sequence[str], n_episodes: int, batch_size: int,
+                         seed: int, out: Path, async_envs: bool = False, videos: bool = False,
+                         extra: Sequence[str] = ()) -> list[str]:
+    """One lerobot-eval run of a checkpoint on a task's env, on the CPU; episode i is seeded seed + i."""
+    return [
+        _bin("lerobot-eval"), f"--policy.path={checkpoint}", *policy_args, "--policy.device=cpu",
+        f"--env.type={task.env_type}", f"--env.task={task.env_task}", f"--eval.n_episodes={n_episodes}",
+        f"--eval.batch_size={min(batch_size, n_episodes)}", f"--eval.use_async_envs={str(async_envs).lower()}",
+        f"--seed={seed}", f"--output_dir={out}", *([] if videos else NO_VIDEO_ARGS), *extra,
+    ]
+
+
 def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: str, n: int) -> Path:
     out = plan.eval_dir(model, seed, solver, n)
     result = out / "eval_info.json"
@@ -163,14 +179,9 @@ def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: s
         return result
     if out.exists():
         shutil.rmtree(out)  # an interrupted eval: rerun it whole
-    cmd = [
-        _bin("lerobot-eval"), f"--policy.path={checkpoint}",
-        *([] if model == DIFFUSION else [f"--policy.solver={solver}"]), f"--policy.num_inference_steps={n}", "--policy.device=cpu", f"--env.type={plan.task.env_type}",
-        f"--env.task={plan.task.env_task}", f"--eval.n_episodes={plan.eval_episodes}",
-        f"--eval.batch_size={min(plan.eval_batch_size, plan.eval_episodes)}",
-        f"--eval.use_async_envs={str(plan.async_envs).lower()}", f"--seed={100_000 + seed}",
-        f"--output_dir={out}", *([] if plan.videos else NO_VIDEO_ARGS), *plan.eval_args,
-    ]
+    policy_args = [*([] if model == DIFFUSION else [f"--policy.solver={solver}"]), f"--policy.num_inference_steps={n}"]
+    cmd = lerobot_eval_command(checkpoint, plan.task, policy_args, plan.eval_episodes, plan.eval_batch_size,
+                               TEST_SEED_BASE + seed, out, plan.async_envs, plan.videos, plan.eval_args)
     log.info("eval %s seed %d %s N=%d", model, seed, solver, n)
     start = time.time()
     run_logged(cmd, plan.out / "logs" / f"eval_{model}_seed{seed}_{solver}_N{n}.log")

@@ -1,0 +1,132 @@
+"""Does djfm-tune's rollouts rule pick a better (jump_t, N) than the paper's default? Measured on test episodes.
+
+    python benchmarks/tune_rollouts.py --bench docs/results/ablation_walker2d/recipe --task walker2d \\
+        --metric return --out runs/tune_rollouts/walker2d_recipe
+
+For every trained model of a djfm-bench folder (train/<model>_seed<s>/, its last checkpoint):
+  1. `djfm-tune --method rollouts --dry-run` chooses jump_t and N on validation episodes (seeds
+     900000 + i; the checkpoint is not touched);
+  2. the choice is scored on the benchmark's own test episodes (seeds 100000 + s + i, as many as the
+     bench used): the bench's dense-jump cell when the choice is jump_t = the model's own and that
+     cell exists, else one lerobot-eval run.
+Then summary.md / summary.json: per model and on average, the test score of the tuned choice against
+the paper's default (jump_t 0.5, N = 4), the mean over the bench's N and the best bench N in
+hindsight (which selects on the test episodes: an upper bound, not a method).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import statistics
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import git_rev, machine  # noqa: E402
+
+from lerobot_djfm.analysis import tune_cli  # noqa: E402
+from lerobot_djfm.analysis.rollouts import score  # noqa: E402
+from lerobot_djfm.bench.runner import TEST_SEED_BASE, lerobot_eval_command, run_logged  # noqa: E402
+from lerobot_djfm.bench.tasks import TASKS  # noqa: E402
+
+log = logging.getLogger("tune_rollouts")
+DEFAULT_N = 4  # DenseJumpFlowConfig's num_inference_steps: what a user gets without tuning
+
+
+def last_checkpoint(train_dir: Path) -> Path:
+    steps = sorted(p for p in (train_dir / "checkpoints").iterdir() if p.name.isdigit())
+    if not steps:
+        raise FileNotFoundError(f"{train_dir} has no numbered checkpoint")
+    return steps[-1] / "pretrained_model"
+
+
+def test_cell(bench: Path, out: Path, task: str, model: str, seed: int, ckpt: Path, jump_t: float, n: int, episodes: int) -> dict:
+    """The test episodes' overall metrics for (jump_t, N): the bench's cell if it has it, else a new lerobot-eval."""
+    own_jump = json.loads((ckpt / "config.json").read_text())["jump_t"]
+    cell = bench / "eval" / f"{model}_seed{seed}" / f"dense_jump_N{n}" / "eval_info.json"
+    if (n == 1 or jump_t == own_jump) and cell.is_file():
+        return {**json.loads(cell.read_text())["overall"], "source": str(cell)}
+    cell_dir = out / "test" / f"jump{jump_t:g}_N{n}"
+    info = cell_dir / "eval_info.json"
+    if not info.is_file():
+        policy_args = ["--policy.solver=dense_jump", f"--policy.jump_t={jump_t}", f"--policy.num_inference_steps={n}"]
+        cmd = lerobot_eval_command(ckpt, TASKS[task], policy_args, episodes, 10, TEST_SEED_BASE + seed, cell_dir)
+        log.info("test %s seed %d: jump_t=%g N=%d on %d test episodes", model, seed, jump_t, n, episodes)
+        run_logged(cmd, out / "test" / f"jump{jump_t:g}_N{n}.log")
+    return {**json.loads(info.read_text())["overall"], "source": str(info)}
+
+
+def bench_cells(bench: Path, model: str, seed: int) -> dict[int, dict]:
+    cells = {}
+    for info in sorted((bench / "eval" / f"{model}_seed{seed}").glob("dense_jump_N*/eval_info.json")):
+        cells[int(info.parent.name.split("_N")[1])] = json.loads(info.read_text())["overall"]
+    return cells
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bench", type=Path, required=True, help="a djfm-bench folder with train/ and eval/")
+    p.add_argument("--task", choices=sorted(TASKS), required=True)
+    p.add_argument("--metric", choices=("success", "return"), default="success")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--episodes", type=int, default=20, help="validation episodes per cell")
+    p.add_argument("--models", nargs="+", default=None, help="train/ folder names (default: all finished ones)")
+    p.add_argument("--tune-arg", action="append", default=[], help="extra djfm-tune flag (repeatable)")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    plan = json.loads((args.bench / "plan.json").read_text())
+    test_episodes = int(plan["eval_episodes"])
+    names = args.models or sorted(d.name for d in (args.bench / "train").iterdir() if (d / "DONE").is_file())
+    rows = []
+    for name in names:
+        model, seed = name.rsplit("_seed", 1)
+        seed = int(seed)
+        ckpt = last_checkpoint(args.bench / "train" / name)
+        out = args.out / name
+        tune_args = [str(ckpt), "--method", "rollouts", "--task", args.task, "--episodes", str(args.episodes),
+                     "--metric", args.metric, "--out", str(out), "--dry-run", *args.tune_arg]
+        if tune_cli.main(tune_args) != 0:
+            raise SystemExit(f"djfm-tune failed on {ckpt}")
+        tuned = json.loads((out / "tune.json").read_text())
+        jump_t, n = tuned["chosen"]["jump_t"], tuned["chosen"]["num_inference_steps"]
+        chosen = test_cell(args.bench, out, args.task, model, seed, ckpt, jump_t, n, test_episodes)
+        cells = bench_cells(args.bench, model, seed)
+        if DEFAULT_N not in cells:
+            raise FileNotFoundError(f"{args.bench} has no dense_jump_N{DEFAULT_N} cell for {name}")
+        test = {k: score(c, args.metric) for k, c in cells.items()}
+        best_n = max(test, key=test.get)
+        rows.append({
+            "model": name, "chosen": {"jump_t": jump_t, "n": n}, "chosen_test": score(chosen, args.metric),
+            "chosen_test_success": float(chosen["pc_success"]), "chosen_source": chosen["source"],
+            "validation": {f"{r['jump_t']:g}/{r['n']}": r["pc_success" if args.metric == "success" else "avg_return"]
+                           for r in tuned["rollouts"]},
+            "default_test": test[DEFAULT_N], "mean_over_n_test": statistics.mean(test.values()),
+            "best_n_in_hindsight": best_n, "best_test": test[best_n], "test_by_n": test,
+        })
+    means = {k: statistics.mean(r[k] for r in rows) for k in ("chosen_test", "default_test", "mean_over_n_test", "best_test")}
+    summary = {"bench": str(args.bench), "task": args.task, "metric": args.metric, "validation_episodes": args.episodes,
+               "test_episodes": test_episodes, "rows": rows, "means": means, "command": " ".join(["python", *sys.argv]),
+               "machine": machine(), "git": git_rev()}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    unit = "success %" if args.metric == "success" else "mean return"
+    fmt = "{:.1f}" if args.metric == "success" else "{:,.0f}"
+    lines = [f"Test {unit} ({test_episodes} test episodes per cell; validation: {args.episodes} episodes per cell) of `{args.bench}`.", "",
+             "| model | tuned jump_t / N | tuned | default (0.5 / N=4) | mean over N | best N in hindsight |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['model']} | {r['chosen']['jump_t']:g} / {r['chosen']['n']} | {fmt.format(r['chosen_test'])} | "
+                     f"{fmt.format(r['default_test'])} | {fmt.format(r['mean_over_n_test'])} | "
+                     f"{fmt.format(r['best_test'])} (N={r['best_n_in_hindsight']}) |")
+    lines.append(f"| **mean** | | **{fmt.format(means['chosen_test'])}** | {fmt.format(means['default_test'])} | "
+                 f"{fmt.format(means['mean_over_n_test'])} | {fmt.format(means['best_test'])} |")
+    lines += ["", f"Command: `{summary['command']}`", f"Machine: {summary['machine']}; git {summary['git']}"]
+    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

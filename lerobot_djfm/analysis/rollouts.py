@@ -1,0 +1,79 @@
+"""Validation rollouts for djfm-tune's "rollouts" rule: one lerobot-eval run per (jump_t, N) cell.
+
+Each cell is LeRobot's own eval of the checkpoint with the solver fields overridden, on episodes
+seeded from `seed` (djfm-tune's default is far from djfm-bench's test seeds, so the choice is not
+made on the episodes the benchmark reports). A finished cell is reused when its stamp (model weights,
+episodes, seed, env task, extra flags) matches, so an interrupted tune resumes; anything else reruns.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from lerobot_djfm.bench.runner import lerobot_eval_command, run_logged
+from lerobot_djfm.bench.tasks import Task
+
+METRICS = ("success", "return")
+STAMP_KEY = "djfm_tune"
+
+
+def rollout_cells(jump_values: Sequence[float], n_values: Sequence[int], prefer_jump_t: float = 0.5) -> list[tuple[float, int]]:
+    """(jump_t, N) pairs to evaluate: N = 1 once (its grid [0, 1] ignores jump_t), every jump_t for N >= 2."""
+    cells = [(float(prefer_jump_t), 1)] if 1 in n_values else []
+    return cells + [(float(j), int(n)) for j in jump_values for n in sorted(n_values) if n >= 2]
+
+
+def cell_name(jump_t: float, n: int) -> str:
+    return "N1" if n == 1 else f"jump{jump_t:g}_N{n}"
+
+
+def weights_digest(checkpoint: Path) -> str:
+    return hashlib.sha256((checkpoint / "model.safetensors").read_bytes()).hexdigest()
+
+
+def score(overall: dict, metric: str) -> float:
+    """The cell's validation score: LeRobot's success % or the env's exact mean episode return."""
+    if metric == "success":
+        return float(overall["pc_success"])
+    return float(overall.get("avg_return", overall["avg_sum_reward"]))
+
+
+def run_cells(
+    checkpoint: Path,
+    task: Task,
+    cells: Sequence[tuple[float, int]],
+    out: Path,
+    episodes: int,
+    seed: int,
+    batch_size: int = 10,
+    extra: Sequence[str] = (),
+    progress: Callable[[str], None] | None = None,
+) -> dict[tuple[float, int], dict]:
+    """{(jump_t, N): {"pc_success", "avg_return", "n_episodes", "reused"}} from one lerobot-eval per cell."""
+    stamp = {"weights_sha256": weights_digest(checkpoint), "episodes": episodes, "seed": seed,
+             "env": f"{task.env_type}/{task.env_task}", "extra": list(extra)}
+    results = {}
+    for i, (jump_t, n) in enumerate(cells, 1):
+        cell_dir = out / cell_name(jump_t, n)
+        info_path = cell_dir / "eval_info.json"
+        info = json.loads(info_path.read_text()) if info_path.is_file() else None
+        reused = info is not None and info.get(STAMP_KEY, {}).get("stamp") == stamp
+        if not reused:
+            if cell_dir.exists():
+                shutil.rmtree(cell_dir)  # interrupted, or made for another model / episodes / seed
+            policy_args = ["--policy.solver=dense_jump", f"--policy.jump_t={jump_t}", f"--policy.num_inference_steps={n}"]
+            cmd = lerobot_eval_command(checkpoint, task, policy_args, episodes, batch_size, seed, cell_dir, extra=extra)
+            if progress:
+                progress(f"rollouts {i}/{len(cells)}: jump_t={jump_t:g} N={n}, {episodes} episodes from seed {seed}")
+            run_logged(cmd, out / "logs" / f"{cell_name(jump_t, n)}.log")
+            info = json.loads(info_path.read_text())
+            info[STAMP_KEY] = {"stamp": stamp, "jump_t": jump_t, "n": n}
+            info_path.write_text(json.dumps(info, indent=2))
+        overall = info["overall"]
+        results[(jump_t, n)] = {"pc_success": float(overall["pc_success"]), "avg_return": score(overall, "return"),
+                                "n_episodes": int(overall["n_episodes"]), "reused": reused}
+    return results
