@@ -41,8 +41,6 @@ from pathlib import Path
 import torch
 
 from lerobot_djfm.analysis import autotune, rollouts
-from lerobot_djfm.bench.runner import VALIDATION_SEED_BASE
-from lerobot_djfm.bench.tasks import N_VALUES, TASKS
 from lerobot_djfm.analysis.heldout import (
     check_training_split,
     checkpoint_type,
@@ -52,6 +50,8 @@ from lerobot_djfm.analysis.heldout import (
     normalised_frames,
     split_episodes,
 )
+from lerobot_djfm.bench.runner import VALIDATION_SEED_BASE
+from lerobot_djfm.bench.tasks import N_VALUES, TASKS
 
 log = logging.getLogger("djfm-tune")
 DEFAULT_N_VALUES = [1, 2, 4, 8, 16, 32, 64]
