@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         })
     means = {k: statistics.mean(r[k] for r in rows) for k in ("chosen_test", "default_test", "mean_over_n_test", "best_test")}
     summary = {"bench": str(args.bench), "task": args.task, "metric": args.metric, "validation_episodes": args.episodes,
-               "test_episodes": test_episodes, "rows": rows, "means": means, "command": " ".join(["python", *sys.argv]),
+               "test_episodes": test_episodes, "rows": rows, "means": means, "command": " ".join(["python", "benchmarks/tune_rollouts.py", *(argv if argv is not None else sys.argv[1:])]),
                "machine": machine(), "git": git_rev()}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
