@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import shutil
 import statistics
 import sys
 from pathlib import Path
@@ -66,6 +67,20 @@ def bench_cells(bench: Path, model: str, seed: int) -> dict[int, dict]:
     return cells
 
 
+def archive(out: Path, dest: Path) -> None:
+    """Copies the light results (summary, each model's tune.json / tune.png, the test cells' eval_info.json)
+    to dest, replacing it whole; the validation cells' lerobot-eval folders stay in out."""
+    tmp = dest.with_name(dest.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    for pattern in ("summary.*", "*/tune.json", "*/tune.png", "*/test/*/eval_info.json"):
+        for f in out.glob(pattern):
+            target = tmp / f.relative_to(out)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(f, target)
+    shutil.rmtree(dest, ignore_errors=True)
+    tmp.rename(dest)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bench", type=Path, required=True, help="a djfm-bench folder with train/ and eval/")
@@ -75,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=20, help="validation episodes per cell")
     p.add_argument("--models", nargs="+", default=None, help="train/ folder names (default: all finished ones)")
     p.add_argument("--tune-arg", action="append", default=[], help="extra djfm-tune flag (repeatable)")
+    p.add_argument("--archive", type=Path, default=None, help="then copy the light results here (e.g. docs/results/...)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     plan = json.loads((args.bench / "plan.json").read_text())
@@ -125,6 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     lines += ["", f"Command: `{summary['command']}`", f"Machine: {summary['machine']}; git {summary['git']}"]
     (args.out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+    if args.archive is not None:
+        archive(args.out, args.archive)
+        print(f"archived to {args.archive}")
     return 0
 
 

@@ -129,6 +129,32 @@ AdroitHandPenSparse-v1:
 """
 
 
+TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
+             ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
+             ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"))
+TUNE_FINDINGS = ""
+
+
+def tune_rollouts_section() -> str:
+    """djfm-tune --method rollouts scored on the benchmark's test episodes (benchmarks/tune_rollouts.py)."""
+    blocks = []
+    for run, title in TUNE_RUNS:
+        table = archived(f"tune_rollouts/{run}/summary.md")
+        table = "\n".join(line for line in table.splitlines() if not line.startswith(("Command:", "Machine:")))
+        blocks.append(f"**{title}**\n\n{table}\n")
+    return f"""**Choosing jump_t and N by validation rollouts (`djfm-tune --method rollouts`)**
+
+For each 30k-step model, djfm-tune chose jump_t in {{0.3, 0.5, 0.7}} and N in {{1, 2, 4, 16, 64}} from 20
+validation episodes per cell (seeds 900000 + i; score: success % on pen, mean return on Walker2d),
+and `benchmarks/tune_rollouts.py` scored that choice on the benchmark's own 20 test episodes
+(seeds 100000 + s + i). "default" is what a user gets without tuning (jump_t 0.5, N = 4, the
+config's default); "mean over N" is the test score averaged over the five budgets at jump_t 0.5;
+"best N in hindsight" picks the budget on the test episodes themselves (an upper bound, not a method).
+
+{TUNE_FINDINGS}
+{chr(10).join(blocks)}"""
+
+
 ABLATION = f"""## Beyond the paper: a recipe ablation
 
 Issue #10's goal: at every N in {{1, 2, 4, 16, 64}}, Walker2d return >= 98% of the expert's (4,340) with
@@ -147,7 +173,7 @@ compared with the paper's recipe on the same seeds.
 {ablation_block("walker2d", "Walker2d-v5")}
 {ablation_block("pen", "AdroitHandPenSparse-v1")}
 {recipe_section()}
-
+{tune_rollouts_section()}
 Commands (`--base` is the benchmark folder above: its data and its Beta/uniform models are reused):
 
 ```bash
@@ -183,8 +209,28 @@ djfm-bench run pen --out runs/recipe100k_pen --seeds 0 1 2 --models uniform --so
 djfm-bench run walker2d --out runs/recipe312k_walker2d --seeds 0 1 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 312000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
   --config-dir runs/ablation_walker2d/recipe/config
+# djfm-tune's rollouts rule, scored on the test episodes (the archived models; the checkpoints are not touched):
+python benchmarks/tune_rollouts.py --bench docs/results/ablation_pen/recipe --task pen --metric success --out runs/tune_rollouts/pen_recipe \\
+  --archive docs/results/tune_rollouts/pen_recipe
+python benchmarks/tune_rollouts.py --bench docs/results/ablation_walker2d/recipe --task walker2d --metric return --out runs/tune_rollouts/walker2d_recipe \\
+  --archive docs/results/tune_rollouts/walker2d_recipe
+python benchmarks/tune_rollouts.py --bench docs/results/pen_30k --task pen --metric success --out runs/tune_rollouts/pen_30k \\
+  --archive docs/results/tune_rollouts/pen_30k
 ```
 """
+
+
+FULL_FINDINGS = ""
+
+
+def full_budget_section() -> str:
+    """The Walker2d grid at the paper's training length and eval episodes (seeds run so far)."""
+    if not Path("docs/results/walker2d_full/table.md").is_file():
+        return "(not run yet)\n"
+    return f"""{archived("walker2d_full/table.md")}
+![Walker2d at the paper's budget: return and success vs N](results/walker2d_full/plot.png)
+
+{FULL_FINDINGS}"""
 
 
 w = Path("docs/results/walker2d_30k/table.md").read_text()
@@ -231,6 +277,13 @@ in these tables is a result.** Returns are the exact episode return (`avg_return
 {p}
 ![Pen: return and success vs N](results/pen_30k/plot.png)
 
+## Walker2d-v5 at the paper's budget (5,000 epochs, 100 episodes per cell)
+
+The same runner, configs and data as the 30k-step grid above, with the paper's training length
+(5,000 epochs of the 7,477 frames = 295k steps at batch 128) and 100 test episodes per seed and cell;
+the seeds trained so far (the paper has 5).
+
+{full_budget_section()}
 ## Where we agree and disagree with the paper (at 10-13% of its training budget)
 
 - **Walker2d is far from converged.** Our best cells reach ~1,400 return and at most 13% survival,
@@ -336,6 +389,10 @@ export MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) OMP_NUM_THREAD
 # --out folder; finished cells are skipped, so one invocation with all seeds gives the same grid):
 djfm-bench run walker2d --out runs/walker2d_30k --seeds 0 1 2 --steps 30000 --eval-episodes 20 --eval-batch-size 10
 djfm-bench run pen --out runs/pen_30k --seeds 0 1 2 --steps 30000 --eval-episodes 20 --eval-batch-size 10
+# Walker2d at the paper's budget (no --steps: 5,000 epochs), 100 test episodes per cell:
+djfm-bench run walker2d --out runs/walker2d_full --seeds 0 1 --eval-episodes 100 --jobs 2 \\
+  --dataset-root runs/walker2d_30k/data --episodes 8
+python benchmarks/archive_bench.py runs/walker2d_full docs/results/walker2d_full
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
