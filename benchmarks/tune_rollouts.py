@@ -3,7 +3,7 @@
     python benchmarks/tune_rollouts.py --bench docs/results/ablation_walker2d/recipe --task walker2d \\
         --metric return --out runs/tune_rollouts/walker2d_recipe
 
-For every trained model of a djfm-bench folder (train/<model>_seed<s>/, its last checkpoint):
+For every trained djfm model of a djfm-bench folder (train/<model>_seed<s>/, its last checkpoint):
   1. `djfm-tune --method rollouts --dry-run` chooses jump_t and N on validation episodes (seeds
      900000 + i; the checkpoint is not touched);
   2. the choice is scored on the benchmark's own test episodes (seeds 100000 + s + i, as many as the
@@ -42,6 +42,11 @@ def last_checkpoint(train_dir: Path) -> Path:
     if not steps:
         raise FileNotFoundError(f"{train_dir} has no numbered checkpoint")
     return steps[-1] / "pretrained_model"
+
+
+def is_djfm(ckpt: Path) -> bool:
+    """djfm-tune tunes the dense-jump solver: a bench's Diffusion models (djfm_ddpm) are left out."""
+    return json.loads((ckpt / "config.json").read_text()).get("type") == "djfm"
 
 
 def test_cell(bench: Path, out: Path, task: str, model: str, seed: int, ckpt: Path, jump_t: float, n: int, episodes: int) -> dict:
@@ -95,7 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     plan = json.loads((args.bench / "plan.json").read_text())
     test_episodes = int(plan["eval_episodes"])
-    names = args.models or sorted(d.name for d in (args.bench / "train").iterdir() if (d / "DONE").is_file())
+    names = args.models or sorted(d.name for d in (args.bench / "train").iterdir() if (d / "DONE").is_file()
+                                  and is_djfm(last_checkpoint(d)))
     rows = []
     for name in names:
         model, seed = name.rsplit("_seed", 1)
