@@ -86,6 +86,20 @@ def archive(out: Path, dest: Path) -> None:
     tmp.rename(dest)
 
 
+def validation_test_correlation(rows: list[dict]) -> float:
+    """Pearson correlation of validation and test scores over the budgets N at jump_t 0.5, each model's
+    own mean subtracted from both: whether the validation episodes rank a model's budgets as the test
+    episodes do (1: alike; 0: no better than chance)."""
+    xs, ys = [], []
+    for r in rows:
+        val = {int(k.split("/")[1]): v for k, v in r["validation"].items() if float(k.split("/")[0]) == 0.5}
+        ns = sorted(set(val) & set(r["test_by_n"]))
+        mean_v, mean_t = statistics.mean(val[n] for n in ns), statistics.mean(r["test_by_n"][n] for n in ns)
+        xs += [val[n] - mean_v for n in ns]
+        ys += [r["test_by_n"][n] - mean_t for n in ns]
+    return statistics.correlation(xs, ys)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bench", type=Path, required=True, help="a djfm-bench folder with train/ and eval/")
@@ -129,8 +143,9 @@ def main(argv: list[str] | None = None) -> int:
             "best_n_in_hindsight": best_n, "best_test": test[best_n], "test_by_n": test,
         })
     means = {k: statistics.mean(r[k] for r in rows) for k in ("chosen_test", "default_test", "mean_over_n_test", "best_test")}
+    agreement = validation_test_correlation(rows)
     summary = {"bench": str(args.bench), "task": args.task, "metric": args.metric, "validation_episodes": args.episodes,
-               "test_episodes": test_episodes, "rows": rows, "means": means, "command": " ".join(["python", "benchmarks/tune_rollouts.py", *(argv if argv is not None else sys.argv[1:])]),
+               "test_episodes": test_episodes, "rows": rows, "means": means, "validation_test_correlation": agreement, "command": " ".join(["python", "benchmarks/tune_rollouts.py", *(argv if argv is not None else sys.argv[1:])]),
                "machine": machine(), "git": git_rev()}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
@@ -144,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
                      f"{fmt.format(r['best_test'])} (N={r['best_n_in_hindsight']}) |")
     lines.append(f"| **mean** | | **{fmt.format(means['chosen_test'])}** | {fmt.format(means['default_test'])} | "
                  f"{fmt.format(means['mean_over_n_test'])} | {fmt.format(means['best_test'])} |")
+    lines += ["", f"Do validation and test rank the budgets alike? Correlation of the two scores over N at jump_t 0.5, "
+              f"each model's mean removed: {agreement:.2f} ({len(rows)} models x {len(rows[0]['test_by_n'])} budgets)."]
     lines += ["", f"Command: `{summary['command']}`", f"Machine: {summary['machine']}; git {summary['git']}"]
     (args.out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
