@@ -37,7 +37,7 @@ def ablation_block(task: str, title: str) -> str:
 {archived(f"ablation_{task}/ablation.md")}
 ![{title} ablation](results/ablation_{task}/ablation.png)
 
-**{title}: the final recipe vs the paper's recipe, seeds 0-2** (Walker2d also has the second round)
+**{title}: the final recipe vs the paper's recipe, seeds 0-2** (with the EMA row on seeds 0-2; Walker2d also has the second round)
 
 {archived(f"ablation_{task}/recipe_vs_paper.md")}
 ![{title} recipe vs paper](results/ablation_{task}/recipe_vs_paper.png)
@@ -81,7 +81,12 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
   pen, while N = 1 is the pen models' worst closed-loop budget (65%). Off-line action error does not
   rank budgets the way rollouts do here; the tool is useful to look at a model's field, and its
   choice should be checked with `lerobot-eval`.
-- **Mixed: the EMA (0.999)** helped the Walker2d seed (15%, up to 2,532) and not pen (72% vs 74%);
+- **The EMA (0.999) helps on both tasks over 3 seeds**, although the single-seed screening looked
+  mixed (Walker2d 15%, pen 72% vs 74%). On Walker2d (seeds 0-2, second table) it scores 1,636-1,939
+  return at N >= 2, against the paper recipe's 893-1,121, with 11% mean success against 5%. On pen it
+  has 73-77% success and returns of -0.52 to -0.16 at every N, against 65-73% and -2.65 to -0.92:
+  every cell is higher, each inside its interval. The recipe keeps it.
+- **Mixed:**
   **no weight decay** helped Walker2d (19%) and was neutral on pen (82%); the **sinusoidal time
   embedding** was the best Walker2d row (28%, 2,838 at N=16) and the worst pen row (65%). The recipe
   was fixed before this rerun, from the previous session's single-seed screening (which had the EMA
@@ -131,8 +136,27 @@ AdroitHandPenSparse-v1:
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
-             ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"))
-TUNE_FINDINGS = ""
+             ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
+             ("walker2d_30k", "Walker2d, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), mean return"))
+TUNE_FINDINGS = """What it shows (18 models, 20 test episodes per cell: about +/-20 points on one model's success rate):
+- **On the models that are already good, the rollouts rule does not beat the default.** Mean test
+  score of its choice against jump_t 0.5 / N = 4: pen recipe 88.3% vs 86.7%, pen benchmark models
+  72.5% vs 75.0%, Walker2d recipe 2,714 vs 2,721. Each difference is smaller than one cell's noise,
+  and on pen the rule also fails to beat picking N blindly (mean over N: 86.0% and 73.8%).
+- **On the weak Walker2d benchmark models it helps: 1,259 vs 1,082 (+16%).** It moves 4 of the 6
+  models to jump_t 0.7 and picks N = 64 for 4, and raises 4 of the 6 (per-model change +475, +286,
+  -167, +93, +421, -50; mean +176, standard error 106). That is suggestive, not conclusive.
+  That is close to the 1,288 of the best jump_t 0.5 budget picked on the test episodes themselves.
+- **Why it cannot do more: 20 validation episodes barely rank a model's budgets.** The correlation
+  between validation and test scores over N, with each model's mean removed, is 0.13 (pen
+  benchmark), 0.35 (pen recipe), 0.44 (Walker2d benchmark) and 0.83 (Walker2d recipe). The last is
+  high mostly because N = 1 is clearly worse there on both sets of episodes. Under dense-jump the
+  budgets N >= 2 differ by less than the episode noise. That is the paper's claim (dense-jump is
+  robust to N) seen from the other side: there is little left to tune. Ranking near-equal budgets
+  would take hundreds of validation episodes per cell.
+- So the presets keep jump_t 0.5 and N = 4. `--method rollouts` is for models whose budgets differ
+  a lot, and its own score table (`tune.png`) shows whether they do.
+"""
 
 
 def tune_rollouts_section() -> str:
@@ -144,12 +168,13 @@ def tune_rollouts_section() -> str:
         blocks.append(f"**{title}**\n\n{table}\n")
     return f"""**Choosing jump_t and N by validation rollouts (`djfm-tune --method rollouts`)**
 
-For each 30k-step model, djfm-tune chose jump_t in {{0.3, 0.5, 0.7}} and N in {{1, 2, 4, 16, 64}} from 20
+For each 30k-step djfm model, djfm-tune chose jump_t in {{0.3, 0.5, 0.7}} and N in {{1, 2, 4, 16, 64}} from 20
 validation episodes per cell (seeds 900000 + i; score: success % on pen, mean return on Walker2d),
 and `benchmarks/tune_rollouts.py` scored that choice on the benchmark's own 20 test episodes
 (seeds 100000 + s + i). "default" is what a user gets without tuning (jump_t 0.5, N = 4, the
 config's default); "mean over N" is the test score averaged over the five budgets at jump_t 0.5;
-"best N in hindsight" picks the budget on the test episodes themselves (an upper bound, not a method).
+"best N in hindsight" picks the jump_t 0.5 budget on the test episodes themselves (a reference that
+selects on the test metric, not a method).
 
 {TUNE_FINDINGS}
 {chr(10).join(blocks)}"""
@@ -191,14 +216,15 @@ for task in walker2d pen; do
   python benchmarks/ablation.py report $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 \\
     --tune-json runs/tune_$task/tune.json --rows paper uniform alpha0.5 jump0.3 jump0.7 jump0.9 tuned wd0 \\
     sinusoidal ema cosine dropout layernorm obsnoise chunk4 recipe
+  python benchmarks/ablation.py run $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 1 2 --rows ema
   python benchmarks/ablation.py report $task --base runs/${{task}}_30k --out runs/ablation_$task --seeds 0 1 2 \\
-    --rows paper uniform recipe --table-name recipe_vs_paper
+    --rows paper uniform recipe ema --table-name recipe_vs_paper
 done
 # second round, Walker2d, 3 seeds; then the 3-seed table again with its rows
 python benchmarks/ablation.py run walker2d --base runs/walker2d_30k --out runs/ablation_walker2d --seeds 0 1 2 \\
   --rows recipe+sinusoidal recipe+wd0
 python benchmarks/ablation.py report walker2d --base runs/walker2d_30k --out runs/ablation_walker2d --seeds 0 1 2 \\
-  --rows paper uniform recipe recipe+sinusoidal recipe+wd0 --table-name recipe_vs_paper
+  --rows paper uniform recipe recipe+sinusoidal recipe+wd0 ema --table-name recipe_vs_paper
 # the recipe at 100k steps (the recipe preset under the name djfm-bench reads), and Walker2d at 312k, seeds 0-1:
 djfm-bench run walker2d --out runs/recipe100k_walker2d --seeds 0 1 2 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 100000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
@@ -216,11 +242,39 @@ python benchmarks/tune_rollouts.py --bench docs/results/ablation_walker2d/recipe
   --archive docs/results/tune_rollouts/walker2d_recipe
 python benchmarks/tune_rollouts.py --bench docs/results/pen_30k --task pen --metric success --out runs/tune_rollouts/pen_30k \\
   --archive docs/results/tune_rollouts/pen_30k
+python benchmarks/tune_rollouts.py --bench docs/results/walker2d_30k --task walker2d --metric return --out runs/tune_rollouts/walker2d_30k \\
+  --archive docs/results/tune_rollouts/walker2d_30k
 ```
 """
 
 
-FULL_FINDINGS = ""
+FULL_FINDINGS = """Wall time: 31-36 minutes of training per model (two at once on the 2 cores, with a third job
+beside them), 32-58 s per 100-episode evaluation cell; 2 h 6 min for the whole grid of 3 seeds.
+
+What it shows (3 seeds; each cell pools 300 episodes, so the success intervals are +/-5 points, but the
+seeds differ far more than that: read the ± over seeds):
+- **Ten times the training raises every row, and every row is still 30-60% below the paper.**
+  The best cells are FM 2,885 (41% survival) at N = 16 and FM-DJ 2,580 (36%), against the paper's
+  4,125-4,438 (71-87%). FM-DJbeta, the paper's best row at 4,542-4,634 (86-90%), is at 1,844-2,090
+  (18-26%) here. The training length was the paper's, so the rest of the gap is elsewhere. Candidates:
+  the paper's checkpoint picked by validation rollouts against our last one, its 5 seeds against
+  our 3, and data that are the same size but come from our own expert (`../shared/datasets`).
+- **Beta(0.2, 0.2) times do not help on Walker2d at the paper's budget, the opposite of the
+  paper.** At N >= 2 FM-DJbeta scores 1,844-1,960 return (18-20%) and FM-DJ 2,440-2,580 (31-36%).
+  Only at N = 1 does Beta lead (2,090 vs 1,528). The seeds overlap: Beta's seed 2 (2,469-2,820,
+  37-49%) beats two of the three uniform seeds. So this is a lean, not a result, and it matches
+  the 30k-step grid, where uniform times also won.
+- **Does vanilla FM degrade as N grows? Barely.** Euler on the uniform models rises from N = 1 to
+  N = 16 (1,528 to 2,885) and dips at N = 64 (2,660). Euler on the Beta models is flat up to N = 16
+  (1,960-2,090) and lowest at N = 64 (1,773, 16.7% [13, 21] against 23.0% at N = 16). The paper's
+  FM-beta collapse (4,543 to 3,402-3,649) is not reproduced at this size.
+- **Dense-jump holds on the Beta models, as in the paper, but here there is little to hold.**
+  FM-DJbeta is flat at 1,844-1,960 over N = 2..64 and keeps N = 64 at 1,916 where Euler drops to
+  1,773. On the uniform models dense-jump is not better than Euler (2,440-2,580 vs 2,758-2,885 at
+  N = 4..64), inside the seed spread.
+- For comparison, the final recipe of the next section at 312k steps (2 seeds, 20 episodes) scores
+  2,617-3,520 return and 32-65% survival, above every row of this table at N >= 2.
+"""
 
 
 def full_budget_section() -> str:
@@ -259,8 +313,11 @@ grids, the Diffusion rows and the velocity-field analysis on 2026-12-12, the rec
 The CPU budget forced the cuts: on this shared machine one model took 6-11 minutes per 30k steps
 (35-60 steps/s under a load of 5-10; about 260 steps/s on a quiet machine, docs/performance.md), and
 the 60 evaluations per task took about 30 minutes. The paper's budget (10 models x 312k steps per
-task, plus 5 x 100 episodes per cell) is about 5 hours of training per task here (a 312k-step model took 28-31 minutes on 2 cores on 2026-12-16) plus the evaluations; it is the next step, with
-the same command (below) and `--seeds 0 1 2 3 4 --eval-episodes 100` and no `--steps`.
+task, plus 5 x 100 episodes per cell) is about 5 hours of training per task here (a 295k-step model
+took 31-36 minutes with two training at once on the 2 cores, on 2026-12-16) plus the evaluations
+(32-58 s per 100-episode cell). **Walker2d has now been run at that budget for 3 of the paper's 5
+seeds, with 100 episodes per cell** (next section). Pen at 5,000 epochs and seeds 3-4 of Walker2d
+are still to run, with the same command (below) and `--seeds 0 1 2 3 4 --eval-episodes 100` and no `--steps`.
 
 **With 60 episodes per cell a success rate is known to about +/-12 points (the bracketed 95% Wilson
 intervals), and the return spread is over 3 seeds only: no difference below ~15 points of success
@@ -286,11 +343,12 @@ the seeds trained so far (the paper has 5).
 {full_budget_section()}
 ## Where we agree and disagree with the paper (at 10-13% of its training budget)
 
-- **Walker2d is far from converged.** Our best cells reach ~1,400 return and at most 13% survival,
-  against the paper's ~4,000-4,600 and 67-90%. With a tenth of the training epochs this is a
-  statement about the budget, not about the method: the data are the paper's size and the expert
+- **Walker2d is far from converged at 30k steps.** Our best cells reach ~1,400 return and at most 13%
+  survival, against the paper's ~4,000-4,600 and 67-90%. The data are the paper's size and the expert
   itself scores 4,376 / 95% through the same wrappers (docs/envs.md). Nothing about N can be
-  concluded on Walker2d from these runs: every difference between rows is inside the noise.
+  concluded on Walker2d from these runs: every difference between rows is inside the noise. **The
+  training budget is only part of the gap**: at the paper's 5,000 epochs (previous section) the same
+  recipe reaches 1,844-2,885 return at N >= 2, still 30-60% below the paper.
 - **Does vanilla FM degrade as N grows?** On Walker2d, no: FM improves from N=1 to N=16 (699 ->
   1,366) and is flat after. On pen it has the paper's shape, a peak at N=2 (83.3%, return 1.57) and
   lower values beyond (71.7% / -1.28 at N=16), but the drop is inside the intervals ([72, 91] vs
