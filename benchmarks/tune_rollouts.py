@@ -49,7 +49,7 @@ def is_djfm(ckpt: Path) -> bool:
     return json.loads((ckpt / "config.json").read_text()).get("type") == "djfm"
 
 
-def test_cell(bench: Path, out: Path, task: str, model: str, seed: int, ckpt: Path, jump_t: float, n: int, episodes: int) -> dict:
+def score_on_test(bench: Path, out: Path, task: str, model: str, seed: int, ckpt: Path, jump_t: float, n: int, episodes: int) -> dict:
     """The test episodes' overall metrics for (jump_t, N): the bench's cell if it has it, else a new lerobot-eval."""
     own_jump = json.loads((ckpt / "config.json").read_text())["jump_t"]
     cell = bench / "eval" / f"{model}_seed{seed}" / f"dense_jump_N{n}" / "eval_info.json"
@@ -58,6 +58,7 @@ def test_cell(bench: Path, out: Path, task: str, model: str, seed: int, ckpt: Pa
     cell_dir = out / "test" / f"jump{jump_t:g}_N{n}"
     info = cell_dir / "eval_info.json"
     if not info.is_file():
+        shutil.rmtree(cell_dir, ignore_errors=True)  # an interrupted eval: rerun it whole
         policy_args = ["--policy.solver=dense_jump", f"--policy.jump_t={jump_t}", f"--policy.num_inference_steps={n}"]
         cmd = lerobot_eval_command(ckpt, TASKS[task], policy_args, episodes, 10, TEST_SEED_BASE + seed, cell_dir)
         log.info("test %s seed %d: jump_t=%g N=%d on %d test episodes", model, seed, jump_t, n, episodes)
@@ -128,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"djfm-tune failed on {ckpt}")
         tuned = json.loads((out / "tune.json").read_text())
         jump_t, n = tuned["chosen"]["jump_t"], tuned["chosen"]["num_inference_steps"]
-        chosen = test_cell(args.bench, out, args.task, model, seed, ckpt, jump_t, n, test_episodes)
+        chosen = score_on_test(args.bench, out, args.task, model, seed, ckpt, jump_t, n, test_episodes)
         cells = bench_cells(args.bench, model, seed)
         if DEFAULT_N not in cells:
             raise FileNotFoundError(f"{args.bench} has no dense_jump_N{DEFAULT_N} cell for {name}")
