@@ -277,14 +277,17 @@ seeds differ far more than that: read the ± over seeds):
 """
 
 
-def full_budget_section() -> str:
-    """The Walker2d grid at the paper's training length and eval episodes (seeds run so far)."""
-    if not Path("docs/results/walker2d_full/table.md").is_file():
-        return "(not run yet)\n"
-    return f"""{archived("walker2d_full/table.md")}
-![Walker2d at the paper's budget: return and success vs N](results/walker2d_full/plot.png)
+PEN_FULL_FINDINGS = ""
 
-{FULL_FINDINGS}"""
+
+def full_budget_section(task: str = "walker2d", title: str = "Walker2d", findings: str = FULL_FINDINGS) -> str:
+    """A grid at the paper's training length and eval episodes (the seeds run so far)."""
+    if not Path(f"docs/results/{task}_full/table.md").is_file():
+        return f"(not finished yet: the command below resumes it into `runs/{task}_full`)\n"
+    return f"""{archived(f"{task}_full/table.md")}
+![{title} at the paper's budget: return and success vs N](results/{task}_full/plot.png)
+
+{findings}"""
 
 
 w = Path("docs/results/walker2d_30k/table.md").read_text()
@@ -341,6 +344,12 @@ The same runner, configs and data as the 30k-step grid above, with the paper's t
 the seeds trained so far (the paper has 5).
 
 {full_budget_section()}
+## AdroitHandPenSparse-v1 at the paper's budget (5,000 epochs, 100 episodes per cell)
+
+The same for pen: 5,000 epochs of the 6,000 frames (235k steps at batch 128), 100 test episodes per
+seed and cell, seeds 0-1 so far.
+
+{full_budget_section("pen", "Pen", PEN_FULL_FINDINGS)}
 ## Where we agree and disagree with the paper (at 10-13% of its training budget)
 
 - **Walker2d is far from converged at 30k steps.** Our best cells reach ~1,400 return and at most 13%
@@ -451,6 +460,9 @@ djfm-bench run pen --out runs/pen_30k --seeds 0 1 2 --steps 30000 --eval-episode
 djfm-bench run walker2d --out runs/walker2d_full --seeds 0 1 --eval-episodes 100 --jobs 2 \\
   --dataset-root runs/walker2d_30k/data --episodes 8
 python benchmarks/archive_bench.py runs/walker2d_full docs/results/walker2d_full
+djfm-bench run pen --out runs/pen_full --seeds 0 1 --eval-episodes 100 --jobs 2 \\
+  --dataset-root runs/pen_30k/data --episodes 30
+python benchmarks/archive_bench.py runs/pen_full docs/results/pen_full
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
