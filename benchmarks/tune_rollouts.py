@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import git_rev, machine  # noqa: E402
 
 from lerobot_djfm.analysis import tune_cli  # noqa: E402
-from lerobot_djfm.analysis.rollouts import score  # noqa: E402
+from lerobot_djfm.analysis.rollouts import METRIC_KEYS, dense_jump_args, scores  # noqa: E402
 from lerobot_djfm.bench.runner import TEST_SEED_BASE, lerobot_eval_command, run_logged  # noqa: E402
 from lerobot_djfm.bench.tasks import TASKS  # noqa: E402
 
@@ -59,8 +59,7 @@ def score_on_test(bench: Path, out: Path, task: str, model: str, seed: int, ckpt
     info = cell_dir / "eval_info.json"
     if not info.is_file():
         shutil.rmtree(cell_dir, ignore_errors=True)  # an interrupted eval: rerun it whole
-        policy_args = ["--policy.solver=dense_jump", f"--policy.jump_t={jump_t}", f"--policy.num_inference_steps={n}"]
-        cmd = lerobot_eval_command(ckpt, TASKS[task], policy_args, episodes, 10, TEST_SEED_BASE + seed, cell_dir)
+        cmd = lerobot_eval_command(ckpt, TASKS[task], dense_jump_args(jump_t, n), episodes, 10, TEST_SEED_BASE + seed, cell_dir)
         log.info("test %s seed %d: jump_t=%g N=%d on %d test episodes", model, seed, jump_t, n, episodes)
         run_logged(cmd, out / "test" / f"jump{jump_t:g}_N{n}.log")
     return {**json.loads(info.read_text())["overall"], "source": str(info)}
@@ -115,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     plan = json.loads((args.bench / "plan.json").read_text())
     test_episodes = int(plan["eval_episodes"])
+    key = METRIC_KEYS[args.metric]
     names = args.models or sorted(d.name for d in (args.bench / "train").iterdir() if (d / "DONE").is_file()
                                   and is_djfm(last_checkpoint(d)))
     rows = []
@@ -133,13 +133,12 @@ def main(argv: list[str] | None = None) -> int:
         cells = bench_cells(args.bench, model, seed)
         if DEFAULT_N not in cells:
             raise FileNotFoundError(f"{args.bench} has no dense_jump_N{DEFAULT_N} cell for {name}")
-        test = {k: score(c, args.metric) for k, c in cells.items()}
+        test = {k: scores(c)[key] for k, c in cells.items()}
         best_n = max(test, key=test.get)
         rows.append({
-            "model": name, "chosen": {"jump_t": jump_t, "n": n}, "chosen_test": score(chosen, args.metric),
+            "model": name, "chosen": {"jump_t": jump_t, "n": n}, "chosen_test": scores(chosen)[key],
             "chosen_test_success": float(chosen["pc_success"]), "chosen_source": chosen["source"],
-            "validation": {f"{r['jump_t']:g}/{r['n']}": r["pc_success" if args.metric == "success" else "avg_return"]
-                           for r in tuned["rollouts"]},
+            "validation": {f"{r['jump_t']:g}/{r['n']}": r[key] for r in tuned["rollouts"]},
             "default_test": test[DEFAULT_N], "mean_over_n_test": statistics.mean(test.values()),
             "best_n_in_hindsight": best_n, "best_test": test[best_n], "test_by_n": test,
         })

@@ -14,10 +14,13 @@ import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from lerobot_djfm.bench.report import episode_return
 from lerobot_djfm.bench.runner import lerobot_eval_command, run_logged
 from lerobot_djfm.bench.tasks import Task
 
-METRICS = ("success", "return")
+# --metric -> the key of a cell's scores that it ranks by
+METRIC_KEYS = {"success": "pc_success", "return": "avg_return"}
+METRICS = tuple(METRIC_KEYS)
 STAMP_KEY = "djfm_tune"
 
 
@@ -35,11 +38,14 @@ def weights_digest(checkpoint: Path) -> str:
     return hashlib.sha256((checkpoint / "model.safetensors").read_bytes()).hexdigest()
 
 
-def score(overall: dict, metric: str) -> float:
-    """The cell's validation score: LeRobot's success % or the env's exact mean episode return."""
-    if metric == "success":
-        return float(overall["pc_success"])
-    return float(overall.get("avg_return", overall["avg_sum_reward"]))
+def dense_jump_args(jump_t: float, n: int) -> list[str]:
+    """lerobot-eval flags that evaluate a djfm checkpoint with the dense-jump solver at (jump_t, N)."""
+    return ["--policy.solver=dense_jump", f"--policy.jump_t={jump_t}", f"--policy.num_inference_steps={n}"]
+
+
+def scores(overall: dict) -> dict[str, float]:
+    """An eval's scores under METRIC_KEYS: LeRobot's success % and the env's exact mean episode return."""
+    return {"pc_success": float(overall["pc_success"]), "avg_return": episode_return(overall)}
 
 
 def run_cells(
@@ -65,8 +71,8 @@ def run_cells(
         if not reused:
             if cell_dir.exists():
                 shutil.rmtree(cell_dir)  # interrupted, or made for another model / episodes / seed
-            policy_args = ["--policy.solver=dense_jump", f"--policy.jump_t={jump_t}", f"--policy.num_inference_steps={n}"]
-            cmd = lerobot_eval_command(checkpoint, task, policy_args, episodes, batch_size, seed, cell_dir, extra=extra)
+            cmd = lerobot_eval_command(checkpoint, task, dense_jump_args(jump_t, n), episodes, batch_size, seed, cell_dir,
+                                       extra=extra)
             if progress:
                 progress(f"rollouts {i}/{len(cells)}: jump_t={jump_t:g} N={n}, {episodes} episodes from seed {seed}")
             run_logged(cmd, out / "logs" / f"{cell_name(jump_t, n)}.log")
@@ -74,6 +80,5 @@ def run_cells(
             info[STAMP_KEY] = {"stamp": stamp, "jump_t": jump_t, "n": n}
             info_path.write_text(json.dumps(info, indent=2))
         overall = info["overall"]
-        results[(jump_t, n)] = {"pc_success": float(overall["pc_success"]), "avg_return": score(overall, "return"),
-                                "n_episodes": int(overall["n_episodes"]), "reused": reused}
+        results[(jump_t, n)] = {**scores(overall), "n_episodes": int(overall["n_episodes"]), "reused": reused}
     return results

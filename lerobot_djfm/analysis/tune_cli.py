@@ -119,8 +119,6 @@ def check_args(args) -> str | None:
         return f"--path-steps {args.path_steps} puts no path time in [{args.t_min}, {args.t_max}]: use more steps"
     if args.probes < 1:
         return f"--probes must be an integer >= 1, got {args.probes}"
-    if args.n_values is None:
-        args.n_values = list(ROLLOUT_N_VALUES if args.method == "rollouts" else DEFAULT_N_VALUES)
     bad_n = [n for n in args.n_values if n < 1]
     if bad_n or len(set(args.n_values)) != len(args.n_values):
         return f"--n-values must be distinct integers >= 1, got {args.n_values}"
@@ -295,7 +293,7 @@ def tune_by_rollouts(args) -> dict:
     log.info("rollouts rule: %d cells x %d validation episodes on %s", len(cells), args.episodes, TASKS[args.task].env_task)
     table = rollouts.run_cells(args.checkpoint, TASKS[args.task], cells, args.out / "rollouts", args.episodes,
                                args.validation_seed, args.eval_batch_size, args.eval_arg, log.info)
-    key = "pc_success" if args.metric == "success" else "avg_return"
+    key = rollouts.METRIC_KEYS[args.metric]
     rule = autotune.choose_by_rollouts({cell: r[key] for cell, r in table.items()}, args.tolerance)
     for (jump_t, n), r in table.items():
         log.info("jump_t=%g N=%d: success %.1f%%, return %.6g%s", jump_t, n, r["pc_success"], r["avg_return"],
@@ -327,7 +325,7 @@ def plot_rollouts(result: dict, args, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    chosen, key = result["chosen"], "pc_success" if args.metric == "success" else "avg_return"
+    chosen, key = result["chosen"], rollouts.METRIC_KEYS[args.metric]
     rows = result["rollouts"]
     single = [r for r in rows if r["n"] == 1]
     fig, ax = plt.subplots(figsize=(5.6, 3.9))
@@ -425,6 +423,8 @@ def _log_progress() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
+    if args.n_values is None:  # the default depends on the method: each rollout budget costs a lerobot-eval
+        args.n_values = list(ROLLOUT_N_VALUES if args.method == "rollouts" else DEFAULT_N_VALUES)
     problem = check_args(args)
     if problem:
         parser.error(problem)

@@ -15,6 +15,12 @@ VARIANT_ORDER = ("Diffusion", "FM", "FM-beta", "FM-DJ", "FM-DJbeta")
 CSV_FIELDS = ("variant", "sampler", "solver", "n", "seed", "n_episodes", "avg_return", "avg_sum_reward", "pc_success", "wall_s")
 
 
+
+def episode_return(overall: dict) -> float:
+    """An eval's mean episode return: the envs' exact `avg_return` (LeRobot's avg_sum_reward adds one
+    reward after an early end); avg_sum_reward for evals of other envs."""
+    return float(overall.get("avg_return", overall["avg_sum_reward"]))
+
 def collect(out: Path) -> list[dict]:
     """One row per evaluated (model, solver, N), with its per-episode returns and successes."""
     rows = []
@@ -32,8 +38,7 @@ def collect(out: Path) -> list[dict]:
         rows.append({
             "variant": VARIANTS[(meta["sampler"], meta["solver"])], **meta,
             "n_episodes": overall["n_episodes"], "avg_sum_reward": overall["avg_sum_reward"],
-            # The envs' exact episode return; LeRobot's avg_sum_reward adds one reward after early ends.
-            "avg_return": overall.get("avg_return", overall["avg_sum_reward"]),
+            "avg_return": episode_return(overall),
             "pc_success": overall["pc_success"], "episodes": episodes, "extra": extra,
         })
     return rows
