@@ -83,7 +83,7 @@ def markdown_table(task: str, cells: dict, n_values, plan: dict | None, rows: li
     if plan:
         lines.append(
             f"Task {plan['env']}; trained on the first {plan['train_episodes']} episodes ({plan['train_frames']} frames), "
-            f"{plan['steps']} steps at batch {plan['batch_size']} (= {plan['epochs']} epochs), last checkpoint; "
+            f"{plan['steps']} steps at batch {plan['batch_size']} (= {plan['epochs']} epochs), {plan.get('checkpoint', 'last checkpoint')}; "
             f"seeds {seeds}; {', '.join(map(str, episodes))} eval episodes per seed and cell "
             "(a cell without ± has one seed so far)."
         )
