@@ -12,7 +12,8 @@ import argparse
 import shutil
 from pathlib import Path
 
-TOP_FILES = ("table.md", "plot.png", "results.csv", "results.json", "plan.json")
+TOP_FILES = ("table.md", "plot.png", "results.csv", "results.json", "plan.json",
+             "selection.md", "selection.json", "selection.png")  # the last three: best_checkpoint.py folders
 
 
 def archive(src: Path, dest: Path, models: bool = True) -> None:

@@ -120,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.every < 1 or args.episodes < 1 or args.jobs < 1:
         p.error(f"--every, --episodes and --jobs must be >= 1 (got {args.every}, {args.episodes}, {args.jobs})")
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    # LeRobot's imports may have configured the root logger already: force ours for progress lines.
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s", force=True)
     plan_path = args.bench / "plan.json"
     if not plan_path.is_file():
         raise SystemExit(f"error: {plan_path} is missing: --bench must be a finished djfm-bench folder")
@@ -139,7 +140,9 @@ def main(argv: list[str] | None = None) -> int:
     def run_validation(job):
         name, ck, solver, n = job
         out = args.out / "validation" / name / ck.name / f"{solver}_N{n}"
-        return job, scores(validation_cell(ck, args.task, solver, n, args.episodes, out, plan.get("eval_args", ())))[key]
+        score = scores(validation_cell(ck, args.task, solver, n, args.episodes, out, plan.get("eval_args", ())))[key]
+        log.info("validation %s step %s %s N=%d: %s %.4g", name, ck.name, solver, n, args.metric, score)
+        return job, score
 
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         validation = dict(pool.map(run_validation, jobs))

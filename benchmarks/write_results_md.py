@@ -277,7 +277,28 @@ seeds differ far more than that: read the ± over seeds):
 """
 
 
-PEN_FULL_FINDINGS = ""
+PEN_FULL_FINDINGS = """Wall time: about 28 minutes of training per model (two at once on the 2 cores), 17-27 s per
+100-episode evaluation cell.
+
+What it shows (2 seeds; each cell pools 200 episodes, so a success rate is known to about +/-6 points):
+- **Pen comes closer to the paper than Walker2d, and stays below it.** Every cell is at 75.5-82.5%
+  success against the paper's 83-89%; the best cells (FM at N = 4-16, 82.5%) are 4-7 points under
+  the paper's FM-DJbeta. Ten times the training of the 30k-step grid lifts N = 1 (65% to 76-77.5%)
+  and the Beta rows (61.7-73.3% to 75.5-81.5%); the uniform rows at N >= 2 stay where they were
+  (72-83% to 79.5-82.5%).
+- **Beta(0.2, 0.2) times are not better than uniform ones here either.** In every column from
+  N = 2 the uniform model wins with the same solver: FM 82-82.5% vs FM-beta 75.5-81.5%, FM-DJ
+  79.5-82% vs FM-DJbeta 76.5-78%, returns 1.05-1.69 vs -0.53..1.07. Each gap is inside the
+  intervals, but it has the same sign as on Walker2d and in both 30k-step grids.
+- **Euler on the Beta models degrades at large N, as in the paper; on the uniform ones it does not.**
+  FM-beta falls from 81.0% / 0.62 at N = 16 to 75.5% / -0.53 at N = 64, in both seeds (80 to 74,
+  82 to 77). The paper has the same shape (84.6% / 1.44 to 83% / 1.14). FM stays at 82-82.5% from
+  N = 2 to N = 64, where the paper has it sliding from 87.2% to 85%.
+- **Dense-jump helps only where Euler degrades, and only a little.** On the Beta models it keeps
+  N = 64 at 77.0% / 0.11 where Euler drops to 75.5% / -0.53, but it is below Euler at N = 4-16
+  (78% vs 81-81.5%). On the uniform models it is level with Euler or below (79.5-82% vs 82-82.5%).
+  The paper's FM-DJbeta row (86.4-89.2% at every N >= 2) is the row furthest from ours (76.5-78%).
+"""
 
 
 def full_budget_section(task: str = "walker2d", title: str = "Walker2d", findings: str = FULL_FINDINGS) -> str:
@@ -288,6 +309,27 @@ def full_budget_section(task: str = "walker2d", title: str = "Walker2d", finding
 ![{title} at the paper's budget: return and success vs N](results/{task}_full/plot.png)
 
 {findings}"""
+
+
+BEST_FINDINGS = ""
+
+
+def best_checkpoint_section(task: str, title: str) -> str:
+    """The paper's checkpoint rule on a full-budget grid (benchmarks/best_checkpoint.py), if it has run."""
+    if not Path(f"docs/results/best_{task}_full/table.md").is_file():
+        return f"(not run yet on {title}: the command below runs it into `runs/best_{task}_full`)\n"
+    selection = archived(f"best_{task}_full/selection.md")
+    selection = "\n".join(line for line in selection.splitlines() if not line.startswith(("Command:", "Machine:")))
+    return f"""**{title}: the grid on each model's best checkpoint by validation**
+
+{archived(f"best_{task}_full/table.md")}
+![{title}, best checkpoint by validation: return and success vs N](results/best_{task}_full/plot.png)
+
+The choice per model (validation score: the mean of its Euler and dense-jump N = 4 cells):
+
+{selection}
+![{title}: validation score over training](results/best_{task}_full/selection.png)
+"""
 
 
 w = Path("docs/results/walker2d_30k/table.md").read_text()
@@ -350,6 +392,22 @@ The same for pen: 5,000 epochs of the 6,000 frames (235k steps at batch 128), 10
 seed and cell, seeds 0-1 so far.
 
 {full_budget_section("pen", "Pen", PEN_FULL_FINDINGS)}
+## The paper's checkpoint rule: best by validation (a separate table)
+
+The tables above report each model's last checkpoint. The paper keeps a checkpoint every 100 epochs
+and reports the best by validation rollouts. `benchmarks/best_checkpoint.py` does that on the
+full-budget grids: for each model, every 5th checkpoint counted back from the last (every 500
+epochs, 10 candidates, the last included) is scored on 20 validation episodes (seeds 900000 + i,
+the same episodes for every checkpoint and none of the test episodes) with Euler and with dense-jump
+at N = 4, and the checkpoint with the best mean of the two wins. That checkpoint then gets the whole
+grid on the same test episodes as the last-checkpoint table. One checkpoint serves both solvers' rows,
+as one trained model does above. The selection uses validation episodes only, so unlike a pick on
+the test metric it is a fair method; but 20 episodes rank checkpoints only roughly (see the
+validation range in the choice table).
+
+{best_checkpoint_section("walker2d", "Walker2d-v5")}
+{best_checkpoint_section("pen", "AdroitHandPenSparse-v1")}
+{BEST_FINDINGS}
 ## Where we agree and disagree with the paper (at 10-13% of its training budget)
 
 - **Walker2d is far from converged at 30k steps.** Our best cells reach ~1,400 return and at most 13%
@@ -463,6 +521,13 @@ python benchmarks/archive_bench.py runs/walker2d_full docs/results/walker2d_full
 djfm-bench run pen --out runs/pen_full --seeds 0 1 --eval-episodes 100 --jobs 2 \\
   --dataset-root runs/pen_30k/data --episodes 30
 python benchmarks/archive_bench.py runs/pen_full docs/results/pen_full
+# the best checkpoint by validation, on the full-budget grids (their train/ keeps every checkpoint):
+python benchmarks/best_checkpoint.py --bench runs/walker2d_full --task walker2d --metric return --every 5 \\
+  --episodes 20 --jobs 2 --out runs/best_walker2d_full --models {{uniform,beta}}_seed{{0,1,2}}
+python benchmarks/archive_bench.py runs/best_walker2d_full docs/results/best_walker2d_full --no-models
+python benchmarks/best_checkpoint.py --bench runs/pen_full --task pen --metric success --every 5 \\
+  --episodes 20 --jobs 2 --out runs/best_pen_full
+python benchmarks/archive_bench.py runs/best_pen_full docs/results/best_pen_full --no-models
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
