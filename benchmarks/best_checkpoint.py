@@ -81,7 +81,7 @@ def copy_cells(src: Path, dest: Path) -> None:
         shutil.copy2(info, dest / info.parent.name / "eval_info.json")
 
 
-def plot_selection(rows: list[dict], metric: str, steps_per_epoch: float, path: Path) -> None:
+def plot_selection(rows: list[dict], metric: str, select_text: str, steps_per_epoch: float, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -89,15 +89,16 @@ def plot_selection(rows: list[dict], metric: str, steps_per_epoch: float, path: 
 
     fig, ax = plt.subplots(figsize=(7, 4))
     colors = {"uniform": "tab:blue", "beta": "tab:orange"}
+    styles = ("-", "--", ":", "-.", (0, (5, 1)))
     for r in rows:
         steps = sorted(int(s) for s in r["validation"])
         epochs = [s / steps_per_epoch for s in steps]
-        ax.plot(epochs, [r["validation"][str(s)] for s in steps], marker=".", alpha=0.7,
-                color=colors.get(r["model"], None), label=f"{r['model']} seed {r['seed']}")
+        ax.plot(epochs, [r["validation"][str(s)] for s in steps], marker=".", alpha=0.8, color=colors.get(r["model"]),
+                linestyle=styles[r["seed"] % len(styles)], label=f"{r['model']} seed {r['seed']}")
         ax.plot(r["chosen_step"] / steps_per_epoch, r["validation"][str(r["chosen_step"])], "k*", markersize=10)
     ax.set_xlabel("epoch")
-    ax.set_ylabel(f"validation {'success %' if metric == 'success' else 'mean return'} (mean of the --select cells)")
-    ax.set_title("validation score over training (star: the chosen checkpoint)", fontsize=9)
+    ax.set_ylabel(f"validation {'success %' if metric == 'success' else 'mean return'}")
+    ax.set_title(f"mean of {select_text} over training (star: the chosen checkpoint)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -161,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             ck = args.bench / "train" / name / "checkpoints" / f"{step:06d}" / "pretrained_model"
             test_jobs += [(ck, model, int(seed), solver, n) for solver in plan["solvers"] for n in plan["n_values"]]
-    log.info("%d test cells to run (%d models kept their last checkpoint)", len(test_jobs),
+    log.info("%d test cells (finished ones are read back; %d models kept their last checkpoint)", len(test_jobs),
              sum(r["chosen_step"] == r["last_step"] for r in rows))
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         list(pool.map(lambda j: eval_one(bench_plan, *j), test_jobs))
@@ -176,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {"bench": str(args.bench), "task": args.task, "rule": rule, "rows": rows, "command": command,
                "machine": machine(), "git": git_rev()}
     (args.out / "selection.json").write_text(json.dumps(summary, indent=2))
-    plot_selection(rows, args.metric, steps_per_epoch, args.out / "selection.png")
+    plot_selection(rows, args.metric, select_text, steps_per_epoch, args.out / "selection.png")
     fmt = "{:.1f}" if args.metric == "success" else "{:,.0f}"
     lines = [f"Checkpoint rule: {rule}.", "",
              "| model | chosen epoch | validation at chosen | validation at last | range over candidates |", "|---|---|---|---|---|"]

@@ -301,6 +301,17 @@ What it shows (2 seeds; each cell pools 200 episodes, so a success rate is known
 """
 
 
+def full_seeds(task: str) -> str:
+    """The training seeds of an archived full-budget grid, as '0-2' or '0, 2', from its results.csv."""
+    f = Path(f"docs/results/{task}_full/results.csv")
+    if not f.is_file():
+        return "none yet"
+    seeds = sorted({int(r["seed"]) for r in csv.DictReader(open(f))})
+    contiguous = seeds == list(range(seeds[0], seeds[-1] + 1))
+    span = f"{seeds[0]}-{seeds[-1]}" if contiguous and len(seeds) > 1 else ", ".join(map(str, seeds))
+    return f"seeds {span} ({len(seeds)} of 5)"
+
+
 def full_budget_section(task: str = "walker2d", title: str = "Walker2d", findings: str = FULL_FINDINGS) -> str:
     """A grid at the paper's training length and eval episodes (the seeds run so far)."""
     if not Path(f"docs/results/{task}_full/table.md").is_file():
@@ -311,7 +322,30 @@ def full_budget_section(task: str = "walker2d", title: str = "Walker2d", finding
 {findings}"""
 
 
-BEST_FINDINGS = ""
+BEST_FINDINGS = """What it shows (Walker2d seeds 0-2 and pen seeds 0-1 at the paper's training length, 100 test episodes per
+seed and cell, as in the last-checkpoint tables; "moved" = a model whose chosen checkpoint is not its last):
+- **Closed-loop scores swing from checkpoint to checkpoint although the loss is flat.** One Walker2d
+  model's validation return ranges from 140 to 1,419 over its 10 candidates, another's from 946 to
+  3,370; pen models range over 60-88% success. Part of that is the 20 episodes' noise (about +/-20
+  points of success), but the curves move far more than that, on both tasks.
+- **Walker2d: the paper's rule does not close the gap, and brings nothing on average.** It moved 4
+  of 6 models (to epochs 3,030-4,545). Their test return over the N >= 2 cells changed by +878,
+  +202, -346 and -430, so the validation gains (+97 to +755) mostly did not carry over to the test
+  episodes (a winner's curse of picking the best of 10 noisy scores). The rows shift, uniform down
+  (FM 2,293-2,580 against 2,540-2,885 at the last checkpoint) and Beta up (FM-beta 2,144-2,380
+  against 1,773-2,087, nearly all through one model, beta seed 0). The best cell is 2,580 (40.7%),
+  against the paper's 4,042-4,634 (67-90%): **the checkpoint rule is not what separates our
+  Walker2d numbers from the paper's.**
+- **Pen: the rule picks early checkpoints and helps a little.** It moved all 4 models, to epochs
+  1,003-3,008, so on pen the last 2,000-4,000 epochs do not improve the closed loop. Over the N >= 2
+  cells the test success changed by +4.6, +2.0, +1.6 and -1.5 points (mean +1.7). Every cell is now
+  at 78-84.5% against the paper's 83-89%; FM-beta at N = 16 / 64 (83.0% / 84.5%) meets the paper's
+  84.6% / 83%.
+- **At the chosen checkpoints, Euler on pen's Beta models no longer degrades with N.** FM-beta rises
+  from 80.5% at N = 2 to 84.5% at N = 64, where the last checkpoints fell to 75.5%. The large-N drop
+  that dense-jump is meant to fix is, on pen here, a property of the overtrained last checkpoint.
+  With it gone, FM-DJbeta (78-81%) is not better than FM-beta (80.5-84.5%).
+"""
 
 
 def best_checkpoint_section(task: str, title: str) -> str:
@@ -346,25 +380,26 @@ grids, the Diffusion rows and the velocity-field analysis on 2026-12-12, the rec
 
 ## What was run, and what was cut
 
-| | the paper | here |
-|---|---|---|
-| training length | 5,000 epochs (Walker2d 312k, pen 234k steps) | **30,000 steps** = 514 epochs on Walker2d (10% of the paper's), 640 on pen (13%) |
-| training seeds | 5 per sampler | **3** per sampler (0, 1, 2), and 3 for the Diffusion baseline |
-| eval episodes | 100 per seed and cell | **20** per seed and cell (60 per cell) |
-| checkpoint | best by validation rollouts | the last one |
-| data | first 8 Walker2d / 30 pen episodes | the same: `djfm/walker2d/expert-v0` first 8 (7,477 frames: episode 3 falls at step 477), `djfm/pen/expert-v0` first 30 (6,000 frames) |
-| network, optimizer | MLP 128-128 / 256-256, AdamW 1e-4, batch 128, horizon 1 | the same (`configs/<task>_<sampler>.json`; Diffusion: `configs/<task>_ddpm.json`, the same network, DDPM epsilon prediction, linear betas 1e-4..0.02 over T = 1000, ancestral sampling on N strided steps) |
+Two sets of grids: a first pass at 10-13% of the paper's training, and the paper's training length.
+
+| | the paper | 30k-step grids | full-budget grids |
+|---|---|---|---|
+| training length | 5,000 epochs (Walker2d 312k, pen 234k steps) | **30,000 steps** = 514 epochs on Walker2d (10% of the paper's), 640 on pen (13%) | 5,000 epochs: 295k steps on Walker2d (its 7,477 frames), 235k on pen |
+| training seeds | 5 per sampler | **3** per sampler (0, 1, 2), and 3 for the Diffusion baseline | Walker2d **{full_seeds("walker2d")}**, pen **{full_seeds("pen")}** per sampler; no Diffusion row |
+| eval episodes | 100 per seed and cell | **20** per seed and cell (60 per cell) | 100 per seed and cell |
+| checkpoint | best by validation rollouts | the last one | the last one; the paper's rule in a separate table |
+| data | first 8 Walker2d / 30 pen episodes | the same: `djfm/walker2d/expert-v0` first 8 (7,477 frames: episode 3 falls at step 477), `djfm/pen/expert-v0` first 30 (6,000 frames) | the same |
+| network, optimizer | MLP 128-128 / 256-256, AdamW 1e-4, batch 128, horizon 1 | the same (`configs/<task>_<sampler>.json`; Diffusion: `configs/<task>_ddpm.json`, the same network, DDPM epsilon prediction, linear betas 1e-4..0.02 over T = 1000, ancestral sampling on N strided steps) | the same |
 
 The CPU budget forced the cuts: on this shared machine one model took 6-11 minutes per 30k steps
 (35-60 steps/s under a load of 5-10; about 260 steps/s on a quiet machine, docs/performance.md), and
-the 60 evaluations per task took about 30 minutes. The paper's budget (10 models x 312k steps per
-task, plus 5 x 100 episodes per cell) is about 5 hours of training per task here (a 295k-step model
-took 31-36 minutes with two training at once on the 2 cores, on 2026-12-16) plus the evaluations
-(32-58 s per 100-episode cell). **Walker2d has now been run at that budget for 3 of the paper's 5
-seeds, with 100 episodes per cell** (next section). Pen at 5,000 epochs and seeds 3-4 of Walker2d
-are still to run, with the same command (below) and `--seeds 0 1 2 3 4 --eval-episodes 100` and no `--steps`.
+the 60 evaluations per task took about 30 minutes. At the paper's length a model takes 28-36 minutes
+with two training at once on the 2 cores (2026-12-16), and a 100-episode cell 17-58 s, so the
+paper's 10 models take about 3 hours of training per task. The seeds still missing from the
+full-budget grids run with the same commands (below) and a longer `--seeds` list: finished cells are
+kept.
 
-**With 60 episodes per cell a success rate is known to about +/-12 points (the bracketed 95% Wilson
+**In the 30k-step grids, with 60 episodes per cell, a success rate is known to about +/-12 points (the bracketed 95% Wilson
 intervals), and the return spread is over 3 seeds only: no difference below ~15 points of success
 in these tables is a result.** Returns are the exact episode return (`avg_return`; LeRobot's
 `avg_sum_reward` also adds one reward after an early episode end, see docs/envs.md).
@@ -414,8 +449,9 @@ validation range in the choice table).
   survival, against the paper's ~4,000-4,600 and 67-90%. The data are the paper's size and the expert
   itself scores 4,376 / 95% through the same wrappers (docs/envs.md). Nothing about N can be
   concluded on Walker2d from these runs: every difference between rows is inside the noise. **The
-  training budget is only part of the gap**: at the paper's 5,000 epochs (previous section) the same
-  recipe reaches 1,844-2,885 return at N >= 2, still 30-60% below the paper.
+  training budget is only part of the gap**: at the paper's 5,000 epochs the same recipe reaches
+  1,844-2,885 return at N >= 2, still 30-60% below the paper, and the paper's best-by-validation
+  checkpoint does not change that (2,061-2,580).
 - **Does vanilla FM degrade as N grows?** On Walker2d, no: FM improves from N=1 to N=16 (699 ->
   1,366) and is flat after. On pen it has the paper's shape, a peak at N=2 (83.3%, return 1.57) and
   lower values beyond (71.7% / -1.28 at N=16), but the drop is inside the intervals ([72, 91] vs
