@@ -64,9 +64,9 @@ def choose(scores_by_step: dict[int, float]) -> int:
 
 def validation_cell(ckpt_dir: Path, task: str, solver: str, n: int, episodes: int, out: Path, extra=()) -> dict:
     """One lerobot-eval of a checkpoint on the validation episodes (with the bench's own extra eval flags);
-    a finished cell is read back."""
+    a finished cell of as many episodes is read back."""
     info = out / "eval_info.json"
-    if not info.is_file():
+    if not info.is_file() or json.loads(info.read_text())["overall"]["n_episodes"] != episodes:
         shutil.rmtree(out, ignore_errors=True)  # an interrupted eval: rerun it whole
         args = [f"--policy.solver={solver}", f"--policy.num_inference_steps={n}"]
         cmd = lerobot_eval_command(ckpt_dir / "pretrained_model", TASKS[task], args, episodes, 10, VALIDATION_SEED_BASE, out,
@@ -79,6 +79,13 @@ def copy_cells(src: Path, dest: Path) -> None:
     for info in src.glob("*/eval_info.json"):
         (dest / info.parent.name).mkdir(parents=True, exist_ok=True)
         shutil.copy2(info, dest / info.parent.name / "eval_info.json")
+
+
+def drop_stale_cell(cell: Path, checkpoint: Path) -> None:
+    """Removes a test cell made from another checkpoint (a rerun that chose differently), so it is run again."""
+    info = cell / "eval_info.json"
+    if info.is_file() and json.loads(info.read_text()).get("djfm_bench", {}).get("checkpoint") != str(checkpoint):
+        shutil.rmtree(cell)
 
 
 def plot_selection(rows: list[dict], metric: str, select_text: str, steps_per_epoch: float, path: Path) -> None:
@@ -161,7 +168,10 @@ def main(argv: list[str] | None = None) -> int:
             copy_cells(args.bench / "eval" / name, args.out / "eval" / name)
         else:
             ck = args.bench / "train" / name / "checkpoints" / f"{step:06d}" / "pretrained_model"
-            test_jobs += [(ck, model, int(seed), solver, n) for solver in plan["solvers"] for n in plan["n_values"]]
+            for solver in plan["solvers"]:
+                for n in plan["n_values"]:
+                    drop_stale_cell(bench_plan.eval_dir(model, int(seed), solver, n), ck)
+                    test_jobs.append((ck, model, int(seed), solver, n))
     log.info("%d test cells (finished ones are read back; %d models kept their last checkpoint)", len(test_jobs),
              sum(r["chosen_step"] == r["last_step"] for r in rows))
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:

@@ -87,3 +87,8 @@ def test_script_selects_evaluates_and_reports(tmp_path, monkeypatch):
     assert all(p.stat().st_mtime_ns == stamps[p] for p in out.glob("validation/**/eval_info.json"))  # not rerun
     cell = json.loads((out / "eval" / "uniform_seed0" / "euler_N2" / "eval_info.json").read_text())
     assert cell == json.loads((bench / "eval" / "uniform_seed0" / "euler_N2" / "eval_info.json").read_text())
+
+    monkeypatch.setattr(script, "choose", lambda by_step: min(by_step))  # back to the earlier one: the copies are stale
+    assert script.main(args) == 0
+    cell = json.loads((out / "eval" / "uniform_seed0" / "euler_N2" / "eval_info.json").read_text())
+    assert cell["djfm_bench"]["checkpoint"].endswith("checkpoints/000010/pretrained_model")
