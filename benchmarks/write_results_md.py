@@ -118,6 +118,18 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
 """
 
 
+RECIPE_5X100_FINDINGS = """- **The pen goal (>= 87% at every N) is not met: 78.6-85.2% at N = 1..64.** The 3-seed, 20-episode
+  estimate that made this the final recipe (83-88%, 86% on average) was the best of a screening,
+  and it regressed by 2-6 points at 500 episodes per cell. No single seed reaches 87% at N <= 4
+  (73-85%); two reach it at N = 64 (86%, 89%).
+- It still beats the paper's recipe at every N: 78.6-85.2% at 30k steps against FM-DJbeta's 76.5-78%
+  at 235k steps (the full-budget table) and 65-73% at 30k steps, for an eighth of the training.
+- Success rises with N under dense-jump (78.6% [75, 82] at N = 1 to 85.2% [82, 88] at N = 64,
+  intervals that only touch): on this model more evaluations help, the opposite of the
+  degradation the paper sets out to fix.
+"""
+
+
 def recipe_section() -> str:
     return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
 
@@ -131,7 +143,13 @@ Walker2d-v5:
 AdroitHandPenSparse-v1:
 
 {recipe_rows("pen")}
-"""
+**Pen: the final recipe at the goal's scale (5 seeds x 100 episodes, 30k steps, dense-jump)**
+
+Seeds 0-2 are the models of the 3-seed rows above, evaluated again on 100 test episodes each (seeds
+100000 + s + i); seeds 3-4 were trained for this table.
+
+{archived("recipe_pen_5x100/table.md")}
+{RECIPE_5X100_FINDINGS}"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -564,6 +582,12 @@ python benchmarks/archive_bench.py runs/best_walker2d_full docs/results/best_wal
 python benchmarks/best_checkpoint.py --bench runs/pen_full --task pen --metric success --every 5 \\
   --episodes 20 --jobs 2 --out runs/best_pen_full
 python benchmarks/archive_bench.py runs/best_pen_full docs/results/best_pen_full --no-models
+# the final pen recipe at 5 seeds x 100 episodes (seeds 0-2: the ablation's models, copied in first):
+mkdir -p runs/recipe_pen_5x100/config && cp configs/pen_recipe.json runs/recipe_pen_5x100/config/pen_uniform.json
+cp -r docs/results/ablation_pen/recipe/train runs/recipe_pen_5x100/
+djfm-bench run pen --out runs/recipe_pen_5x100 --config-dir runs/recipe_pen_5x100/config --models uniform \\
+  --solvers dense_jump --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/pen_30k/data --episodes 30 --jobs 2
+python benchmarks/archive_bench.py runs/recipe_pen_5x100 docs/results/recipe_pen_5x100
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
