@@ -135,6 +135,11 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"error: {plan_path} is missing: --bench must be a finished djfm-bench folder")
     plan = json.loads(plan_path.read_text())
     key = METRIC_KEYS[args.metric]
+    for name in args.models or ():
+        if not (args.bench / "train" / name / "checkpoints").is_dir():
+            raise SystemExit(f"error: --models {name}: {args.bench / 'train' / name / 'checkpoints'} does not exist")
+    if not (args.bench / "train").is_dir():
+        raise SystemExit(f"error: {args.bench / 'train'} is missing: --bench must keep its trained models")
     names = args.models or sorted(d.name for d in (args.bench / "train").iterdir() if (d / "DONE").is_file()
                                   and is_djfm(candidates(d, 1)[-1] / "pretrained_model"))
     models = {name: candidates(args.bench / "train" / name, args.every) for name in names}
