@@ -266,31 +266,34 @@ python benchmarks/tune_rollouts.py --bench docs/results/walker2d_30k --task walk
 """
 
 
-FULL_FINDINGS = """Wall time: 31-36 minutes of training per model (two at once on the 2 cores, with a third job
-beside them), 32-58 s per 100-episode evaluation cell; 2 h 6 min for the whole grid of 3 seeds.
+FULL_FINDINGS = """Wall time: 31-36 minutes of training per model with two at once on the 2 cores (seeds 0-2, and
+22 minutes for the Beta models of seeds 3-4; the uniform ones of seeds 3-4 ran at low priority beside
+other jobs, 86 minutes), 20-58 s per 100-episode evaluation cell.
 
-What it shows (3 seeds; each cell pools 300 episodes, so the success intervals are +/-5 points, but the
-seeds differ far more than that: read the ± over seeds):
-- **Ten times the training raises every row, and every row is still 30-60% below the paper.**
-  The best cells are FM 2,885 (41% survival) at N = 16 and FM-DJ 2,580 (36%), against the paper's
-  4,125-4,438 (71-87%). FM-DJbeta, the paper's best row at 4,542-4,634 (86-90%), is at 1,844-2,090
-  (18-26%) here. The training length was the paper's, so the rest of the gap is elsewhere. Candidates:
-  the paper's checkpoint picked by validation rollouts against our last one, its 5 seeds against
-  our 3, and data that are the same size but come from our own expert (`../shared/datasets`).
-- **Beta(0.2, 0.2) times do not help on Walker2d at the paper's budget, the opposite of the
-  paper.** At N >= 2 FM-DJbeta scores 1,844-1,960 return (18-20%) and FM-DJ 2,440-2,580 (31-36%).
-  Only at N = 1 does Beta lead (2,090 vs 1,528). The seeds overlap: Beta's seed 2 (2,469-2,820,
-  37-49%) beats two of the three uniform seeds. So this is a lean, not a result, and it matches
-  the 30k-step grid, where uniform times also won.
-- **Does vanilla FM degrade as N grows? Barely.** Euler on the uniform models rises from N = 1 to
-  N = 16 (1,528 to 2,885) and dips at N = 64 (2,660). Euler on the Beta models is flat up to N = 16
-  (1,960-2,090) and lowest at N = 64 (1,773, 16.7% [13, 21] against 23.0% at N = 16). The paper's
-  FM-beta collapse (4,543 to 3,402-3,649) is not reproduced at this size.
+What it shows (the paper's scale: 5 seeds x 100 episodes, 500 episodes per cell, so the success
+intervals are +/-4 points; the seeds differ far more than that, so read the ± over seeds):
+- **Every row is 40-64% below the paper's return.** The best cells are FM at N = 4-64, 2,389-2,447
+  return and 30-31% survival, against the paper's 4,042-4,239 (67-78%). FM-DJbeta, the paper's best
+  row at 4,542-4,634 (86-90%), is at 1,676-1,809 (12-17%) here. The training length, seeds and
+  episodes are the paper's; the best-by-validation checkpoint does not close the gap either (below).
+  What is left: data that are the same size but come from our own expert (`../shared/datasets`),
+  and details of the paper's setup that its text does not give.
+- **Seeds differ hugely.** One uniform model (seed 0) reaches 3,216-3,644 return and 56-70% survival
+  at N >= 2, within reach of the paper; another (seed 3) stays at 1,420-1,891 and 6-13%.
+- **Beta(0.2, 0.2) times do not help on Walker2d, the opposite of the paper.** At N >= 2 FM-DJbeta
+  scores 1,676-1,809 (12-14%) and FM-DJ 2,098-2,160 (22-25%); Euler shows the same (FM-beta
+  1,775-2,008 vs FM 2,119-2,447). Only at N = 1 does Beta lead (1,719 vs 1,571, 17% vs 13%). The
+  Beta seeds overlap the uniform ones (Beta seed 2: 2,469-2,820), so in return this is a lean; in
+  pooled survival at N >= 2 (12-19% vs 22-31%) the intervals do not overlap.
+- **Does vanilla FM degrade as N grows? No.** FM rises from N = 1 to N = 16 (1,571 to 2,447) and is
+  flat at N = 64 (2,403). Euler on the Beta models peaks at N = 16 (2,008, 18.8%) and is lowest at
+  N = 64 among N >= 4 (1,775, 13.8% [11, 17]). The paper's FM-beta collapse (4,543 to 3,402-3,649)
+  is not reproduced.
 - **Dense-jump holds on the Beta models, as in the paper, but here there is little to hold.**
-  FM-DJbeta is flat at 1,844-1,960 over N = 2..64 and keeps N = 64 at 1,916 where Euler drops to
-  1,773. On the uniform models dense-jump is not better than Euler (2,440-2,580 vs 2,758-2,885 at
-  N = 4..64), inside the seed spread.
-- For comparison, the final recipe of the next section at 312k steps (2 seeds, 20 episodes) scores
+  FM-DJbeta is flat at 1,676-1,809 over N = 2..64 and is 1,809 at N = 64 where Euler is 1,775. On
+  the uniform models dense-jump is below Euler at N = 4..64 (2,098-2,160 vs 2,389-2,447; 22-25% vs
+  30-31% survival).
+- For comparison, the final recipe of the recipe section at 312k steps (2 seeds, 20 episodes) scores
   2,617-3,520 return and 32-65% survival, above every row of this table at N >= 2.
 """
 
@@ -350,7 +353,7 @@ seed and cell, as in the last-checkpoint tables; "moved" = a model whose chosen 
   of 6 models (to epochs 3,030-4,545). Their test return over the N >= 2 cells changed by +878,
   +202, -346 and -430, so the validation gains (+97 to +755) mostly did not carry over to the test
   episodes (a winner's curse of picking the best of 10 noisy scores). The rows shift, uniform down
-  (FM 2,293-2,580 against 2,540-2,885 at the last checkpoint) and Beta up (FM-beta 2,144-2,380
+  (FM 2,293-2,580 against 2,540-2,885 at the last checkpoints of the same three seeds) and Beta up (FM-beta 2,144-2,380
   against 1,773-2,087, nearly all through one model, beta seed 0). The best cell is 2,580 (40.7%),
   against the paper's 4,042-4,634 (67-90%): **the checkpoint rule is not what separates our
   Walker2d numbers from the paper's.**
@@ -392,9 +395,24 @@ doc = f"""# Reproducing the paper's tables
 
 Everything here was produced by `djfm-bench` through LeRobot's own `lerobot-train` and `lerobot-eval`
 on this project's machine (2-core x86_64 VM, CPU only, shared with other jobs): the benchmark
-grids, the Diffusion rows and the velocity-field analysis on 2026-12-12, the recipe ablation on
-2026-12-16. The raw outputs (every `eval_info.json`, `results.csv` / `results.json`, each model's final
+grids, the Diffusion rows and the velocity-field analysis on 2026-12-12, the recipe ablation, the
+full-budget grids and the best-by-validation tables on 2026-12-16. The raw outputs (every `eval_info.json`, `results.csv` / `results.json`, each model's final
 `pretrained_model`) are under `docs/results/<run>/`; `benchmarks/archive_bench.py` copied them there.
+
+## In short
+
+At the paper's training length (5,000 epochs), 100 test episodes per seed and cell, last checkpoint:
+- **Walker2d (5 seeds): every row is 40-64% below the paper's return.** The best is FM at N = 4-64
+  (2,389-2,447, 30-31% survival); FM-DJbeta, the paper's best row, is at 1,676-1,809 (12-14%).
+- **Pen (2 seeds): 75.5-82.5% success against the paper's 83-89%.**
+- **Beta(0.2, 0.2) training times are not better than uniform ones** on either task at N >= 2, the
+  opposite of the paper; on Walker2d the pooled survival intervals do not overlap.
+- **Vanilla FM does not degrade with N** on either task. Euler on the Beta models drops at N = 64
+  (the paper's direction; clearly on pen, 81.0% to 75.5%), and dense-jump holds it there by a small
+  margin. Where Euler does not degrade, dense-jump is level with it or below.
+- **The paper's best-by-validation checkpoint** (a separate table) does not change the Walker2d
+  picture; on pen it picks checkpoints from epochs 1,000-3,000, lifts the cells to 78-84.5%, and
+  the Euler drop at N = 64 disappears.
 
 ## What was run, and what was cut
 
@@ -436,7 +454,7 @@ in these tables is a result.** Returns are the exact episode return (`avg_return
 
 The same runner, configs and data as the 30k-step grid above, with the paper's training length
 (5,000 epochs of the 7,477 frames = 295k steps at batch 128) and 100 test episodes per seed and cell;
-the seeds trained so far (the paper has 5).
+all 5 of the paper's seeds.
 
 {full_budget_section()}
 ## AdroitHandPenSparse-v1 at the paper's budget (5,000 epochs, 100 episodes per cell)
@@ -467,9 +485,9 @@ validation range in the choice table).
   survival, against the paper's ~4,000-4,600 and 67-90%. The data are the paper's size and the expert
   itself scores 4,376 / 95% through the same wrappers (docs/envs.md). Nothing about N can be
   concluded on Walker2d from these runs: every difference between rows is inside the noise. **The
-  training budget is only part of the gap**: at the paper's 5,000 epochs the same recipe reaches
-  1,844-2,885 return at N >= 2, still 30-60% below the paper, and the paper's best-by-validation
-  checkpoint does not change that (2,061-2,580).
+  training budget is only part of the gap**: at the paper's 5,000 epochs, 5 seeds and 100 episodes
+  the same recipe reaches 1,676-2,447 return at N >= 2, 40-64% below the paper, and the paper's
+  best-by-validation checkpoint does not change that (2,061-2,580 on seeds 0-2).
 - **Does vanilla FM degrade as N grows?** On Walker2d, no: FM improves from N=1 to N=16 (699 ->
   1,366) and is flat after. On pen it has the paper's shape, a peak at N=2 (83.3%, return 1.57) and
   lower values beyond (71.7% / -1.28 at N=16), but the drop is inside the intervals ([72, 91] vs
