@@ -275,7 +275,7 @@ intervals are +/-4 points; the seeds differ far more than that, so read the ± o
 - **Every row is 40-64% below the paper's return.** The best cells are FM at N = 4-64, 2,389-2,447
   return and 30-31% survival, against the paper's 4,042-4,239 (67-78%). FM-DJbeta, the paper's best
   row at 4,542-4,634 (86-90%), is at 1,676-1,809 (12-17%) here. The training length, seeds and
-  episodes are the paper's; the best-by-validation checkpoint does not close the gap either (below).
+  episodes are the paper's; the best-by-validation checkpoint closes only part of the gap (below).
   What is left: data that are the same size but come from our own expert (`../shared/datasets`),
   and details of the paper's setup that its text does not give.
 - **Seeds differ hugely.** One uniform model (seed 0) reaches 3,216-3,644 return and 56-70% survival
@@ -343,20 +343,21 @@ def full_budget_section(task: str = "walker2d", title: str = "Walker2d", finding
 {findings}"""
 
 
-BEST_FINDINGS = """What it shows (Walker2d seeds 0-2 and pen seeds 0-1 at the paper's training length, 100 test episodes per
+BEST_FINDINGS = """What it shows (Walker2d seeds 0-4 and pen seeds 0-1 at the paper's training length, 100 test episodes per
 seed and cell, as in the last-checkpoint tables; "moved" = a model whose chosen checkpoint is not its last):
 - **Closed-loop scores swing from checkpoint to checkpoint although the loss is flat.** One Walker2d
   model's validation return ranges from 140 to 1,419 over its 10 candidates, another's from 946 to
   3,370; pen models range over 60-88% success. Part of that is the 20 episodes' noise (about +/-20
   points of success), but the curves move far more than that, on both tasks.
-- **Walker2d: the paper's rule does not close the gap, and brings nothing on average.** It moved 4
-  of 6 models (to epochs 3,030-4,545). Their test return over the N >= 2 cells changed by +878,
-  +202, -346 and -430, so the validation gains (+97 to +755) mostly did not carry over to the test
-  episodes (a winner's curse of picking the best of 10 noisy scores). The rows shift, uniform down
-  (FM 2,293-2,580 against 2,540-2,885 at the last checkpoints of the same three seeds) and Beta up (FM-beta 2,144-2,380
-  against 1,773-2,087, nearly all through one model, beta seed 0). The best cell is 2,580 (40.7%),
-  against the paper's 4,042-4,634 (67-90%): **the checkpoint rule is not what separates our
-  Walker2d numbers from the paper's.**
+- **Walker2d (5 seeds): the rule helps on average but does not close the gap.** It moved 8 of 10
+  models (to epochs 2,525-4,545). Their test return over the N >= 2 cells changed by +1,487, +878,
+  +694, +457, +202, -56, -346 and -430 (mean +361): part of each validation gain is a winner's
+  curse of picking the best of 10 noisy scores, but most moves paid off. Every row rises: FM
+  2,422-2,640 (against 2,119-2,447 at the last checkpoint), FM-DJ 2,376-2,539 (2,098-2,160), FM-beta
+  2,046-2,285 (1,775-2,008), FM-DJbeta 2,028-2,136 (1,676-1,809). That is still 36-62% below the
+  paper's return, and the orderings of the last-checkpoint table stay (uniform above Beta, Euler
+  level with or above dense-jump). **The checkpoint rule is part of the gap, not most of it.** (On
+  seeds 0-2 alone the rule brought nothing on average; seeds 3-4 gained most.)
 - **Pen: the rule picks early checkpoints and helps a little.** It moved all 4 models, to epochs
   1,003-3,008, so on pen the last 2,000-4,000 epochs do not improve the closed loop. Over the N >= 2
   cells the test success changed by +4.6, +2.0, +1.6 and -1.5 points (mean +1.7). Every cell is now
@@ -410,8 +411,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
 - **Vanilla FM does not degrade with N** on either task. Euler on the Beta models drops at N = 64
   (the paper's direction; clearly on pen, 81.0% to 75.5%), and dense-jump holds it there by a small
   margin. Where Euler does not degrade, dense-jump is level with it or below.
-- **The paper's best-by-validation checkpoint** (a separate table) does not change the Walker2d
-  picture; on pen it picks checkpoints from epochs 1,000-3,000, lifts the cells to 78-84.5%, and
+- **The paper's best-by-validation checkpoint** (a separate table) lifts every Walker2d row by
+  about 300 return (to 2,028-2,640, still 36-62% below the paper) without changing their order; on pen it picks checkpoints from epochs 1,000-3,000, lifts the cells to 78-84.5%, and
   the Euler drop at N = 64 disappears.
 
 ## What was run, and what was cut
@@ -487,7 +488,7 @@ validation range in the choice table).
   concluded on Walker2d from these runs: every difference between rows is inside the noise. **The
   training budget is only part of the gap**: at the paper's 5,000 epochs, 5 seeds and 100 episodes
   the same recipe reaches 1,676-2,447 return at N >= 2, 40-64% below the paper, and the paper's
-  best-by-validation checkpoint does not change that (2,061-2,580 on seeds 0-2).
+  best-by-validation checkpoint lifts it only to 2,028-2,640.
 - **Does vanilla FM degrade as N grows?** On Walker2d, no: FM improves from N=1 to N=16 (699 ->
   1,366) and is flat after. On pen it has the paper's shape, a peak at N=2 (83.3%, return 1.57) and
   lower values beyond (71.7% / -1.28 at N=16), but the drop is inside the intervals ([72, 91] vs
@@ -595,7 +596,7 @@ djfm-bench run pen --out runs/pen_full --seeds 0 1 --eval-episodes 100 --jobs 2 
 python benchmarks/archive_bench.py runs/pen_full docs/results/pen_full
 # the best checkpoint by validation, on the full-budget grids (their train/ keeps every checkpoint):
 python benchmarks/best_checkpoint.py --bench runs/walker2d_full --task walker2d --metric return --every 5 \\
-  --episodes 20 --jobs 2 --out runs/best_walker2d_full --models {{uniform,beta}}_seed{{0,1,2}}
+  --episodes 20 --jobs 2 --out runs/best_walker2d_full
 python benchmarks/archive_bench.py runs/best_walker2d_full docs/results/best_walker2d_full --no-models
 python benchmarks/best_checkpoint.py --bench runs/pen_full --task pen --metric success --every 5 \\
   --episodes 20 --jobs 2 --out runs/best_pen_full
