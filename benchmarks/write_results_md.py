@@ -588,7 +588,7 @@ export MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) OMP_NUM_THREAD
 djfm-bench run walker2d --out runs/walker2d_30k --seeds 0 1 2 --steps 30000 --eval-episodes 20 --eval-batch-size 10
 djfm-bench run pen --out runs/pen_30k --seeds 0 1 2 --steps 30000 --eval-episodes 20 --eval-batch-size 10
 # Walker2d at the paper's budget (no --steps: 5,000 epochs), 100 test episodes per cell:
-djfm-bench run walker2d --out runs/walker2d_full --seeds 0 1 --eval-episodes 100 --jobs 2 \\
+djfm-bench run walker2d --out runs/walker2d_full --seeds 0 1 2 3 4 --eval-episodes 100 --jobs 2 \\
   --dataset-root runs/walker2d_30k/data --episodes 8
 python benchmarks/archive_bench.py runs/walker2d_full docs/results/walker2d_full
 djfm-bench run pen --out runs/pen_full --seeds 0 1 --eval-episodes 100 --jobs 2 \\
