@@ -31,12 +31,14 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import git_rev, machine  # noqa: E402
-from tune_rollouts import is_djfm  # noqa: E402
+from tune_rollouts import is_djfm, last_checkpoint  # noqa: E402
 
 from lerobot_djfm.analysis.rollouts import METRIC_KEYS, scores  # noqa: E402
 from lerobot_djfm.bench.report import write_report  # noqa: E402
-from lerobot_djfm.bench.runner import VALIDATION_SEED_BASE, BenchPlan, eval_one, lerobot_eval_command, run_logged  # noqa: E402
-from lerobot_djfm.bench.tasks import TASKS  # noqa: E402
+from lerobot_djfm.bench.runner import (  # noqa: E402
+    VALIDATION_SEED_BASE, BenchPlan, eval_one, lerobot_eval_command, run_logged, solver_args,
+)
+from lerobot_djfm.bench.tasks import SOLVERS, TASKS  # noqa: E402
 
 log = logging.getLogger("best_checkpoint")
 
@@ -44,8 +46,8 @@ log = logging.getLogger("best_checkpoint")
 def parse_select(text: str) -> tuple[str, int]:
     """'dense_jump:4' -> ('dense_jump', 4)."""
     solver, _, n = text.partition(":")
-    if solver not in ("euler", "dense_jump") or not n.isdigit() or int(n) < 1:
-        raise argparse.ArgumentTypeError(f"--select {text!r}: expected SOLVER:N with SOLVER euler or dense_jump and N >= 1")
+    if solver not in SOLVERS or not n.isdigit() or int(n) < 1:
+        raise argparse.ArgumentTypeError(f"--select {text!r}: expected SOLVER:N with SOLVER one of {' / '.join(SOLVERS)} and N >= 1")
     return solver, int(n)
 
 
@@ -62,15 +64,14 @@ def choose(scores_by_step: dict[int, float]) -> int:
     return max(scores_by_step, key=lambda step: (scores_by_step[step], step))
 
 
-def validation_cell(ckpt_dir: Path, task: str, solver: str, n: int, episodes: int, out: Path, extra=()) -> dict:
+def validation_cell(ckpt_dir: Path, model: str, task: str, solver: str, n: int, episodes: int, out: Path, extra=()) -> dict:
     """One lerobot-eval of a checkpoint on the validation episodes (with the bench's own extra eval flags);
     a finished cell of as many episodes is read back."""
     info = out / "eval_info.json"
     if not info.is_file() or json.loads(info.read_text())["overall"]["n_episodes"] != episodes:
-        shutil.rmtree(out, ignore_errors=True)  # an interrupted eval: rerun it whole
-        args = [f"--policy.solver={solver}", f"--policy.num_inference_steps={n}"]
-        cmd = lerobot_eval_command(ckpt_dir / "pretrained_model", TASKS[task], args, episodes, 10, VALIDATION_SEED_BASE, out,
-                                   extra=extra)
+        shutil.rmtree(out, ignore_errors=True)  # interrupted, or of another episode count: rerun it whole
+        cmd = lerobot_eval_command(ckpt_dir / "pretrained_model", TASKS[task], solver_args(model, solver, n), episodes, 10,
+                                   VALIDATION_SEED_BASE, out, extra=extra)
         run_logged(cmd, out.with_suffix(".log"))
     return json.loads(info.read_text())["overall"]
 
@@ -141,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     if not (args.bench / "train").is_dir():
         raise SystemExit(f"error: {args.bench / 'train'} is missing: --bench must keep its trained models")
     names = args.models or sorted(d.name for d in (args.bench / "train").iterdir() if (d / "DONE").is_file()
-                                  and is_djfm(candidates(d, 1)[-1] / "pretrained_model"))
+                                  and is_djfm(last_checkpoint(d)))
     models = {name: candidates(args.bench / "train" / name, args.every) for name in names}
     for name, ckpts in models.items():
         if len(ckpts) < 2:
@@ -153,7 +154,8 @@ def main(argv: list[str] | None = None) -> int:
     def run_validation(job):
         name, ck, solver, n = job
         out = args.out / "validation" / name / ck.name / f"{solver}_N{n}"
-        score = scores(validation_cell(ck, args.task, solver, n, args.episodes, out, plan.get("eval_args", ())))[key]
+        model = name.rsplit("_seed", 1)[0]
+        score = scores(validation_cell(ck, model, args.task, solver, n, args.episodes, out, plan.get("eval_args", ())))[key]
         log.info("validation %s step %s %s N=%d: %s %.4g", name, ck.name, solver, n, args.metric, score)
         return job, score
 

@@ -15,11 +15,11 @@ VARIANT_ORDER = ("Diffusion", "FM", "FM-beta", "FM-DJ", "FM-DJbeta")
 CSV_FIELDS = ("variant", "sampler", "solver", "n", "seed", "n_episodes", "avg_return", "avg_sum_reward", "pc_success", "wall_s")
 
 
-
 def episode_return(overall: dict) -> float:
     """An eval's mean episode return: the envs' exact `avg_return` (LeRobot's avg_sum_reward adds one
     reward after an early end); avg_sum_reward for evals of other envs."""
     return float(overall.get("avg_return", overall["avg_sum_reward"]))
+
 
 def collect(out: Path) -> list[dict]:
     """One row per evaluated (model, solver, N), with its per-episode returns and successes."""

@@ -172,6 +172,11 @@ def lerobot_eval_command(checkpoint: Path, task: Task, policy_args: Sequence[str
     ]
 
 
+def solver_args(model: str, solver: str, n: int) -> list[str]:
+    """lerobot-eval flags for one cell: the solver and budget N (the Diffusion model has only N: its own sampler)."""
+    return [*([] if model == DIFFUSION else [f"--policy.solver={solver}"]), f"--policy.num_inference_steps={n}"]
+
+
 def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: str, n: int) -> Path:
     out = plan.eval_dir(model, seed, solver, n)
     result = out / "eval_info.json"
@@ -179,8 +184,7 @@ def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: s
         return result
     if out.exists():
         shutil.rmtree(out)  # an interrupted eval: rerun it whole
-    policy_args = [*([] if model == DIFFUSION else [f"--policy.solver={solver}"]), f"--policy.num_inference_steps={n}"]
-    cmd = lerobot_eval_command(checkpoint, plan.task, policy_args, plan.eval_episodes, plan.eval_batch_size,
+    cmd = lerobot_eval_command(checkpoint, plan.task, solver_args(model, solver, n), plan.eval_episodes, plan.eval_batch_size,
                                TEST_SEED_BASE + seed, out, plan.async_envs, plan.videos, plan.eval_args)
     log.info("eval %s seed %d %s N=%d", model, seed, solver, n)
     start = time.time()
