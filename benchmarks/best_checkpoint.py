@@ -36,7 +36,7 @@ from tune_rollouts import is_djfm, last_checkpoint  # noqa: E402
 from lerobot_djfm.analysis.rollouts import METRIC_KEYS, scores  # noqa: E402
 from lerobot_djfm.bench.report import write_report  # noqa: E402
 from lerobot_djfm.bench.runner import (  # noqa: E402
-    VALIDATION_SEED_BASE, BenchPlan, eval_one, lerobot_eval_command, run_logged, solver_args,
+    VALIDATION_SEED_BASE, BenchPlan, eval_one, finished_cell, lerobot_eval_command, run_cell, solver_args,
 )
 from lerobot_djfm.bench.tasks import SOLVERS, TASKS  # noqa: E402
 
@@ -67,13 +67,12 @@ def choose(scores_by_step: dict[int, float]) -> int:
 def validation_cell(ckpt_dir: Path, model: str, task: str, solver: str, n: int, episodes: int, out: Path, extra=()) -> dict:
     """One lerobot-eval of a checkpoint on the validation episodes (with the bench's own extra eval flags);
     a finished cell of as many episodes is read back."""
-    info = out / "eval_info.json"
-    if not info.is_file() or json.loads(info.read_text())["overall"]["n_episodes"] != episodes:
-        shutil.rmtree(out, ignore_errors=True)  # interrupted, or of another episode count: rerun it whole
+    info = finished_cell(out, lambda info: info["overall"]["n_episodes"] == episodes)
+    if info is None:  # never run, interrupted, or of another episode count
         cmd = lerobot_eval_command(ckpt_dir / "pretrained_model", TASKS[task], solver_args(model, solver, n), episodes, 10,
                                    VALIDATION_SEED_BASE, out, extra=extra)
-        run_logged(cmd, out.with_suffix(".log"))
-    return json.loads(info.read_text())["overall"]
+        info = run_cell(cmd, out, out.with_suffix(".log"))
+    return info["overall"]
 
 
 def copy_cells(src: Path, dest: Path) -> None:

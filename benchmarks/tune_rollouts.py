@@ -30,7 +30,7 @@ from _common import git_rev, machine  # noqa: E402
 
 from lerobot_djfm.analysis import tune_cli  # noqa: E402
 from lerobot_djfm.analysis.rollouts import METRIC_KEYS, dense_jump_args, scores  # noqa: E402
-from lerobot_djfm.bench.runner import TEST_SEED_BASE, lerobot_eval_command, run_logged  # noqa: E402
+from lerobot_djfm.bench.runner import TEST_SEED_BASE, finished_cell, lerobot_eval_command, run_cell  # noqa: E402
 from lerobot_djfm.bench.tasks import TASKS  # noqa: E402
 
 log = logging.getLogger("tune_rollouts")
@@ -56,13 +56,12 @@ def score_on_test(bench: Path, out: Path, task: str, model: str, seed: int, ckpt
     if (n == 1 or jump_t == own_jump) and cell.is_file():
         return {**json.loads(cell.read_text())["overall"], "source": str(cell)}
     cell_dir = out / "test" / f"jump{jump_t:g}_N{n}"
-    info = cell_dir / "eval_info.json"
-    if not info.is_file():
-        shutil.rmtree(cell_dir, ignore_errors=True)  # an interrupted eval: rerun it whole
+    info = finished_cell(cell_dir)
+    if info is None:
         cmd = lerobot_eval_command(ckpt, TASKS[task], dense_jump_args(jump_t, n), episodes, 10, TEST_SEED_BASE + seed, cell_dir)
         log.info("test %s seed %d: jump_t=%g N=%d on %d test episodes", model, seed, jump_t, n, episodes)
-        run_logged(cmd, out / "test" / f"jump{jump_t:g}_N{n}.log")
-    return {**json.loads(info.read_text())["overall"], "source": str(info)}
+        info = run_cell(cmd, cell_dir, out / "test" / f"jump{jump_t:g}_N{n}.log")
+    return {**info["overall"], "source": str(cell_dir / "eval_info.json")}
 
 
 def bench_cells(bench: Path, model: str, seed: int) -> dict[int, dict]:

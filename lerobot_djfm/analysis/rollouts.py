@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from lerobot_djfm.bench.report import episode_return
-from lerobot_djfm.bench.runner import lerobot_eval_command, run_logged
+from lerobot_djfm.bench.runner import finished_cell, lerobot_eval_command, run_cell
 from lerobot_djfm.bench.tasks import Task
 
 # --metric -> the key of a cell's scores that it ranks by
@@ -65,20 +64,15 @@ def run_cells(
     results = {}
     for i, (jump_t, n) in enumerate(cells, 1):
         cell_dir = out / cell_name(jump_t, n)
-        info_path = cell_dir / "eval_info.json"
-        info = json.loads(info_path.read_text()) if info_path.is_file() else None
-        reused = info is not None and info.get(STAMP_KEY, {}).get("stamp") == stamp
-        if not reused:
-            if cell_dir.exists():
-                shutil.rmtree(cell_dir)  # interrupted, or made for another model / episodes / seed
+        info = finished_cell(cell_dir, lambda info: info.get(STAMP_KEY, {}).get("stamp") == stamp)
+        reused = info is not None
+        if not reused:  # never run, interrupted, or made for another model / episodes / seed
             cmd = lerobot_eval_command(checkpoint, task, dense_jump_args(jump_t, n), episodes, batch_size, seed, cell_dir,
                                        extra=extra)
             if progress:
                 progress(f"rollouts {i}/{len(cells)}: jump_t={jump_t:g} N={n}, {episodes} episodes from seed {seed}")
-            run_logged(cmd, out / "logs" / f"{cell_name(jump_t, n)}.log")
-            info = json.loads(info_path.read_text())
-            info[STAMP_KEY] = {"stamp": stamp, "jump_t": jump_t, "n": n}
-            info_path.write_text(json.dumps(info, indent=2))
+            info = run_cell(cmd, cell_dir, out / "logs" / f"{cell_name(jump_t, n)}.log", STAMP_KEY,
+                            {"stamp": stamp, "jump_t": jump_t, "n": n})
         overall = info["overall"]
         results[(jump_t, n)] = {**scores(overall), "n_episodes": int(overall["n_episodes"]), "reused": reused}
     return results

@@ -12,7 +12,7 @@ import shutil
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -177,24 +177,43 @@ def solver_args(model: str, solver: str, n: int) -> list[str]:
     return [*([] if model == DIFFUSION else [f"--policy.solver={solver}"]), f"--policy.num_inference_steps={n}"]
 
 
-def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: str, n: int) -> Path:
-    out = plan.eval_dir(model, seed, solver, n)
+def finished_cell(out: Path, keep: Callable[[dict], bool] = lambda info: True) -> dict | None:
+    """A cell's eval_info.json when it is finished and `keep` accepts it; otherwise None, with whatever
+    `out` holds (an interrupted eval, or one made for other settings) removed so the cell reruns whole."""
     result = out / "eval_info.json"
     if result.is_file():
-        return result
-    if out.exists():
-        shutil.rmtree(out)  # an interrupted eval: rerun it whole
-    cmd = lerobot_eval_command(checkpoint, plan.task, solver_args(model, solver, n), plan.eval_episodes, plan.eval_batch_size,
-                               TEST_SEED_BASE + seed, out, plan.async_envs, plan.videos, plan.eval_args)
-    log.info("eval %s seed %d %s N=%d", model, seed, solver, n)
+        info = json.loads(result.read_text())
+        if keep(info):
+            return info
+    shutil.rmtree(out, ignore_errors=True)
+    return None
+
+
+def run_cell(cmd: list[str], out: Path, log_path: Path, key: str | None = None, stamp: dict | None = None) -> dict:
+    """Runs one lerobot-eval into `out` and returns its eval_info.json; with `key`, `stamp` and the run's
+    wall time are written into it under that key (what a later run checks before reusing the cell)."""
     start = time.time()
-    run_logged(cmd, plan.out / "logs" / f"eval_{model}_seed{seed}_{solver}_N{n}.log")
+    run_logged(cmd, log_path)
+    result = out / "eval_info.json"
     info = json.loads(result.read_text())
-    # "sampler" is the model kind (the key predates the Diffusion model; finished cells keep it).
-    info["djfm_bench"] = {"sampler": model, "seed": seed, "solver": solver, "n": n, "wall_s": time.time() - start,
-                          "checkpoint": str(checkpoint)}
-    result.write_text(json.dumps(info, indent=2))
-    return result
+    if key is not None:
+        info[key] = {**(stamp or {}), "wall_s": time.time() - start}
+        result.write_text(json.dumps(info, indent=2))
+    return info
+
+
+def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: str, n: int) -> Path:
+    """One test cell of the grid; a finished one is kept as it is."""
+    out = plan.eval_dir(model, seed, solver, n)
+    if finished_cell(out) is None:
+        cmd = lerobot_eval_command(checkpoint, plan.task, solver_args(model, solver, n), plan.eval_episodes,
+                                   plan.eval_batch_size, TEST_SEED_BASE + seed, out, plan.async_envs, plan.videos,
+                                   plan.eval_args)
+        log.info("eval %s seed %d %s N=%d", model, seed, solver, n)
+        # "sampler" is the model kind (the key predates the Diffusion model; finished cells keep it).
+        run_cell(cmd, out, plan.out / "logs" / f"eval_{model}_seed{seed}_{solver}_N{n}.log", "djfm_bench",
+                 {"sampler": model, "seed": seed, "solver": solver, "n": n, "checkpoint": str(checkpoint)})
+    return out / "eval_info.json"
 
 
 def run(plan: BenchPlan) -> None:
