@@ -130,6 +130,17 @@ RECIPE_5X100_FINDINGS = """- **The pen goal (>= 87% at every N) is not met: 78.6
 """
 
 
+RECIPE_BEST_FINDINGS = """- **The checkpoint rule does not lift the recipe to the goal: 77.8-84.0% at N = 1..64, against
+  78.6-85.2% at the last checkpoint.** It moved 3 of the 5 models (seed 1 to epoch 301, seeds 3-4
+  to epoch 602), each for a validation gain of 2-6 points; on the test episodes their success over
+  N >= 2 changed by +1.5, -1.5 and -3.3 points. At 50 episodes a validation score is known to about
+  +/-11 points, wider than the spread between checkpoints (74-88%), so the rule mostly picks noise.
+- On the test episodes the last checkpoint is as good as any chosen one: the 30k-step recipe (640
+  epochs, cosine decay, EMA) shows no overtrained tail to cut, unlike the paper-recipe pen models
+  at 235k steps, whose best checkpoints are at epochs 1,000-3,000 (the best-by-validation table).
+"""
+
+
 def recipe_section() -> str:
     return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
 
@@ -149,7 +160,16 @@ Seeds 0-2 are the models of the 3-seed rows above, evaluated again on 100 test e
 100000 + s + i); seeds 3-4 were trained for this table.
 
 {archived("recipe_pen_5x100/table.md")}
-{RECIPE_5X100_FINDINGS}"""
+{RECIPE_5X100_FINDINGS}
+**Pen: the same recipe models on their best checkpoint by validation (the paper's rule)**
+
+`benchmarks/best_checkpoint.py` on the 5 recipe models: every checkpoint (one per 100 epochs, as in
+the paper: 7 candidates), each scored on 50 validation episodes (seeds 900000 + i) with the recipe's
+own solver, dense-jump N = 4; the winner gets the grid on the same test episodes as the table above.
+
+{archived("best_recipe_pen/table.md")}
+{archived("best_recipe_pen/selection.md")}
+{RECIPE_BEST_FINDINGS}"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -607,6 +627,10 @@ cp -r docs/results/ablation_pen/recipe/train runs/recipe_pen_5x100/
 djfm-bench run pen --out runs/recipe_pen_5x100 --config-dir runs/recipe_pen_5x100/config --models uniform \\
   --solvers dense_jump --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/pen_30k/data --episodes 30 --jobs 2
 python benchmarks/archive_bench.py runs/recipe_pen_5x100 docs/results/recipe_pen_5x100
+# ... and on its best checkpoint by validation (needs the run's own train/: the archive keeps final models only):
+python benchmarks/best_checkpoint.py --bench runs/recipe_pen_5x100 --task pen --metric success --every 1 \\
+  --episodes 50 --select dense_jump:4 --jobs 1 --out runs/best_recipe_pen
+python benchmarks/archive_bench.py runs/best_recipe_pen docs/results/best_recipe_pen --no-models
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
