@@ -122,8 +122,10 @@ RECIPE_5X100_FINDINGS = """- **The pen goal (>= 87% at every N) is not met: 78.6
   estimate that made this the final recipe (83-88%, 86% on average) was the best of a screening,
   and it regressed by 2-6 points at 500 episodes per cell. No single seed reaches 87% at N <= 4
   (73-85%); two reach it at N = 64 (86%, 89%).
-- It still beats the paper's recipe at every N: 78.6-85.2% at 30k steps against FM-DJbeta's 76.5-78%
-  at 235k steps (the full-budget table) and 65-73% at 30k steps, for an eighth of the training.
+- It beats the paper's recipe with Beta times at every N: 78.6-85.2% at 30k steps against
+  FM-DJbeta's 77.6-79.4% at 235k steps (the full-budget table, 5 seeds) and 65-73% at 30k steps. It
+  is level with the paper's recipe with uniform times at 235k steps (FM-DJ 78.4-84.0%), for an
+  eighth of the training.
 - Success rises with N under dense-jump (78.6% [75, 82] at N = 1 to 85.2% [82, 88] at N = 64,
   intervals that only touch): on this model more evaluations help, the opposite of the
   degradation the paper sets out to fix.
@@ -318,27 +320,31 @@ intervals are +/-4 points; the seeds differ far more than that, so read the ± o
 """
 
 
-PEN_FULL_FINDINGS = """Wall time: about 28 minutes of training per model (two at once on the 2 cores), 17-27 s per
+PEN_FULL_FINDINGS = """Wall time: about 20-28 minutes of training per model (two at once on the 2 cores), 17-27 s per
 100-episode evaluation cell.
 
-What it shows (2 seeds; each cell pools 200 episodes, so a success rate is known to about +/-6 points):
-- **Pen comes closer to the paper than Walker2d, and stays below it.** Every cell is at 75.5-82.5%
-  success against the paper's 83-89%; the best cells (FM at N = 4-16, 82.5%) are 4-7 points under
-  the paper's FM-DJbeta. Ten times the training of the 30k-step grid lifts N = 1 (65% to 76-77.5%)
-  and the Beta rows (61.7-73.3% to 75.5-81.5%); the uniform rows at N >= 2 stay where they were
-  (72-83% to 79.5-82.5%).
-- **Beta(0.2, 0.2) times are not better than uniform ones here either.** In every column from
-  N = 2 the uniform model wins with the same solver: FM 82-82.5% vs FM-beta 75.5-81.5%, FM-DJ
-  79.5-82% vs FM-DJbeta 76.5-78%, returns 1.05-1.69 vs -0.53..1.07. Each gap is inside the
-  intervals, but it has the same sign as on Walker2d and in both 30k-step grids.
-- **Euler on the Beta models degrades at large N, as in the paper; on the uniform ones it does not.**
-  FM-beta falls from 81.0% / 0.62 at N = 16 to 75.5% / -0.53 at N = 64, in both seeds (80 to 74,
-  82 to 77). The paper has the same shape (84.6% / 1.44 to 83% / 1.14). FM stays at 82-82.5% from
-  N = 2 to N = 64, where the paper has it sliding from 87.2% to 85%.
-- **Dense-jump helps only where Euler degrades, and only a little.** On the Beta models it keeps
-  N = 64 at 77.0% / 0.11 where Euler drops to 75.5% / -0.53, but it is below Euler at N = 4-16
-  (78% vs 81-81.5%). On the uniform models it is level with Euler or below (79.5-82% vs 82-82.5%).
-  The paper's FM-DJbeta row (86.4-89.2% at every N >= 2) is the row furthest from ours (76.5-78%).
+What it shows (5 seeds; each cell pools 500 episodes, so a success rate is known to about +/-3.5 points):
+- **Pen comes closer to the paper than Walker2d, and stays below it.** Every cell is at 75.8-84.0%
+  success against the paper's 83-89.2%, 2.8-10.8 points below per cell. The best row is FM-DJ at
+  N = 4-16 (83.6-84.0%), 2.8-3.2 points under the paper's FM-DJ; FM-DJbeta, the paper's best row
+  (86.4-89.2%), is ours furthest from it (77.6-79.4%, 7.0-10.8 points below). Ten times the
+  training of the 30k-step grid lifts N = 1 (65% to 78%) and the Beta rows (61.7-73.3% to
+  75.8-80.8%); the uniform rows at N >= 2 stay where they were (72-83% to 81.4-84.0%).
+- **Beta(0.2, 0.2) times are worse than uniform ones here, the opposite of the paper.** In every
+  column from N = 2 the uniform model wins with the same solver: FM 81.4-83.2% vs FM-beta
+  75.8-80.8%, FM-DJ 82.4-84.0% vs FM-DJbeta 77.6-79.4%, returns 1.14-2.07 vs -0.46..0.97. The
+  pooled intervals overlap by 1-2 points at most; the sign is the same as on Walker2d and in both
+  30k-step grids.
+- **Euler on the Beta models degrades at large N, as in the paper; on the uniform ones barely.**
+  FM-beta falls from 80.8% / 0.97 at N = 4 to 75.8% / -0.46 at N = 64, and every one of the 5 seeds
+  is lower at N = 64 than at N = 4 (by 1-7 points). The paper has the same shape (87.2% / 2.44 to
+  83% / 1.14). FM slides from 83.2% at N = 2 to 81.8% at N = 64 (the paper: 87.2% to 85%), inside
+  the noise.
+- **Dense-jump holds N = 64 on the Beta models, and is level with or above Euler on the uniform
+  ones.** FM-DJbeta keeps 79.4% / 0.59 at N = 64 where FM-beta drops to 75.8% / -0.46, but is below
+  it at N = 4 (78.8% vs 80.8%). FM-DJ is above FM at N = 4-64 (82.4-84.0% vs 81.4-82.8%; returns
+  1.69-2.07 vs 1.14-1.49), each gap inside the intervals. With 2 seeds FM-DJ had looked below FM:
+  the 3 added seeds turned that around, a reminder of how much one seed weighs here.
 """
 
 
@@ -363,11 +369,11 @@ def full_budget_section(task: str = "walker2d", title: str = "Walker2d", finding
 {findings}"""
 
 
-BEST_FINDINGS = """What it shows (Walker2d seeds 0-4 and pen seeds 0-1 at the paper's training length, 100 test episodes per
+BEST_FINDINGS = """What it shows (Walker2d and pen, seeds 0-4 each, at the paper's training length, 100 test episodes per
 seed and cell, as in the last-checkpoint tables; "moved" = a model whose chosen checkpoint is not its last):
 - **Closed-loop scores swing from checkpoint to checkpoint although the loss is flat.** One Walker2d
   model's validation return ranges from 140 to 1,419 over its 10 candidates, another's from 946 to
-  3,370; pen models range over 60-88% success. Part of that is the 20 episodes' noise (about +/-20
+  3,370; pen models range over 45-87.5% success. Part of that is the 20 episodes' noise (about +/-20
   points of success), but the curves move far more than that, on both tasks.
 - **Walker2d (5 seeds): the rule helps on average but does not close the gap.** It moved 8 of 10
   models (to epochs 2,525-4,545). Their test return over the N >= 2 cells changed by +1,487, +878,
@@ -378,15 +384,17 @@ seed and cell, as in the last-checkpoint tables; "moved" = a model whose chosen 
   paper's return, and the orderings of the last-checkpoint table stay (uniform above Beta, Euler
   level with or above dense-jump). **The checkpoint rule is part of the gap, not most of it.** (On
   seeds 0-2 alone the rule brought nothing on average; seeds 3-4 gained most.)
-- **Pen: the rule picks early checkpoints and helps a little.** It moved all 4 models, to epochs
-  1,003-3,008, so on pen the last 2,000-4,000 epochs do not improve the closed loop. Over the N >= 2
-  cells the test success changed by +4.6, +2.0, +1.6 and -1.5 points (mean +1.7). Every cell is now
-  at 78-84.5% against the paper's 83-89%; FM-beta at N = 16 / 64 (83.0% / 84.5%) meets the paper's
-  84.6% / 83%.
-- **At the chosen checkpoints, Euler on pen's Beta models no longer degrades with N.** FM-beta rises
-  from 80.5% at N = 2 to 84.5% at N = 64, where the last checkpoints fell to 75.5%. The large-N drop
-  that dense-jump is meant to fix is, on pen here, a property of the overtrained last checkpoint.
-  With it gone, FM-DJbeta (78-81%) is not better than FM-beta (80.5-84.5%).
+- **Pen (5 seeds): the rule moves every model and helps the Beta ones.** It moved all 10 models,
+  to epochs 1,003-4,512 (6 of 10 to 1,000-1,500). Over the N >= 2 cells the Beta models' test
+  success changed by +6.8, +4.6, +1.6, +0.6 and -1.4 points (mean +2.4), the uniform models' by
+  +2.0, +0.6, -0.1, -1.5 and -3.6 (mean -0.5). Every cell is now at 79.4-83.8% against the paper's
+  83-89.2% (2.8-8.8 points below per cell); the best row is still FM-DJ (82.6-83.8% at N >= 2).
+- **At the chosen checkpoints, Euler on pen's Beta models hardly degrades with N any more.** FM-beta
+  is 81.6% at N = 4 and 80.0% at N = 64, where the last checkpoints fell from 80.8% to 75.8%. Most
+  of the large-N drop that dense-jump is meant to fix is, on pen here, a property of the last,
+  longest-trained checkpoint. With the drop gone, FM-DJbeta (79.4-82.2%) is level with FM-beta
+  (79.4-81.6%), and uniform times are level with or above Beta ones with the same solver
+  (FM-DJ 82.6-83.8% vs FM-DJbeta 79.4-82.2%).
 """
 
 
@@ -425,15 +433,20 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
 At the paper's training length (5,000 epochs), 100 test episodes per seed and cell, last checkpoint:
 - **Walker2d (5 seeds): every row is 40-64% below the paper's return.** The best is FM at N = 4-64
   (2,389-2,447, 30-31% survival); FM-DJbeta, the paper's best row, is at 1,676-1,809 (12-14%).
-- **Pen (2 seeds): 75.5-82.5% success against the paper's 83-89%.**
+- **Pen (5 seeds): 75.8-84.0% success against the paper's 83-89.2%.** The best row is FM-DJ
+  (83.6-84.0% at N = 4-16); the paper's FM-DJbeta is at 77.6-79.4%.
 - **Beta(0.2, 0.2) training times are not better than uniform ones** on either task at N >= 2, the
-  opposite of the paper; on Walker2d the pooled survival intervals do not overlap.
+  opposite of the paper; on Walker2d the pooled survival intervals do not overlap, on pen they
+  overlap by 1-2 points.
 - **Vanilla FM does not degrade with N** on either task. Euler on the Beta models drops at N = 64
-  (the paper's direction; clearly on pen, 81.0% to 75.5%), and dense-jump holds it there by a small
-  margin. Where Euler does not degrade, dense-jump is level with it or below.
+  (the paper's direction; clearly on pen, 80.8% at N = 4 to 75.8%, lower in all 5 seeds), and
+  dense-jump holds it there (pen 79.4%, Walker2d by a small margin). Where Euler does not degrade,
+  dense-jump is below it on Walker2d and level with it or slightly above on pen.
 - **The paper's best-by-validation checkpoint** (a separate table) lifts every Walker2d row by
-  about 300 return (to 2,028-2,640, still 36-62% below the paper) without changing their order; on pen it picks checkpoints from epochs 1,000-3,000, lifts the cells to 78-84.5%, and
-  the Euler drop at N = 64 disappears.
+  about 300 return (to 2,028-2,640, still 36-62% below the paper) without changing their order. On
+  pen it moves all 10 models (to epochs 1,003-4,512), lifts the Beta models by 2.4 points on
+  average and not the uniform ones, puts the cells at 79.4-83.8%, and the Euler drop at N = 64
+  mostly disappears (80.0% where the last checkpoint had 75.8%).
 
 ## What was run, and what was cut
 
@@ -452,9 +465,9 @@ The CPU budget forced the cuts: on this shared machine one model took 6-11 minut
 (35-60 steps/s under a load of 5-10; about 260 steps/s on a quiet machine, docs/performance.md), and
 the 60 evaluations per task took about 30 minutes. At the paper's length a model takes 28-36 minutes
 with two training at once on the 2 cores (2026-12-16), and a 100-episode cell 17-58 s, so the
-paper's 10 models take about 3 hours of training per task. The seeds still missing from the
-full-budget grids run with the same commands (below) and a longer `--seeds` list: finished cells are
-kept.
+paper's 10 models take about 3 hours of training per task. Both full-budget grids were run a few
+seeds at a time with the same commands (below) and a longer `--seeds` list each time: finished cells
+are kept.
 
 **In the 30k-step grids, with 60 episodes per cell, a success rate is known to about +/-12 points (the bracketed 95% Wilson
 intervals), and the return spread is over 3 seeds only: no difference below ~15 points of success
@@ -481,7 +494,7 @@ all 5 of the paper's seeds.
 ## AdroitHandPenSparse-v1 at the paper's budget (5,000 epochs, 100 episodes per cell)
 
 The same for pen: 5,000 epochs of the 6,000 frames (235k steps at batch 128), 100 test episodes per
-seed and cell, seeds 0-1 so far.
+seed and cell, all 5 of the paper's seeds.
 
 {full_budget_section("pen", "Pen", PEN_FULL_FINDINGS)}
 ## The paper's checkpoint rule: best by validation (a separate table)
@@ -611,7 +624,7 @@ djfm-bench run pen --out runs/pen_30k --seeds 0 1 2 --steps 30000 --eval-episode
 djfm-bench run walker2d --out runs/walker2d_full --seeds 0 1 2 3 4 --eval-episodes 100 --jobs 2 \\
   --dataset-root runs/walker2d_30k/data --episodes 8
 python benchmarks/archive_bench.py runs/walker2d_full docs/results/walker2d_full
-djfm-bench run pen --out runs/pen_full --seeds 0 1 --eval-episodes 100 --jobs 2 \\
+djfm-bench run pen --out runs/pen_full --seeds 0 1 2 3 4 --eval-episodes 100 --jobs 2 \\
   --dataset-root runs/pen_30k/data --episodes 30
 python benchmarks/archive_bench.py runs/pen_full docs/results/pen_full
 # the best checkpoint by validation, on the full-budget grids (their train/ keeps every checkpoint):
