@@ -132,6 +132,8 @@ RECIPE_5X100_FINDINGS = """- **The pen goal (>= 87% at every N) is not met: 78.6
 """
 
 
+RECIPE_WALKER2D_FINDINGS = ""
+
 RECIPE_BEST_FINDINGS = """- **The checkpoint rule does not lift the recipe to the goal: 77.8-84.0% at N = 1..64, against
   78.6-85.2% at the last checkpoint.** It moved 3 of the 5 models (seed 1 to epoch 301, seeds 3-4
   to epoch 602), each for a validation gain of 2-6 points; on the test episodes their success over
@@ -171,7 +173,15 @@ own solver, dense-jump N = 4; the winner gets the grid on the same test episodes
 
 {archived("best_recipe_pen/table.md")}
 {archived("best_recipe_pen/selection.md")}
-{RECIPE_BEST_FINDINGS}"""
+{RECIPE_BEST_FINDINGS}
+**Walker2d: the final recipe at the paper's training length (312k steps), 100 test episodes per seed and cell**
+
+`configs/walker2d_recipe.json` with its cosine schedule over 312k steps (5,341 epochs of the 7,477
+frames), dense-jump; seeds 0-1 are the models of the 312k row above, evaluated again on 100 test
+episodes each. The seeds run so far are in the table's header; the rest resume with the command below.
+
+{archived("recipe_walker2d_5x100/table.md", "(not finished yet: the command below resumes it into `runs/recipe_walker2d_5x100`)")}
+{RECIPE_WALKER2D_FINDINGS}"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -644,6 +654,12 @@ python benchmarks/archive_bench.py runs/recipe_pen_5x100 docs/results/recipe_pen
 python benchmarks/best_checkpoint.py --bench runs/recipe_pen_5x100 --task pen --metric success --every 1 \\
   --episodes 50 --select dense_jump:4 --jobs 1 --out runs/best_recipe_pen
 python benchmarks/archive_bench.py runs/best_recipe_pen docs/results/best_recipe_pen --no-models
+# the final Walker2d recipe at 312k steps and 100 episodes (seeds 0-1: the 312k models, copied in first):
+mkdir -p runs/recipe_walker2d_5x100/config && cp configs/walker2d_recipe.json runs/recipe_walker2d_5x100/config/walker2d_uniform.json
+cp -r docs/results/recipe312k_walker2d/train runs/recipe_walker2d_5x100/
+djfm-bench run walker2d --out runs/recipe_walker2d_5x100 --config-dir runs/recipe_walker2d_5x100/config --models uniform \\
+  --solvers dense_jump --seeds 0 1 2 3 4 --steps 312000 --eval-episodes 100 --dataset-root runs/walker2d_30k/data --episodes 8 --jobs 2
+python benchmarks/archive_bench.py runs/recipe_walker2d_5x100 docs/results/recipe_walker2d_5x100
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
