@@ -132,7 +132,17 @@ RECIPE_5X100_FINDINGS = """- **The pen goal (>= 87% at every N) is not met: 78.6
 """
 
 
-RECIPE_WALKER2D_FINDINGS = ""
+RECIPE_WALKER2D_FINDINGS = """- **Seeds 0-3 so far (seed 4 is still to train).** The recipe scores 3,066-3,108 return and 48-50%
+  survival at every N >= 2 (2,399 and 28% at N = 1). That is above every row of the paper-recipe
+  grid at the same training length (its best, FM at N = 4-64: 2,389-2,447 and 30-31%; FM-DJbeta
+  1,676-1,809 and 12-14%), and flat over N = 2..64, the robustness across budgets that the paper
+  claims for FM-DJbeta.
+- **The goal is not met:** 4,340 return and 98% survival at every N. The recipe is about 30% below
+  the paper's FM-DJbeta row (4,410-4,634, 82-90%). Every seed is flat over N >= 2; the seeds differ
+  (seed 0: 3,550-3,799 and 62-69%; seeds 1-3: 2,762-3,096 and 38-47%).
+- The 2-seed, 20-episode estimate at 312k steps (2,617-3,520) was optimistic by a few hundred return
+  at N >= 2; seed 0 holds its level at 100 episodes, seeds 1-3 are below it.
+"""
 
 RECIPE_BEST_FINDINGS = """- **The checkpoint rule does not lift the recipe to the goal: 77.8-84.0% at N = 1..64, against
   78.6-85.2% at the last checkpoint.** It moved 3 of the 5 models (seed 1 to epoch 301, seeds 3-4
