@@ -140,8 +140,8 @@ RECIPE_WALKER2D_FINDINGS = """- **Seeds 0-3 so far (seed 4 is still to train).**
 - **The goal is not met:** 4,340 return and 98% survival at every N. The recipe is about 30% below
   the paper's FM-DJbeta row (4,410-4,634, 82-90%). Every seed is flat over N >= 2; the seeds differ
   (seed 0: 3,550-3,799 and 62-69%; seeds 1-3: 2,762-3,096 and 38-47%).
-- The 2-seed, 20-episode estimate at 312k steps (2,617-3,520) was optimistic by a few hundred return
-  at N >= 2; seed 0 holds its level at 100 episodes, seeds 1-3 are below it.
+- The 2-seed, 20-episode row above (3,266-3,520 at N >= 2) is higher mostly because seeds 2-3 are
+  weaker: seeds 0-1 alone give 3,249-3,386 at N >= 2 on 100 episodes each.
 """
 
 RECIPE_BEST_FINDINGS = """- **The checkpoint rule does not lift the recipe to the goal: 77.8-84.0% at N = 1..64, against
