@@ -335,8 +335,8 @@ intervals are +/-4 points; the seeds differ far more than that, so read the ± o
   FM-DJbeta is flat at 1,676-1,809 over N = 2..64 and is 1,809 at N = 64 where Euler is 1,775. On
   the uniform models dense-jump is below Euler at N = 4..64 (2,098-2,160 vs 2,389-2,447; 22-25% vs
   30-31% survival).
-- For comparison, the final recipe of the recipe section at 312k steps (2 seeds, 20 episodes) scores
-  2,617-3,520 return and 32-65% survival, above every row of this table at N >= 2.
+- For comparison, the final recipe of the recipe section at 312k steps (seeds 0-3, 100 episodes)
+  scores 3,066-3,108 return and 48-50% survival at N >= 2, above every row of this table.
 """
 
 
