@@ -13,7 +13,7 @@ from lerobot.configs.policies import PreTrainedConfig
 
 from lerobot_djfm.flow.time_grids import SOLVERS, check_jump_t, check_num_steps
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, check_beta_alpha
-from lerobot_djfm.policy_common import DjfmConfigError, StateOnlyConfig, check_choice
+from lerobot_djfm.policy_common import DjfmConfigError, StateOnlyConfig, check_choice, check_positive
 
 __all__ = ["DenseJumpFlowConfig", "DjfmConfigError"]
 
@@ -35,6 +35,10 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     solver: str = "dense_jump"
     jump_t: float = 0.5
     num_inference_steps: int = 4
+    # The sampler starts from noise_scale x N(0, I) (1 = the paper). Below 1 it samples nearer the
+    # field's mode (a flow's "temperature"); 0 starts every action at the prior's mean, a deterministic
+    # policy. An inference choice, beyond the paper: override it at eval time (--policy.noise_scale=0).
+    noise_scale: float = 1.0
 
     def check_own_fields(self) -> None:
         check_choice("time_sampling", self.time_sampling, TIME_SAMPLERS)
@@ -42,6 +46,7 @@ class DenseJumpFlowConfig(StateOnlyConfig):
         check_choice("solver", self.solver, SOLVERS)
         check_jump_t(self.jump_t)
         check_num_steps(self.num_inference_steps)
+        check_positive("noise_scale", self.noise_scale, allow_zero=True)
 
     @property
     def variant(self) -> str:

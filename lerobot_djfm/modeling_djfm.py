@@ -187,7 +187,7 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], noise: Tensor | None = None, **kwargs) -> Tensor:
-        """Integrates the learned field from noise (t=0) to actions (t=1): (B, chunk_size, A)."""
+        """Integrates the learned field from noise_scale x `noise` (t=0) to actions (t=1): (B, chunk_size, A)."""
         if self.training:  # eval() walks every submodule: ~50 us per call at batch 1 (no layer here depends on it)
             self.eval()
         cfg = self.config
@@ -195,6 +195,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         state = self._state(batch)
         batch_size = state.shape[0]
         noise = self._start_noise(state, noise)
+        if cfg.noise_scale != 1.0:
+            noise = noise * cfg.noise_scale
         obs_feature = self.model.encode_obs(state)  # once per action, not once per velocity call
         grid = make_time_grid(cfg.solver, cfg.num_inference_steps, cfg.jump_t)
         # = euler_integrate(lambda a, t: self.model.velocity(a, t, obs_feature), noise, grid), with the

@@ -834,3 +834,51 @@ def test_recipe_checkpoint_acts_with_the_average_and_ensembles(recipe_runs):
     assert unnormalised.shape == (1, ACT) and torch.isfinite(unnormalised).all()
     policy.reset()
     assert policy._temporal_ensembler.ensembled_actions is None  # a new episode starts a new ensemble
+
+
+# --- the sampler's noise scale (djfm only: an inference choice) -------------------------------------
+@pytest.mark.parametrize("value", [-0.1, float("nan"), float("inf"), True, "0"])
+def test_invalid_noise_scale_is_refused_naming_the_value(value):
+    with pytest.raises(ValueError, match=rf"noise_scale must be a finite number >= 0, got {value!r}"):
+        make_config(noise_scale=value)
+
+
+def test_noise_scale_default_is_the_papers_and_old_checkpoints_load_with_it(tmp_path):
+    import json
+
+    assert DenseJumpFlowConfig().noise_scale == 1.0
+    policy = perturbed(make_policy())
+    policy.save_pretrained(tmp_path)
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert saved["noise_scale"] == 1.0
+    del saved["noise_scale"]
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    assert DenseJumpFlowPolicy.from_pretrained(tmp_path, load_processors=False).config.noise_scale == 1.0
+
+
+@pytest.mark.parametrize("scale", [0.0, 0.3, 2.0])
+def test_noise_scale_starts_the_sampler_from_the_scaled_noise(scale):
+    scaled = perturbed(make_policy(noise_scale=scale)).eval()
+    plain = perturbed(make_policy()).eval()
+    assert all(torch.equal(a, b) for a, b in zip(scaled.state_dict().values(), plain.state_dict().values()))
+    obs, noise = {"observation.state": torch.randn(4, STATE)}, torch.randn(4, ACT)
+    got = scaled.predict_action_chunk(obs, noise=noise)
+    torch.testing.assert_close(got, plain.predict_action_chunk(obs, noise=scale * noise), atol=0, rtol=0)
+    if scale != 0.0:
+        assert not torch.allclose(got, plain.predict_action_chunk(obs, noise=noise))
+
+
+def test_noise_scale_zero_is_a_deterministic_policy_whatever_the_rng():
+    policy = perturbed(make_policy(noise_scale=0.0, num_inference_steps=16)).eval()
+    obs = {"observation.state": torch.randn(3, STATE)}
+    torch.manual_seed(1)
+    first = policy.select_action(obs)
+    policy.reset()
+    torch.manual_seed(2)
+    second = policy.select_action(obs)
+    assert torch.equal(first, second)
+    zeros = policy.predict_action_chunk(obs, noise=torch.zeros(3, ACT))
+    assert torch.equal(first, zeros[:, 0])
+    policy.config.noise_scale = 1.0  # the same weights, sampling again: the RNG matters
+    torch.manual_seed(1)
+    assert not torch.allclose(policy.select_action(obs), first)
