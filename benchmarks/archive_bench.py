@@ -12,6 +12,8 @@ import argparse
 import shutil
 from pathlib import Path
 
+from lerobot_djfm.bench.runner import numbered_checkpoints
+
 TOP_FILES = ("table.md", "plot.png", "results.csv", "results.json", "plan.json",
              "selection.md", "selection.json", "selection.png")  # the last three: best_checkpoint.py folders
 
@@ -36,7 +38,7 @@ def archive(src: Path, dest: Path, models: bool = True) -> None:
         target = tmp / run.relative_to(src)
         target.mkdir(parents=True, exist_ok=True)
         shutil.copy2(done, target / "DONE")
-        final = max((p for p in (run / "checkpoints").iterdir() if p.name.isdigit()), key=lambda p: int(p.name))
+        final = numbered_checkpoints(run)[-1]
         shutil.copytree(final / "pretrained_model", target / "checkpoints" / final.name / "pretrained_model")
     shutil.rmtree(dest, ignore_errors=True)
     tmp.rename(dest)

@@ -36,7 +36,8 @@ from tune_rollouts import is_djfm, last_checkpoint  # noqa: E402
 from lerobot_djfm.analysis.rollouts import METRIC_KEYS, scores  # noqa: E402
 from lerobot_djfm.bench.report import write_report  # noqa: E402
 from lerobot_djfm.bench.runner import (  # noqa: E402
-    VALIDATION_SEED_BASE, BenchPlan, eval_one, finished_cell, lerobot_eval_command, run_cell, solver_args,
+    VALIDATION_SEED_BASE, BenchPlan, eval_one, finished_cell, lerobot_eval_command, numbered_checkpoints, run_cell,
+    solver_args,
 )
 from lerobot_djfm.bench.tasks import SOLVERS, TASKS  # noqa: E402
 
@@ -53,10 +54,7 @@ def parse_select(text: str) -> tuple[str, int]:
 
 def candidates(train_dir: Path, every: int) -> list[Path]:
     """Every `every`-th numbered checkpoint folder counted back from the last (the last included), oldest first."""
-    steps = sorted((p for p in (train_dir / "checkpoints").iterdir() if p.name.isdigit()), key=lambda p: int(p.name))
-    if not steps:
-        raise FileNotFoundError(f"{train_dir} has no numbered checkpoint")
-    return steps[::-1][::every][::-1]
+    return numbered_checkpoints(train_dir)[::-1][::every][::-1]
 
 
 def choose(scores_by_step: dict[int, float]) -> int:

@@ -30,7 +30,9 @@ from _common import git_rev, machine  # noqa: E402
 
 from lerobot_djfm.analysis import tune_cli  # noqa: E402
 from lerobot_djfm.analysis.rollouts import METRIC_KEYS, dense_jump_args, scores  # noqa: E402
-from lerobot_djfm.bench.runner import TEST_SEED_BASE, finished_cell, lerobot_eval_command, run_cell  # noqa: E402
+from lerobot_djfm.bench.runner import (  # noqa: E402
+    TEST_SEED_BASE, finished_cell, lerobot_eval_command, numbered_checkpoints, run_cell,
+)
 from lerobot_djfm.bench.tasks import TASKS  # noqa: E402
 
 log = logging.getLogger("tune_rollouts")
@@ -38,10 +40,7 @@ DEFAULT_N = 4  # DenseJumpFlowConfig's num_inference_steps: what a user gets wit
 
 
 def last_checkpoint(train_dir: Path) -> Path:
-    steps = sorted(p for p in (train_dir / "checkpoints").iterdir() if p.name.isdigit())
-    if not steps:
-        raise FileNotFoundError(f"{train_dir} has no numbered checkpoint")
-    return steps[-1] / "pretrained_model"
+    return numbered_checkpoints(train_dir)[-1] / "pretrained_model"
 
 
 def is_djfm(ckpt: Path) -> bool:

@@ -1,11 +1,12 @@
-"""The reuse-or-rerun rule every eval-cell runner shares (runner.finished_cell / run_cell)."""
+"""The reuse-or-rerun rule every eval-cell runner shares (runner.finished_cell / run_cell), and the
+checkpoint listing the checkpoint pickers share (runner.numbered_checkpoints)."""
 
 import json
 import sys
 
 import pytest
 
-from lerobot_djfm.bench.runner import finished_cell, run_cell
+from lerobot_djfm.bench.runner import finished_cell, numbered_checkpoints, run_cell
 
 
 def write_cell(out, n_episodes=3):
@@ -46,3 +47,13 @@ def test_run_cell_failure_names_the_command_and_log(tmp_path):
     with pytest.raises(RuntimeError, match=r"(?s)exit 3.*fail\.log.*boom"):
         run_cell([sys.executable, "-c", "import sys; print('boom'); sys.exit(3)"], tmp_path / "cell", log)
     assert "boom" in log.read_text()
+
+
+def test_numbered_checkpoints_are_in_step_order_without_last(tmp_path):
+    for name in ("000900", "1000", "005000", "last"):  # lerobot pads to 6 digits; order by value, not by name
+        (tmp_path / "checkpoints" / name).mkdir(parents=True)
+    assert [p.name for p in numbered_checkpoints(tmp_path)] == ["000900", "1000", "005000"]
+    (tmp_path / "empty" / "checkpoints" / "last").mkdir(parents=True)
+    for train_dir in (tmp_path / "empty", tmp_path / "never_trained"):
+        with pytest.raises(FileNotFoundError, match=f"{train_dir} has no numbered checkpoint"):
+            numbered_checkpoints(train_dir)

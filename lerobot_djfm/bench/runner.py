@@ -124,6 +124,15 @@ def convert(plan: BenchPlan) -> None:
     run_logged(cmd, plan.out / "logs" / "convert.log")
 
 
+def numbered_checkpoints(train_dir: Path) -> list[Path]:
+    """A lerobot-train output's step-numbered checkpoint folders, oldest first (`last` is a link to one)."""
+    folder = train_dir / "checkpoints"
+    steps = sorted((p for p in folder.iterdir() if p.name.isdigit()), key=lambda p: int(p.name)) if folder.is_dir() else []
+    if not steps:
+        raise FileNotFoundError(f"{train_dir} has no numbered checkpoint (expected {folder}/<step>/)")
+    return steps
+
+
 def _final_checkpoint(train_dir: Path, steps: int) -> Path:
     return train_dir / "checkpoints" / f"{steps:06d}" / "pretrained_model"
 
