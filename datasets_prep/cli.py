@@ -2,6 +2,7 @@
 
     djfm-prep minari mujoco/walker2d/expert-v0 --episodes 8 --output data/walker2d_8ep
     djfm-prep d4rl pen-expert-v1.hdf5 --env AdroitHandPen-v1 --episodes 30 --output data/pen_30ep
+    djfm-prep minari mujoco/walker2d/expert-v0 --episodes 8 --mirror --output data/walker2d_8ep_mirror
 
 User errors print `error: ...` on stderr and exit 2; Ctrl-C exits 130; neither leaves an output behind.
 """
@@ -47,6 +48,11 @@ def _add_common(p: argparse.ArgumentParser, env_required: bool) -> None:
         "--max-frames", type=_positive_int, metavar="M", help="convert the first M steps (last episode cut)"
     )
     p.add_argument("--task", help="task string stored with every frame (default: the env id)")
+    p.add_argument(
+        "--mirror",
+        action="store_true",
+        help="also write each episode's left-right mirror, after the originals (Walker2d-v5: its legs swapped)",
+    )
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --output")
     p.add_argument("--push-to-hub", action="store_true", help="upload with LeRobotDataset.push_to_hub after")
     p.add_argument("--private", action="store_true", help="with --push-to-hub: create a private repo")
@@ -102,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
         task=args.task,
         overwrite=args.overwrite,
         progress=not args.quiet,
+        mirror=args.mirror,
     )
     print(
         f"wrote {result.num_frames} frames in {result.num_episodes} episodes to {result.root} "

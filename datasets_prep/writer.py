@@ -21,6 +21,7 @@ import sys
 import time
 import uuid
 from collections.abc import Iterable, Iterator
+from itertools import chain
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +32,7 @@ from datasets_prep.envs import EnvInfo, env_info
 from datasets_prep.episodes import Episode, EpisodeSource, Selection, iter_selected, select_episodes
 from datasets_prep.errors import DatasetPrepError
 from datasets_prep.metadata import write_source_metadata
+from datasets_prep.mirror import Mirror, mirror_for, mirror_frames
 
 METHODS = ("episodes", "frames")
 
@@ -357,8 +359,11 @@ def _record(
     task: str,
     method: str,
     with_success: bool,
+    mirror: Mirror | None = None,
 ) -> dict:
     """The provenance record written to meta/djfm_source.json."""
+    k = len(selection.source_ids)
+    mirrored = None if mirror is None else {**mirror.to_dict(), "episodes": f"episodes {k}..{2 * k - 1} mirror episodes 0..{k - 1}"}
     return {
         "converter": "djfm-prep",
         "converter_version": __version__,
@@ -370,6 +375,7 @@ def _record(
         "source": source.describe(),
         "selection": selection.to_dict(),
         "features": sorted(lerobot_features(env, with_success)),
+        "mirrored": mirrored,
     }
 
 
@@ -385,11 +391,13 @@ def convert(
     overwrite: bool = False,
     method: str = "episodes",
     progress: bool = True,
+    mirror: bool = False,
 ) -> ConversionResult:
     """Converts the selected episodes of `source` into a LeRobotDataset at `output`, atomically.
 
     Everything that can be checked before writing is checked first (output, env, selection); each
     episode is validated before it is written; on any error or interrupt nothing is left behind.
+    `mirror` appends each selected episode's left-right mirror after them (datasets_prep/mirror.py).
     """
     if method not in METHODS:
         raise DatasetPrepError(f"method {method!r}; expected one of {METHODS}")
@@ -399,6 +407,7 @@ def convert(
     if not env_id:
         raise DatasetPrepError("the source does not name its env; pass --env ENV_ID (e.g. Walker2d-v5)")
     env = env_info(env_id)
+    mirror_map = mirror_for(env.env_id) if mirror else None
     selection = select_episodes(
         source.episode_ids, source.episode_lengths, episodes=episodes, max_frames=max_frames
     )
@@ -411,16 +420,21 @@ def convert(
     start = time.perf_counter()
     try:
         frames_iter = (validate_episode(ep, env) for ep in iter_selected(source, selection))
-        with _progress(selection.num_frames, progress) as bar:
+        copies = 1
+        if mirror_map is not None:  # a second pass over the source, so the originals keep indices 0..K-1
+            again = (validate_episode(ep, env) for ep in iter_selected(source, selection))
+            frames_iter, copies = chain(frames_iter, (mirror_frames(f, mirror_map) for f in again)), 2
+        with _progress(copies * selection.num_frames, progress) as bar:
             n_episodes = _write_all(frames_iter, staging, repo_id, env, task, method, bar, opened)
         with_success = "next.success" in opened[0].meta.features
-        write_source_metadata(staging, _record(source, env, selection, repo_id, task, method, with_success))
+        record = _record(source, env, selection, repo_id, task, method, with_success, mirror_map)
+        write_source_metadata(staging, record)
         _publish(staging, output, overwrite)
     except BaseException:
         _abandon(opened[0] if opened else None, staging)
         raise
     seconds = time.perf_counter() - start
-    return ConversionResult(output, repo_id, n_episodes, selection.num_frames, seconds)
+    return ConversionResult(output, repo_id, n_episodes, copies * selection.num_frames, seconds)
 
 
 def push_to_hub(root: Path, repo_id: str, *, private: bool = False, license: str | None = None) -> None:

@@ -224,6 +224,91 @@ def test_minari_episodes_k_takes_the_first_k_and_records_provenance(minari_root,
     assert info["codebase_version"] == "v3.0" and info["total_episodes"] == 11
 
 
+# ---------------------------------------------------------------------------------------------
+# --mirror: left-right mirrored copies (datasets_prep/mirror.py)
+# ---------------------------------------------------------------------------------------------
+
+QPOS_MIRROR = [0, 1, 2, 6, 7, 8, 3, 4, 5]  # rootx, rootz, rooty, then the right and left leg joints swapped
+
+
+@pytest.mark.parametrize("env_id, symmetric", [("Walker2d-v5", True), ("Walker2d-v4", False)])
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+def test_walker2d_mirror_maps_trajectories_onto_trajectories_in_v5_only(env_id, symmetric):
+    """Steps the env and a twin started in the mirrored state with mirrored actions: in v5 the twin's
+    observations and rewards are the original's mirrored, to float rounding, through contacts and falls;
+    in v4 (feet friction 0.9 vs 1.9) they part."""
+    from datasets_prep.mirror import MIRRORS
+
+    mirror = MIRRORS["Walker2d-v5"]
+    env, twin = gym.make(env_id).unwrapped, gym.make(env_id).unwrapped
+    env.reset(seed=0)
+    twin.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(30):  # a generic state: off the reset pose, feet on the floor
+        env.step(rng.uniform(-1, 1, 6))
+    twin.set_state(env.data.qpos[QPOS_MIRROR].copy(), env.data.qvel[QPOS_MIRROR].copy())
+    np.testing.assert_array_equal(twin._get_obs(), env._get_obs()[list(mirror.state)])
+    worst_obs = worst_reward = 0.0
+    for _ in range(100):
+        action = rng.uniform(-1, 1, 6)
+        obs, reward, *_ = env.step(action)
+        twin_obs, twin_reward, *_ = twin.step(action[list(mirror.action)])
+        worst_obs = max(worst_obs, float(np.abs(twin_obs - obs[list(mirror.state)]).max()))
+        worst_reward = max(worst_reward, abs(twin_reward - reward))
+    if symmetric:
+        assert worst_obs < 1e-9 and worst_reward < 1e-9
+    else:
+        assert worst_obs > 0.1
+
+
+def test_mirror_appends_each_episode_mirrored_after_the_originals(minari_root, tmp_path, capsys):
+    from datasets_prep.mirror import MIRRORS
+
+    out = tmp_path / "walker_mirror"
+    code, stdout, err = _run(["minari", WALKER_ID, "--episodes", 3, "--mirror", "--output", out], capsys)
+    assert code == 0, err
+    source = _minari_episodes(WALKER_ID)
+    ds, cols = _load(out, "local/walker_mirror")
+    mirror = MIRRORS["Walker2d-v5"]
+    assert ds.meta.total_episodes == 6
+    frames = sum(len(source[k].actions) for k in range(3))
+    assert len(cols["index"]) == 2 * frames and f"wrote {2 * frames} frames in 6 episodes" in stdout
+    for k in range(3):
+        ep, rows, mirrored = source[k], _episode_rows(cols, k), _episode_rows(cols, 3 + k)
+        state = ep.observations[:-1].astype(np.float32)
+        np.testing.assert_array_equal(cols["observation.state"][rows], state)
+        np.testing.assert_array_equal(cols["observation.state"][mirrored], state[:, list(mirror.state)])
+        np.testing.assert_array_equal(cols["action"][mirrored], ep.actions.astype(np.float32)[:, list(mirror.action)])
+        for column in ("next.reward", "next.done", "frame_index"):
+            np.testing.assert_array_equal(cols[column][mirrored], cols[column][rows])
+    # the stats LeRobot trains with are over both halves: a mirrored column pair has equal means
+    mean = np.asarray(ds.meta.stats["observation.state"]["mean"])
+    np.testing.assert_allclose(mean[list(mirror.state)], mean, rtol=1e-5, atol=1e-6)
+    record = read_source_metadata(out)["mirrored"]
+    assert record["state_permutation"] == list(mirror.state) and record["action_permutation"] == list(mirror.action)
+    assert record["episodes"] == "episodes 3..5 mirror episodes 0..2"
+    assert read_source_metadata(tmp_path / "walker_mirror")["selection"]["num_episodes"] == 3
+    code, _, _ = _run(["minari", WALKER_ID, "--episodes", 3, "--output", tmp_path / "plain"], capsys)
+    assert code == 0 and read_source_metadata(tmp_path / "plain")["mirrored"] is None
+
+
+def test_mirror_of_an_env_without_a_known_symmetry_is_refused_before_writing(minari_root, tmp_path, capsys):
+    code, _, err = _run(["minari", PEN_ID, "--mirror", "--output", tmp_path / "pen"], capsys)
+    assert code == 2
+    assert "--mirror: no exact left-right symmetry is known for 'AdroitHandPen-v1'; expected one of ['Walker2d-v5']" in err
+    _no_leftovers(tmp_path, "pen")
+
+
+def test_mirror_permutations_swap_the_legs_and_are_their_own_inverse():
+    from datasets_prep.mirror import MIRRORS
+
+    mirror = MIRRORS["Walker2d-v5"]
+    assert mirror.state == (0, 1, 5, 6, 7, 2, 3, 4, 8, 9, 10, 14, 15, 16, 11, 12, 13)
+    assert mirror.action == (3, 4, 5, 0, 1, 2)
+    for perm in (mirror.state, mirror.action):
+        assert [perm[i] for i in perm] == list(range(len(perm)))
+
+
 def test_minari_max_frames_cuts_the_last_episode(minari_root, tmp_path, capsys):
     source = _minari_episodes(WALKER_ID)
     first = len(source[0].actions)
