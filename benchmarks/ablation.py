@@ -42,6 +42,7 @@ class Row:
 
 
 P = "--policy."
+SAMPLE_N01 = f"{P}noise_scale=1.0"
 ROWS: dict[str, Row] = {
     "paper": Row("the paper's recipe: Beta(0.2, 0.2) times, AdamW 1e-4, wd 1e-2, no EMA/schedule, horizon 1", retrain=False),
     "uniform": Row("uniform training times (FM-DJ)", model="uniform", retrain=False),
@@ -60,13 +61,15 @@ ROWS: dict[str, Row] = {
     "obsnoise": Row("Gaussian observation noise, std 0.05 (normalised units), training only", (f"{P}obs_noise_std=0.05",)),
     "chunk4": Row("action chunks of 4, temporal ensembling (coeff 0.01), a new chunk every step",
                   (f"{P}chunk_size=4", f"{P}n_action_steps=1", f"{P}temporal_ensemble_coeff=0.01")),
+    # The recipe rows were measured sampling from N(0, I): they keep noise_scale 1 although the Walker2d
+    # preset now samples with noise_scale 0 (found later, on the 312k-step models; docs/results.md).
     "recipe": Row("the final recipe (configs/<task>_recipe.json): uniform times + layer norm + EMA 0.999 + cosine 3e-4",
-                  model="uniform", config="recipe"),
+                  eval_args=(SAMPLE_N01,), model="uniform", config="recipe"),
     # second round: the recipe plus a change that was mixed in the first round's screening
-    "recipe+wd0": Row("the final recipe without weight decay", (f"{P}optimizer_weight_decay=0.0",),
+    "recipe+wd0": Row("the final recipe without weight decay", (f"{P}optimizer_weight_decay=0.0",), (SAMPLE_N01,),
                       model="uniform", config="recipe"),
     "recipe+sinusoidal": Row("the final recipe with the sinusoidal time embedding", (f"{P}time_embedding=sinusoidal",),
-                             model="uniform", config="recipe"),
+                             (SAMPLE_N01,), model="uniform", config="recipe"),
 }
 
 

@@ -52,7 +52,12 @@ def test_row_flags_change_exactly_the_fields_they_name(name, task, tmp_path):
     flags = row.train_args + row.eval_args
     base, cfg = _parse(row.preset(task), flags, tmp_path)
     # chunk4's n_action_steps=1 is already the preset's value: a flag may restate a field, never miss one
-    assert _changed(base, cfg) and _changed(base, cfg) <= _named(flags), name
+    changed = _changed(base, cfg)
+    assert changed <= _named(flags), name
+    # every row changes something, but the recipe row's noise_scale 1 pin restates the pen preset's own value
+    assert changed or flags == (ablation.SAMPLE_N01,), name
+    if row.config == "recipe":
+        assert cfg.noise_scale == 1.0, name  # measured from N(0, I), whatever the preset samples with now
     assert all(f.startswith("--policy.") for f in flags), "ablation rows change the policy only"
 
 
