@@ -44,20 +44,25 @@ def ablation_block(task: str, title: str) -> str:
 """
 
 
-def recipe_rows(task: str) -> str:
-    """The final recipe at 30k and (where run) 100k steps, seeds 0-2, in the benchmark tables' layout."""
-    head = "| recipe, steps | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
+def method_rows(first: str, runs, method: str = "FM-DJ") -> str:
+    """One table of several archived djfm-bench runs' `method` rows, each relabelled: runs are
+    (label, run folder, required); a missing required run is a "(not run)" row, a missing optional one no row."""
+    head = f"| {first} | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
     lines = []
-    runs = (("30k", f"ablation_{task}/recipe", True), ("100k", f"recipe100k_{task}", True),
-            ("312k, seeds 0-1", f"recipe312k_{task}", False))  # False: only run on Walker2d, no row elsewhere
-    for steps, run, always in runs:
+    for label, run, required in runs:
         f = Path("docs/results") / run / "table.md"
         if f.is_file():
-            row = next(line for line in f.read_text().splitlines() if line.startswith("| FM-DJ |"))
-            lines.append(row.replace("| FM-DJ |", f"| {steps} |", 1))
-        elif always:
-            lines.append(f"| {steps} | (not run) | | | | |")
+            row = next(line for line in f.read_text().splitlines() if line.startswith(f"| {method} |"))
+            lines.append(row.replace(f"| {method} |", f"| {label} |", 1))
+        elif required:
+            lines.append(f"| {label} | (not run) | | | | |")
     return head + "\n".join(lines) + "\n"
+
+
+def recipe_rows(task: str) -> str:
+    """The final recipe at 30k and (where run) 100k steps, seeds 0-2, in the benchmark tables' layout."""
+    return method_rows("recipe, steps", (("30k", f"ablation_{task}/recipe", True), ("100k", f"recipe100k_{task}", True),
+                                          ("312k, seeds 0-1", f"recipe312k_{task}", False)))  # 312k: Walker2d only
 
 
 ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless the 3-seed table confirms it):
@@ -94,7 +99,9 @@ ABLATION_FINDINGS = """What the rows say (one seed: a hint, not a result, unless
   on top of the recipe on Walker2d with 3 seeds, and **neither improves it** (mean success 22% and
   28% vs the recipe's 26%; every cell within the intervals; second table below), so both stay out.
 - **The final recipe** (uniform times + layer norm + EMA 0.999 + cosine 3e-4 with 1k warm-up;
-  `configs/<task>_recipe.json`) **is better than the paper's recipe on both tasks, over 3 seeds.**
+  `configs/<task>_recipe.json`; on Walker2d the preset later also samples with noise_scale 0, found
+  on the 312k-step models below, while every recipe row up to the noise-scale table samples from
+  N(0, I)) **is better than the paper's recipe on both tasks, over 3 seeds.**
   Walker2d: 2,349-2,739 return at N >= 2 against 893-1,121, and 22-38% survival against 3-7%, with
   non-overlapping intervals at N >= 2; every recipe seed beats every paper seed at N >= 2. Pen:
   83-88% success at every N against 65-73%; at N = 1 it is 85% [74, 92] vs 65% [52, 76].
@@ -132,16 +139,28 @@ RECIPE_5X100_FINDINGS = """- **The pen goal (>= 87% at every N) is not met: 78.6
 """
 
 
-RECIPE_WALKER2D_FINDINGS = """- **Seeds 0-3 so far (seed 4 is still to train).** The recipe scores 3,066-3,108 return and 48-50%
-  survival at every N >= 2 (2,399 and 28% at N = 1). That is above every row of the paper-recipe
-  grid at the same training length (its best, FM at N = 4-64: 2,389-2,447 and 30-31%; FM-DJbeta
-  1,676-1,809 and 12-14%), and flat over N = 2..64, the robustness across budgets that the paper
-  claims for FM-DJbeta.
-- **The goal is not met:** 4,340 return and 98% survival at every N. The recipe is about 30% below
+RECIPE_WALKER2D_FINDINGS = """- **5 seeds x 100 episodes: 3,000-3,043 return and 45-48% survival at every N >= 2** (2,335 and
+  26% at N = 1). That is above every row of the paper-recipe grid at the same training length (its
+  best, FM at N = 4-64: 2,389-2,447 and 30-31%; FM-DJbeta 1,676-1,809 and 12-14%), and flat over
+  N = 2..64, the robustness across budgets that the paper claims for FM-DJbeta.
+- **The goal is not met:** 4,340 return and 98% survival at every N. The recipe is about 33% below
   the paper's FM-DJbeta row (4,410-4,634, 82-90%). Every seed is flat over N >= 2; the seeds differ
-  (seed 0: 3,550-3,799 and 62-69%; seeds 1-3: 2,762-3,096 and 38-47%).
-- The 2-seed, 20-episode row above (3,266-3,520 at N >= 2) is higher mostly because seeds 2-3 are
+  (seed 0: 3,550-3,799 and 62-69%; seeds 1-4: 2,665-3,096 and 33-47%).
+- The 2-seed, 20-episode row above (3,266-3,520 at N >= 2) is higher mostly because seeds 2-4 are
   weaker: seeds 0-1 alone give 3,249-3,386 at N >= 2 on 100 episodes each.
+"""
+
+BEST_NOISE0_FINDINGS = """- **The rule lifts N >= 2 a little and costs N = 1 a lot.** At N >= 2 the cells are 3,341-3,402
+  return and 56.4-59.4% survival, against 3,219-3,304 and 54.4-56.8% at the last checkpoint
+  (every interval overlaps); per model the mean change over N >= 2 is +19, +146, +415, -179 and
+  +163 return. At N = 1 it falls from 2,916 (43.4%) to 2,424 (28.6%): the two models moved furthest
+  back (seeds 2 and 3, to epochs 1,313 and 808) lose 1,563 and 753 return there. The rule scores
+  dense-jump N = 4, and a checkpoint that is good at N = 4 need not be good at one evaluation.
+- It moved all 5 models, for validation gains of 180-910 return over the last checkpoint. A
+  Walker2d episode's return has an sd of about 1,450 here (falls against full episodes), so a
+  30-episode mean is known to about +/-530: only seed 2's gain is larger than that.
+- The best single model is seed 0 on its epoch-4,343 checkpoint: 3,968-4,090 return and 71-82%
+  survival at every N, the closest any model here comes to the goal (4,340 and 98%).
 """
 
 RECIPE_BEST_FINDINGS = """- **The checkpoint rule does not lift the recipe to the goal: 77.8-84.0% at N = 1..64, against
@@ -152,6 +171,42 @@ RECIPE_BEST_FINDINGS = """- **The checkpoint rule does not lift the recipe to th
 - On the test episodes the last checkpoint is as good as any chosen one: the 30k-step recipe (640
   epochs, cosine decay, EMA) shows no overtrained tail to cut, unlike the paper-recipe pen models
   at 235k steps, whose best checkpoints are at epochs 1,000-3,000 (the best-by-validation table).
+"""
+
+
+NOISE_FINDINGS = """- **On Walker2d, sampling nearer the mode helps every N: survival rises from 26-48% to 43-57%.**
+  With noise_scale 0 the recipe scores 2,916-3,304 return and 43.4-56.8% survival, against
+  2,335-3,043 and 26.0-47.6% sampling from N(0, I); the pooled intervals do not overlap at N = 1
+  and 2, touch at N = 16 and 64, and overlap by 2 points at N = 4. Return is higher in 22 of the 25
+  seed x N cells (mean +314, +10.9 points of survival); the three others are seed 3 at N = 4 and
+  seed 4 at N = 1 and 16, and at N = 1 seed 4 falls from 17% to 6% survival. noise_scale 0.5 is
+  level with 0 (2,823-3,277, 41.4-56.4%) and more even across seeds: higher in 24 of 25 cells,
+  no cell more than 1 point of survival lower.
+- **The gain is largest at N = 1 (+17 points),** where one evaluation from a random start is
+  noisiest; with noise 0 a single evaluation is a deterministic regression to the field at the
+  prior's mean. Dense-jump stays flat over N = 2..64 at every noise scale.
+- **On pen, the noise scale does not help: 79.2-81.6% at noise 0 and 80.0-83.4% at 0.5, against
+  78.6-85.2%** (every pooled interval overlaps; at N = 16-64 noise 0 is 2.6-3.6 points below).
+  So the presets differ: `configs/walker2d_recipe.json` samples with noise_scale 0, and
+  `configs/pen_recipe.json` keeps 1.
+- **The paper's recipe gains less from it:** its full-budget FM-DJbeta models on Walker2d go from
+  1,676-1,809 (12-17%) to 1,833-2,090 (19-22%) with noise 0, higher in 19 of 25 cells (N = 1 drops
+  on two seeds, seed 0 from 2,021 to 1,393), still far below the paper's 4,410-4,634. So sampling
+  noise is not what separates our reproduction from the paper's Walker2d numbers.
+- **The goal is still not met:** the best Walker2d cell is 3,304 return (75% of the expert's
+  4,433) and 56.8% survival, against 4,340 and 98%. Seed 0 alone reaches 3,896-4,072 and 71-80%.
+"""
+
+MIRROR_FINDINGS = """- **Mirroring hurts, badly: 1,852-2,052 return and 13-22% survival (seeds 0-1, noise 0),** against
+  3,376-3,608 and 51-62% for the same two seeds of the recipe on the 8 episodes alone. Both seeds
+  are lower at every N (seed 0 by 1,900-2,600 return). The two screened seeds settle it, so seeds
+  2-4 were not trained.
+- The mirror is exact (the test steps Walker2d-v5 and its mirrored twin to 1e-13), so the copies
+  are valid expert episodes, of a mirrored expert. The expert's gait is not symmetric, and we did
+  not find out why the mixture hurts. A plausible cause: in states that both gaits reach, the
+  policy is trained towards two different actions and, at noise 0, acts with neither. Each real
+  frame is also seen half as often at the same 312k steps (2,671 epochs instead of 5,341).
+  `--mirror` stays in `djfm-prep` as a tested option, and out of the recipe.
 """
 
 
@@ -188,10 +243,47 @@ own solver, dense-jump N = 4; the winner gets the grid on the same test episodes
 
 `configs/walker2d_recipe.json` with its cosine schedule over 312k steps (5,341 epochs of the 7,477
 frames), dense-jump; seeds 0-1 are the models of the 312k row above, evaluated again on 100 test
-episodes each. The seeds run so far are in the table's header; the rest resume with the command below.
+episodes each; seeds 2-4 were trained for this table.
 
 {archived("recipe_walker2d_5x100/table.md", "(not finished yet: the command below resumes it into `runs/recipe_walker2d_5x100`)")}
-{RECIPE_WALKER2D_FINDINGS}"""
+{RECIPE_WALKER2D_FINDINGS}
+**The sampler's noise scale: the same recipe models, started nearer the mode (5 seeds x 100 episodes)**
+
+`noise_scale` s starts the sampler from s x N(0, I) instead of N(0, I) (an inference option;
+0 makes the policy deterministic). The models are those of the two 5 x 100 tables above, not
+retrained, on the same test episodes; only the start noise changes. Dense-jump, jump_t 0.5.
+Cells: mean return ± sd over seeds (success % pooled over 500 episodes [95% Wilson interval]).
+
+Walker2d-v5 (312k steps):
+
+{method_rows("noise_scale", (("1 (the paper)", "recipe_walker2d_5x100", True), ("0.5", "recipe_walker2d_noise0.5", True),
+                             ("0", "recipe_walker2d_noise0", True)))}
+AdroitHandPenSparse-v1 (30k steps):
+
+{method_rows("noise_scale", (("1 (the paper)", "recipe_pen_5x100", True), ("0.5", "recipe_pen_noise0.5", True),
+                             ("0", "recipe_pen_noise0", True)))}
+The paper's recipe on Walker2d (the full-budget FM-DJbeta models, 295k steps):
+
+{method_rows("noise_scale", (("1 (the paper)", "walker2d_full", True), ("0", "walker2d_full_noise0", True)), "FM-DJbeta")}
+{NOISE_FINDINGS}
+**Walker2d: the final recipe (noise_scale 0) on its best checkpoint by validation (the paper's rule)**
+
+`benchmarks/best_checkpoint.py` on the 5 models of the noise-0 row: every 5th checkpoint counted back
+from the last (11 candidates, every 29,500 steps), each scored on 30 validation episodes (seeds
+900000 + i) with dense-jump N = 4 and noise 0; the winner gets the grid on the same test episodes.
+
+{archived("best_recipe_walker2d_noise0/table.md")}
+{archived("best_recipe_walker2d_noise0/selection.md")}
+{BEST_NOISE0_FINDINGS}
+**Walker2d: the recipe on the 8 episodes and their left-right mirrors (`djfm-prep --mirror`)**
+
+Walker2d-v5's legs are the same bodies, joints, actuators and feet friction, in the same plane, so
+swapping the right and left leg in every state and action of an expert episode gives another valid
+episode (`datasets_prep/mirror.py`). The recipe trained on the 8 episodes plus their 8 mirrors
+(14,954 frames), the same 312k steps, evaluated with noise_scale 0; two seeds as a screening:
+
+{archived("recipe_walker2d_mirror/table.md")}
+{MIRROR_FINDINGS}"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -285,16 +377,17 @@ python benchmarks/ablation.py run walker2d --base runs/walker2d_30k --out runs/a
   --rows recipe+sinusoidal recipe+wd0
 python benchmarks/ablation.py report walker2d --base runs/walker2d_30k --out runs/ablation_walker2d --seeds 0 1 2 \\
   --rows paper uniform recipe recipe+sinusoidal recipe+wd0 ema --table-name recipe_vs_paper
-# the recipe at 100k steps (the recipe preset under the name djfm-bench reads), and Walker2d at 312k, seeds 0-1:
+# the recipe at 100k steps (the recipe preset under the name djfm-bench reads), and Walker2d at 312k, seeds 0-1
+# (every Walker2d recipe table before the noise-scale one samples from N(0, I): noise_scale 1, pinned here):
 djfm-bench run walker2d --out runs/recipe100k_walker2d --seeds 0 1 2 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 100000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
-  --config-dir runs/ablation_walker2d/recipe/config
+  --config-dir runs/ablation_walker2d/recipe/config --eval-arg=--policy.noise_scale=1.0
 djfm-bench run pen --out runs/recipe100k_pen --seeds 0 1 2 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 100000 --dataset-root runs/pen_30k/data --episodes 30 \\
   --config-dir runs/ablation_pen/recipe/config
 djfm-bench run walker2d --out runs/recipe312k_walker2d --seeds 0 1 --models uniform --solvers dense_jump \\
   --eval-episodes 20 --steps 312000 --dataset-root runs/walker2d_30k/data --episodes 8 \\
-  --config-dir runs/ablation_walker2d/recipe/config
+  --config-dir runs/ablation_walker2d/recipe/config --eval-arg=--policy.noise_scale=1.0
 # djfm-tune's rollouts rule, scored on the test episodes (the archived models; the checkpoints are not touched):
 python benchmarks/tune_rollouts.py --bench docs/results/ablation_pen/recipe --task pen --metric success --out runs/tune_rollouts/pen_recipe \\
   --archive docs/results/tune_rollouts/pen_recipe
@@ -335,8 +428,8 @@ intervals are +/-4 points; the seeds differ far more than that, so read the ± o
   FM-DJbeta is flat at 1,676-1,809 over N = 2..64 and is 1,809 at N = 64 where Euler is 1,775. On
   the uniform models dense-jump is below Euler at N = 4..64 (2,098-2,160 vs 2,389-2,447; 22-25% vs
   30-31% survival).
-- For comparison, the final recipe of the recipe section at 312k steps (seeds 0-3, 100 episodes)
-  scores 3,066-3,108 return and 48-50% survival at N >= 2, above every row of this table.
+- For comparison, the final recipe of the recipe section at 312k steps (seeds 0-4, 100 episodes)
+  scores 3,000-3,043 return and 45-48% survival at N >= 2, above every row of this table.
 """
 
 
@@ -467,6 +560,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   pen it moves all 10 models (to epochs 1,003-4,512), lifts the Beta models by 2.4 points on
   average and not the uniform ones, puts the cells at 79.4-83.8%, and the Euler drop at N = 64
   mostly disappears (80.0% where the last checkpoint had 75.8%).
+- **Beyond the paper** (the recipe ablation): uniform times + layer norm + EMA + a cosine schedule,
+  and on Walker2d a deterministic sampler (`noise_scale` 0), reach 2,916-3,304 return and 43-57%
+  survival on Walker2d and 78.6-85.2% on pen (5 seeds x 100 episodes): above every paper-recipe
+  row we trained on Walker2d, level with the best one on pen (FM-DJ, which trains 8x longer), and
+  short of the issue's goal on both (4,340 and 98%; 87%).
 
 ## What was run, and what was cut
 
@@ -668,8 +766,40 @@ python benchmarks/archive_bench.py runs/best_recipe_pen docs/results/best_recipe
 mkdir -p runs/recipe_walker2d_5x100/config && cp configs/walker2d_recipe.json runs/recipe_walker2d_5x100/config/walker2d_uniform.json
 cp -r docs/results/recipe312k_walker2d/train runs/recipe_walker2d_5x100/
 djfm-bench run walker2d --out runs/recipe_walker2d_5x100 --config-dir runs/recipe_walker2d_5x100/config --models uniform \\
-  --solvers dense_jump --seeds 0 1 2 3 4 --steps 312000 --eval-episodes 100 --dataset-root runs/walker2d_30k/data --episodes 8 --jobs 2
+  --solvers dense_jump --seeds 0 1 2 3 4 --steps 312000 --eval-episodes 100 --dataset-root runs/walker2d_30k/data --episodes 8 --jobs 2 \\
+  --eval-arg=--policy.noise_scale=1.0
 python benchmarks/archive_bench.py runs/recipe_walker2d_5x100 docs/results/recipe_walker2d_5x100
+# the same recipe models (both tasks) sampled with noise_scale 0.5 and 0: links to the models, new cells only
+for task in walker2d pen; do for scale in 0.5 0; do
+  mkdir -p runs/recipe_${{task}}_noise$scale/train
+  for s in 0 1 2 3 4; do ln -sfn $(realpath runs/recipe_${{task}}_5x100/train/uniform_seed$s) runs/recipe_${{task}}_noise$scale/train/uniform_seed$s; done
+done; done
+for scale in 0.5 0; do
+  djfm-bench run walker2d --out runs/recipe_walker2d_noise$scale --config-dir runs/recipe_walker2d_5x100/config --models uniform \\
+    --solvers dense_jump --seeds 0 1 2 3 4 --steps 312000 --eval-episodes 100 --dataset-root runs/walker2d_30k/data --episodes 8 \\
+    --eval-arg=--policy.noise_scale=$scale
+  djfm-bench run pen --out runs/recipe_pen_noise$scale --config-dir runs/recipe_pen_5x100/config --models uniform \\
+    --solvers dense_jump --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/pen_30k/data --episodes 30 \\
+    --eval-arg=--policy.noise_scale=$scale
+  python benchmarks/archive_bench.py runs/recipe_walker2d_noise$scale docs/results/recipe_walker2d_noise$scale
+  python benchmarks/archive_bench.py runs/recipe_pen_noise$scale docs/results/recipe_pen_noise$scale
+done
+# ... the paper-recipe Walker2d Beta models (FM-DJbeta of the full-budget grid) with noise_scale 0:
+mkdir -p runs/walker2d_full_noise0/train
+for s in 0 1 2 3 4; do ln -sfn $(realpath runs/walker2d_full/train/beta_seed$s) runs/walker2d_full_noise0/train/beta_seed$s; done
+djfm-bench run walker2d --out runs/walker2d_full_noise0 --models beta --solvers dense_jump --seeds 0 1 2 3 4 \\
+  --eval-episodes 100 --dataset-root runs/walker2d_30k/data --episodes 8 --eval-arg=--policy.noise_scale=0.0
+python benchmarks/archive_bench.py runs/walker2d_full_noise0 docs/results/walker2d_full_noise0
+# ... the final Walker2d recipe (noise_scale 0) on its best checkpoint by validation:
+python benchmarks/best_checkpoint.py --bench runs/recipe_walker2d_noise0 --task walker2d --metric return --every 5 \\
+  --episodes 30 --select dense_jump:4 --jobs 2 --out runs/best_recipe_walker2d_noise0
+python benchmarks/archive_bench.py runs/best_recipe_walker2d_noise0 docs/results/best_recipe_walker2d_noise0 --no-models
+# the Walker2d recipe on the 8 episodes and their left-right mirrors (djfm-prep --mirror), seeds 0-1, noise_scale 0:
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --mirror --output runs/recipe_walker2d_mirror/data \\
+  --repo-id local/walker2d_expert_8ep
+djfm-bench run walker2d --out runs/recipe_walker2d_mirror --config-dir runs/recipe_walker2d_5x100/config --models uniform \\
+  --solvers dense_jump --seeds 0 1 --steps 312000 --eval-episodes 100 --episodes 8 --jobs 2 --eval-arg=--policy.noise_scale=0.0
+python benchmarks/archive_bench.py runs/recipe_walker2d_mirror docs/results/recipe_walker2d_mirror
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
