@@ -21,8 +21,8 @@ import sys
 import time
 import uuid
 from collections.abc import Iterable, Iterator
-from itertools import chain
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -363,7 +363,9 @@ def _record(
 ) -> dict:
     """The provenance record written to meta/djfm_source.json."""
     k = len(selection.source_ids)
-    mirrored = None if mirror is None else {**mirror.to_dict(), "episodes": f"episodes {k}..{2 * k - 1} mirror episodes 0..{k - 1}"}
+    mirrored = None
+    if mirror is not None:
+        mirrored = {**mirror.to_dict(), "episodes": f"episodes {k}..{2 * k - 1} mirror episodes 0..{k - 1}"}
     return {
         "converter": "djfm-prep",
         "converter_version": __version__,

@@ -127,7 +127,8 @@ def convert(plan: BenchPlan) -> None:
 def numbered_checkpoints(train_dir: Path) -> list[Path]:
     """A lerobot-train output's step-numbered checkpoint folders, oldest first (`last` is a link to one)."""
     folder = train_dir / "checkpoints"
-    steps = sorted((p for p in folder.iterdir() if p.name.isdigit()), key=lambda p: int(p.name)) if folder.is_dir() else []
+    numbered = [p for p in folder.iterdir() if p.name.isdigit()] if folder.is_dir() else []
+    steps = sorted(numbered, key=lambda p: int(p.name))
     if not steps:
         raise FileNotFoundError(f"{train_dir} has no numbered checkpoint (expected {folder}/<step>/)")
     return steps
