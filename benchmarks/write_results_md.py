@@ -46,14 +46,16 @@ def ablation_block(task: str, title: str) -> str:
 
 def method_rows(first: str, runs, method: str = "FM-DJ") -> str:
     """One table of several archived djfm-bench runs' `method` rows, each relabelled: runs are
-    (label, run folder, required); a missing required run is a "(not run)" row, a missing optional one no row."""
+    (label, run folder, required[, method]); a missing required run is a "(not run)" row, a missing
+    optional one no row."""
     head = f"| {first} | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
     lines = []
-    for label, run, required in runs:
+    for label, run, required, *own in runs:
         f = Path("docs/results") / run / "table.md"
+        name = own[0] if own else method
         if f.is_file():
-            row = next(line for line in f.read_text().splitlines() if line.startswith(f"| {method} |"))
-            lines.append(row.replace(f"| {method} |", f"| {label} |", 1))
+            row = next(line for line in f.read_text().splitlines() if line.startswith(f"| {name} |"))
+            lines.append(row.replace(f"| {name} |", f"| {label} |", 1))
         elif required:
             lines.append(f"| {label} | (not run) | | | | |")
     return head + "\n".join(lines) + "\n"
@@ -150,6 +152,20 @@ RECIPE_WALKER2D_FINDINGS = """- **5 seeds x 100 episodes: 3,000-3,043 return and
   weaker: seeds 0-1 alone give 3,249-3,386 at N >= 2 on 100 episodes each.
 """
 
+EULER_FINDINGS = """- **On these models Euler is better than dense-jump from N = 4, and does not degrade with N.**
+  Sampling from N(0, I), Euler scores 3,295-3,312 return and 56.8-57.4% survival at N = 4..64,
+  against dense-jump's 3,000-3,043 and 46.4-47.6%: the pooled intervals do not overlap at any of
+  the three N. Euler is higher in 13 of the 15 seed x N cells (mean +286 return).
+- **With noise_scale 0 Euler keeps gaining with N:** 3,271 (55.6%) at N = 4, 3,470 (62.8%) at 16 and
+  3,531 (64.8%) at 64, the best cells of this page; dense-jump stays at 3,219-3,304 (54-57%).
+  Euler is higher in 11 of 15 cells (mean +170).
+- This is the paper's premise turned round. The paper's dense-jump exists because Euler with many
+  steps degrades; on the recipe models (uniform times, layer norm, EMA, cosine schedule) it does
+  not, and the single jump from t = 0.5 to 1 is the weaker integrator. So
+  `configs/walker2d_recipe.json` now uses Euler (with noise_scale 0, N = 4 by default; N = 16-64
+  scores higher). The pen recipe keeps dense-jump: Euler was not run on its models.
+"""
+
 BEST_NOISE0_FINDINGS = """- **The rule lifts N >= 2 a little and costs N = 1 a lot.** At N >= 2 the cells are 3,341-3,402
   return and 56.4-59.4% survival, against 3,219-3,304 and 54.4-56.8% at the last checkpoint
   (every interval overlaps); per model the mean change over N >= 2 is +19, +146, +415, -179 and
@@ -187,14 +203,15 @@ NOISE_FINDINGS = """- **On Walker2d, sampling nearer the mode helps every N: sur
   prior's mean. Dense-jump stays flat over N = 2..64 at every noise scale.
 - **On pen, the noise scale does not help: 79.2-81.6% at noise 0 and 80.0-83.4% at 0.5, against
   78.6-85.2%** (every pooled interval overlaps; at N = 16-64 noise 0 is 2.6-3.6 points below).
-  So the presets differ: `configs/walker2d_recipe.json` samples with noise_scale 0, and
-  `configs/pen_recipe.json` keeps 1.
+  So the presets differ: `configs/walker2d_recipe.json` samples with noise_scale 0 (and with Euler:
+  the next table), and `configs/pen_recipe.json` keeps 1.
 - **The paper's recipe gains less from it:** its full-budget FM-DJbeta models on Walker2d go from
   1,676-1,809 (12-17%) to 1,833-2,090 (19-22%) with noise 0, higher in 19 of 25 cells (N = 1 drops
   on two seeds, seed 0 from 2,021 to 1,393), still far below the paper's 4,410-4,634. So sampling
   noise is not what separates our reproduction from the paper's Walker2d numbers.
-- **The goal is still not met:** the best Walker2d cell is 3,304 return (75% of the expert's
-  4,433) and 56.8% survival, against 4,340 and 98%. Seed 0 alone reaches 3,896-4,072 and 71-80%.
+- **The goal is still not met:** the best dense-jump Walker2d cell is 3,304 return (75% of the
+  expert's 4,433) and 56.8% survival, against 4,340 and 98%. Seed 0 alone reaches 3,896-4,072 and
+  71-80%.
 """
 
 MIRROR_FINDINGS = """- **Mirroring hurts, badly: 1,852-2,052 return and 13-22% survival (seeds 0-1, noise 0),** against
@@ -266,6 +283,16 @@ The paper's recipe on Walker2d (the full-budget FM-DJbeta models, 295k steps):
 
 {method_rows("noise_scale", (("1 (the paper)", "walker2d_full", True), ("0", "walker2d_full_noise0", True)), "FM-DJbeta")}
 {NOISE_FINDINGS}
+**Walker2d: Euler against dense-jump on the same recipe models (5 seeds x 100 episodes)**
+
+The same five 312k-step recipe models and test episodes; only the solver changes (at N = 1 and 2
+the two solvers take the same steps, so those cells repeat the same evaluation).
+
+{method_rows("solver, noise_scale", (("dense-jump, 1", "recipe_walker2d_5x100", True),
+                                     ("Euler, 1", "recipe_walker2d_euler_noise1", True, "FM"),
+                                     ("dense-jump, 0", "recipe_walker2d_noise0", True),
+                                     ("Euler, 0", "recipe_walker2d_euler_noise0", True, "FM")))}
+{EULER_FINDINGS}
 **Walker2d: the final recipe (noise_scale 0) on its best checkpoint by validation (the paper's rule)**
 
 `benchmarks/best_checkpoint.py` on the 5 models of the noise-0 row: every 5th checkpoint counted back
@@ -561,10 +588,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   average and not the uniform ones, puts the cells at 79.4-83.8%, and the Euler drop at N = 64
   mostly disappears (80.0% where the last checkpoint had 75.8%).
 - **Beyond the paper** (the recipe ablation): uniform times + layer norm + EMA + a cosine schedule,
-  and on Walker2d a deterministic sampler (`noise_scale` 0), reach 2,916-3,304 return and 43-57%
-  survival on Walker2d and 78.6-85.2% on pen (5 seeds x 100 episodes): above every paper-recipe
-  row we trained on Walker2d, level with the best one on pen (FM-DJ, which trains 8x longer), and
-  short of the issue's goal on both (4,340 and 98%; 87%).
+  and on Walker2d a deterministic sampler (`noise_scale` 0) with Euler steps, reach 2,916-3,531
+  return and 43-65% survival on Walker2d (N = 1..64) and 78.6-85.2% on pen (5 seeds x 100
+  episodes): above every paper-recipe row we trained on Walker2d, level with the best one on pen
+  (FM-DJ, which trains 8x longer), and short of the issue's goal on both (4,340 and 98%; 87%).
+  On these recipe models Euler does not degrade with N and beats dense-jump from N = 4.
 
 ## What was run, and what was cut
 
@@ -783,6 +811,15 @@ for scale in 0.5 0; do
     --eval-arg=--policy.noise_scale=$scale
   python benchmarks/archive_bench.py runs/recipe_walker2d_noise$scale docs/results/recipe_walker2d_noise$scale
   python benchmarks/archive_bench.py runs/recipe_pen_noise$scale docs/results/recipe_pen_noise$scale
+done
+# ... and with the Euler solver, noise_scale 0 and 1 (the same models, linked):
+for scale in 0 1; do
+  mkdir -p runs/recipe_walker2d_euler_noise$scale/train
+  for s in 0 1 2 3 4; do ln -sfn $(realpath runs/recipe_walker2d_5x100/train/uniform_seed$s) runs/recipe_walker2d_euler_noise$scale/train/uniform_seed$s; done
+  djfm-bench run walker2d --out runs/recipe_walker2d_euler_noise$scale --config-dir runs/recipe_walker2d_5x100/config --models uniform \\
+    --solvers euler --seeds 0 1 2 3 4 --steps 312000 --eval-episodes 100 --dataset-root runs/walker2d_30k/data --episodes 8 \\
+    --eval-arg=--policy.noise_scale=$scale
+  python benchmarks/archive_bench.py runs/recipe_walker2d_euler_noise$scale docs/results/recipe_walker2d_euler_noise$scale
 done
 # ... the paper-recipe Walker2d Beta models (FM-DJbeta of the full-budget grid) with noise_scale 0:
 mkdir -p runs/walker2d_full_noise0/train
