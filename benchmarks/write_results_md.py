@@ -209,15 +209,15 @@ NOISE_FINDINGS = """- **On Walker2d, sampling nearer the mode helps every N: sur
   1,676-1,809 (12-17%) to 1,833-2,090 (19-22%) with noise 0, higher in 19 of 25 cells (N = 1 drops
   on two seeds, seed 0 from 2,021 to 1,393), still far below the paper's 4,410-4,634. So sampling
   noise is not what separates our reproduction from the paper's Walker2d numbers.
-- **The goal is still not met:** the best dense-jump Walker2d cell is 3,304 return (75% of the
+- **The goal is still not met:** the best Walker2d cell of this table is 3,304 return (75% of the
   expert's 4,433) and 56.8% survival, against 4,340 and 98%. Seed 0 alone reaches 3,896-4,072 and
   71-80%.
 """
 
 MIRROR_FINDINGS = """- **Mirroring hurts, badly: 1,852-2,052 return and 13-22% survival (seeds 0-1, noise 0),** against
-  3,376-3,608 and 51-62% for the same two seeds of the recipe on the 8 episodes alone. Both seeds
-  are lower at every N (seed 0 by 1,900-2,600 return). The two screened seeds settle it, so seeds
-  2-4 were not trained.
+  3,376-3,608 and 56-67% for the same two seeds of the recipe on the 8 episodes alone. Both seeds
+  are lower at every N (seed 0 by 1,900-2,700 return, seed 1 by 460-1,050). The two screened
+  seeds settle it, so seeds 2-4 were not trained.
 - The mirror is exact (the test steps Walker2d-v5 and its mirrored twin to 1e-13), so the copies
   are valid expert episodes, of a mirrored expert. The expert's gait is not symmetric, and we did
   not find out why the mixture hurts. A plausible cause: in states that both gaits reach, the
