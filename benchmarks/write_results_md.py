@@ -163,7 +163,12 @@ EULER_FINDINGS = """- **On these models Euler is better than dense-jump from N =
   steps degrades; on the recipe models (uniform times, layer norm, EMA, cosine schedule) it does
   not, and the single jump from t = 0.5 to 1 is the weaker integrator. So
   `configs/walker2d_recipe.json` now uses Euler (with noise_scale 0, N = 4 by default; N = 16-64
-  scores higher). The pen recipe keeps dense-jump: Euler was not run on its models.
+  scores higher).
+- **On pen it is the other way round, as in the paper:** Euler on the 5 pen recipe models scores
+  82.6 / 80.8 / 78.8% at N = 4 / 16 / 64 (falling with N), against dense-jump's 82.0 / 84.0 / 85.2%
+  on the same models and episodes (noise 1; `docs/results/recipe_pen_euler_noise1`, N = 1 and 2 not
+  rerun since they equal dense-jump's). So the pen recipe keeps dense-jump: which solver is better
+  depends on the task, and dense-jump is the one that never falls with N here.
 """
 
 BEST_NOISE0_FINDINGS = """- **The rule lifts N >= 2 a little and costs N = 1 a lot.** At N >= 2 the cells are 3,341-3,402
@@ -821,6 +826,13 @@ for scale in 0 1; do
     --eval-arg=--policy.noise_scale=$scale
   python benchmarks/archive_bench.py runs/recipe_walker2d_euler_noise$scale docs/results/recipe_walker2d_euler_noise$scale
 done
+# ... and the pen recipe models with Euler (N = 1 and 2 take dense-jump's steps):
+mkdir -p runs/recipe_pen_euler_noise1/train
+for s in 0 1 2 3 4; do ln -sfn $(realpath runs/recipe_pen_5x100/train/uniform_seed$s) runs/recipe_pen_euler_noise1/train/uniform_seed$s; done
+djfm-bench run pen --out runs/recipe_pen_euler_noise1 --config-dir runs/recipe_pen_5x100/config --models uniform --solvers euler \\
+  --n-values 4 16 64 --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/pen_30k/data --episodes 30 \\
+  --jobs 2 --eval-arg=--policy.noise_scale=1
+python benchmarks/archive_bench.py runs/recipe_pen_euler_noise1 docs/results/recipe_pen_euler_noise1
 # ... the paper-recipe Walker2d Beta models (FM-DJbeta of the full-budget grid) with noise_scale 0:
 mkdir -p runs/walker2d_full_noise0/train
 for s in 0 1 2 3 4; do ln -sfn $(realpath runs/walker2d_full/train/beta_seed$s) runs/walker2d_full_noise0/train/beta_seed$s; done
