@@ -597,7 +597,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   return and 43-65% survival on Walker2d (N = 1..64) and 78.6-85.2% on pen (5 seeds x 100
   episodes): above every paper-recipe row we trained on Walker2d, level with the best one on pen
   (FM-DJ, which trains 8x longer), and short of the issue's goal on both (4,340 and 98%; 87%).
-  On these recipe models Euler does not degrade with N and beats dense-jump from N = 4.
+  On the Walker2d recipe models Euler does not degrade with N and beats dense-jump from N = 4; on
+  the pen recipe models it falls with N, as in the paper, and dense-jump does not.
 
 ## What was run, and what was cut
 
