@@ -2,29 +2,18 @@
 the way LeRobot's parser applies them, change exactly the fields they name (a misspelt or stale flag
 would otherwise only fail half-way through an hour of training), and the rows that name a preset find it."""
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import draccus
 import pytest
+from helpers import load_benchmark
 from lerobot.configs.policies import PreTrainedConfig
 
 import lerobot_djfm  # noqa: F401 - registers djfm
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _load_ablation():
-    spec = importlib.util.spec_from_file_location("ablation_script", ROOT / "benchmarks" / "ablation.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while the file executes
-    spec.loader.exec_module(module)
-    return module
-
-
-ablation = _load_ablation()
+ablation = load_benchmark("ablation")
 
 
 def _parse(preset: Path, flags, tmp_path):

@@ -1,19 +1,14 @@
 """benchmarks/archive_bench.py: what a results archive keeps (cells, top files, each final model) and drops."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import load_benchmark
 
 
 def load_script():
-    spec = importlib.util.spec_from_file_location("archive_bench_script", ROOT / "benchmarks" / "archive_bench.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("archive_bench")
 
 
 def make_bench(root: Path) -> Path:

@@ -1,23 +1,16 @@
 """benchmarks/best_checkpoint.py: the candidate and choice rules on exact cases, then the script end to end
 on a tiny djfm-bench folder through the real lerobot-train / lerobot-eval."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
-from helpers import make_tiny_dataset, use_cli_env
+from helpers import load_benchmark, make_tiny_dataset, use_cli_env
 from lerobot_djfm.bench.cli import main as bench_main
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def load_script():
-    spec = importlib.util.spec_from_file_location("best_checkpoint_script", ROOT / "benchmarks" / "best_checkpoint.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("best_checkpoint")
 
 
 def test_candidates_count_back_from_the_last(tmp_path):
