@@ -228,6 +228,35 @@ def test_djfm_tune_on_a_trained_checkpoint(trained, tmp_path, capsys):
     assert f"jump_t = {chosen['jump_t']:g}, num_inference_steps = {chosen['num_inference_steps']}" in out
 
 
+@pytest.mark.parametrize("noise_scale", [0.0, 0.5])
+def test_djfm_tune_measures_the_start_noise_the_policy_acts_from(trained, tmp_path, noise_scale):
+    # a checkpoint with noise_scale != 1 acts from noise_scale x N(0, I): the held-out error table
+    # must be that of the actions predict_action_chunk returns, not of N(0, I) starts
+    from lerobot_djfm.analysis.heldout import dataset_keys, load_frames, normalised_frames
+
+    root, source = trained
+    ckpt = tmp_path / "pretrained_model"
+    shutil.copytree(source, ckpt)
+    config = json.loads((ckpt / "config.json").read_text())
+    (ckpt / "config.json").write_text(json.dumps({**config, "noise_scale": noise_scale}))
+    assert main([str(ckpt), *_args(root, "local/djfm_tiny", tmp_path / "out"), "--n-values", "1", "2", "4",
+                 "--seed", "3", "--dry-run"]) == 0
+    summary = json.loads((tmp_path / "out" / "tune.json").read_text())
+    assert summary["noise_scale"] == noise_scale
+
+    policy = DenseJumpFlowPolicy.from_pretrained(ckpt)
+    frames, episodes = load_frames(root, "local/djfm_tiny", dataset_keys(root, "local/djfm_tiny"))
+    state, target = normalised_frames(policy, frames, episodes == 2)
+    noise = torch.randn(target.shape, generator=torch.Generator().manual_seed(3))
+    policy.config.jump_t = summary["chosen"]["jump_t"]
+    for row in summary["errors"]:
+        policy.config.num_inference_steps = row["n"]
+        acted = policy.predict_action_chunk({"observation.state": state}, noise=noise)[:, 0]
+        assert row["mse"] == pytest.approx(float((acted.double() - target.double()).pow(2).mean()), rel=1e-5)
+    if noise_scale == 0.0:  # every start is the origin: one action per state whatever the noise
+        assert torch.equal(acted, policy.predict_action_chunk({"observation.state": state}, noise=-noise)[:, 0])
+
+
 def test_djfm_tune_on_an_exactly_known_field(tmp_path):
     # v = g(o) - a_t exactly: ||dv/da||_F = sqrt(2) for every t (never stiffer), so the jacobian rule
     # runs to --t-max (the last 1/64 grid time below it); one step 0 -> 1 is exact, so N = 1; the

@@ -236,8 +236,10 @@ def tune(args) -> dict:
     policy.requires_grad_(False)
     held_mask = _evenly(torch.isin(episode_index, torch.tensor(heldout_eps)), args.max_frames)
     state, target = normalised_frames(policy, frames, held_mask)
-    a0 = torch.randn(target.shape, generator=torch.Generator().manual_seed(args.seed)).to(target)
-    log.info("%d held-out frames, action dim %d, normalised with the checkpoint's processors", target.shape[0], target.shape[1])
+    # the start points the policy acts from: noise_scale x N(0, I) (predict_action_chunk)
+    a0 = cfg.noise_scale * torch.randn(target.shape, generator=torch.Generator().manual_seed(args.seed)).to(target)
+    log.info("%d held-out frames, action dim %d, normalised with the checkpoint's processors; start noise x %g",
+             target.shape[0], target.shape[1], cfg.noise_scale)
     model = policy.model
     with torch.no_grad():
         feature = model.encode_obs(state)
@@ -255,7 +257,7 @@ def tune(args) -> dict:
     profile = autotune.path_profile(velocity, a0, args.path_steps, args.jacobian, args.probes, args.seed, progress)
     rows = autotune.summarize_profile(profile)
     result = {"train_episodes": train_eps, "heldout_episodes": heldout_eps, "heldout_frames": int(target.shape[0]),
-              "action_dim": int(target.shape[1]), "split_check": split_note,
+              "action_dim": int(target.shape[1]), "split_check": split_note, "noise_scale": cfg.noise_scale,
               "previous": {"solver": cfg.solver, "jump_t": cfg.jump_t, "num_inference_steps": cfg.num_inference_steps},
               "profile": rows}
     level = [r["jacobian_mean"] for r in rows]
