@@ -184,6 +184,16 @@ BEST_NOISE0_FINDINGS = """- **The rule lifts N >= 2 a little and costs N = 1 a l
   survival at every N, the closest any model here comes to the goal (4,340 and 98%).
 """
 
+BEST_EULER_FINDINGS = """- **With Euler the rule does not help either: 2,864-3,457 return and 42.2-61.4% survival, against
+  2,916-3,531 and 43.4-64.8% at the last checkpoint** (every interval overlaps). It moved 4 of the 5
+  models (seed 1 kept its last checkpoint), for validation gains of 48-782 return at euler N = 16;
+  on the test episodes their mean change over N is -90, +116, -128 and -193 return (seeds 0, 2, 3, 4).
+  A 30-episode validation mean is known to about +/-530 return here, so the rule mostly picks noise,
+  as with dense-jump above and on pen.
+- So the last checkpoint stays the recipe's rule. Seed 0's last checkpoint is already the best
+  single model: 3,986-4,109 return and 78-81% survival at every N with Euler and noise 0.
+"""
+
 RECIPE_BEST_FINDINGS = """- **The checkpoint rule does not lift the recipe to the goal: 77.8-84.0% at N = 1..64, against
   78.6-85.2% at the last checkpoint.** It moved 3 of the 5 models (seed 1 to epoch 301, seeds 3-4
   to epoch 602), each for a validation gain of 2-6 points; on the test episodes their success over
@@ -307,6 +317,14 @@ from the last (11 candidates, every 29,500 steps), each scored on 30 validation 
 {archived("best_recipe_walker2d_noise0/table.md")}
 {archived("best_recipe_walker2d_noise0/selection.md")}
 {BEST_NOISE0_FINDINGS}
+**Walker2d: the same rule with the preset's sampler (Euler, noise_scale 0)**
+
+The same candidates, scored with Euler N = 16 and noise 0 on the same 30 validation episodes; the
+winner gets the Euler grid on the test episodes (compare with the "Euler, 0" row above).
+
+{archived("best_recipe_walker2d_euler_noise0/table.md")}
+{archived("best_recipe_walker2d_euler_noise0/selection.md")}
+{BEST_EULER_FINDINGS}
 **Walker2d: the recipe on the 8 episodes and their left-right mirrors (`djfm-prep --mirror`)**
 
 Walker2d-v5's legs are the same bodies, joints, actuators and feet friction, in the same plane, so
@@ -844,6 +862,10 @@ python benchmarks/archive_bench.py runs/walker2d_full_noise0 docs/results/walker
 python benchmarks/best_checkpoint.py --bench runs/recipe_walker2d_noise0 --task walker2d --metric return --every 5 \\
   --episodes 30 --select dense_jump:4 --jobs 2 --out runs/best_recipe_walker2d_noise0
 python benchmarks/archive_bench.py runs/best_recipe_walker2d_noise0 docs/results/best_recipe_walker2d_noise0 --no-models
+# ... and with the preset's sampler, Euler N = 16, noise_scale 0:
+python benchmarks/best_checkpoint.py --bench runs/recipe_walker2d_euler_noise0 --task walker2d --metric return --every 5 \\
+  --episodes 30 --select euler:16 --jobs 2 --out runs/best_recipe_walker2d_euler_noise0
+python benchmarks/archive_bench.py runs/best_recipe_walker2d_euler_noise0 docs/results/best_recipe_walker2d_euler_noise0 --no-models
 # the Walker2d recipe on the 8 episodes and their left-right mirrors (djfm-prep --mirror), seeds 0-1, noise_scale 0:
 djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --mirror --output runs/recipe_walker2d_mirror/data \\
   --repo-id local/walker2d_expert_8ep
