@@ -242,6 +242,19 @@ MIRROR_FINDINGS = """- **Mirroring hurts, badly: 1,852-2,052 return and 13-22% s
 """
 
 
+OBSNOISE_FINDINGS = """- **Observation noise hurts at the full budget too, by more than anything else tried: 1,101-1,861
+  return and 0-10% survival (seeds 0-1),** against 2,679-4,109 and 33-81% for the same two seeds
+  of the preset without it (the "Euler, 0" row). Both seeds are lower at every N, by 1,193-2,975
+  return. The 30k-step screening above had already put it out of the recipe (Walker2d 6%, pen 80%);
+  the two seeds here settle it, so seeds 2-4 were not trained.
+- The noise is small (0.05 of each normalised state dimension's sd, training only), and it still
+  turns a walker that survives 78-81% of episodes (seed 0) into one that survives 0-14%. Walker2d's
+  expert needs precise state-dependent actions, and a policy trained to give the same action over a
+  ball of states gives it where it should not. One reading: the recipe underfits the expert's
+  mapping rather than overfitting its 7,477 frames; a wider network tests that.
+"""
+
+
 def recipe_section() -> str:
     return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
 
@@ -333,7 +346,14 @@ episode (`datasets_prep/mirror.py`). The recipe trained on the 8 episodes plus t
 (14,954 frames), the same 312k steps, evaluated with noise_scale 0; two seeds as a screening:
 
 {archived("recipe_walker2d_mirror/table.md")}
-{MIRROR_FINDINGS}"""
+{MIRROR_FINDINGS}
+**Walker2d: the preset (Euler, noise_scale 0) with observation noise 0.05 in training**
+
+The recipe with `--policy.obs_noise_std=0.05` (Gaussian noise on the normalised state the loss
+conditions on, training only), the same 312k steps, evaluated like the preset; two seeds as a screening:
+
+{archived("recipe_walker2d_obsnoise/table.md")}
+{OBSNOISE_FINDINGS}"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -872,6 +892,11 @@ djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --mirror --output runs/rec
 djfm-bench run walker2d --out runs/recipe_walker2d_mirror --config-dir runs/recipe_walker2d_5x100/config --models uniform \\
   --solvers dense_jump --seeds 0 1 --steps 312000 --eval-episodes 100 --episodes 8 --jobs 2 --eval-arg=--policy.noise_scale=0.0
 python benchmarks/archive_bench.py runs/recipe_walker2d_mirror docs/results/recipe_walker2d_mirror
+# the Walker2d preset with observation noise 0.05 in training, seeds 0-1:
+djfm-bench run walker2d --out runs/recipe_walker2d_obsnoise --seeds 0 1 --models uniform --solvers euler \\
+  --eval-episodes 100 --steps 312000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
+  --config-dir runs/recipe_walker2d_5x100/config --jobs 2 --train-arg=--policy.obs_noise_std=0.05 --eval-arg=--policy.noise_scale=0.0
+python benchmarks/archive_bench.py runs/recipe_walker2d_obsnoise docs/results/recipe_walker2d_obsnoise
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
