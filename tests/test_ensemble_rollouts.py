@@ -1,0 +1,79 @@
+"""benchmarks/ensemble_rollouts.py: the action average and the rollout loop, on Walker2d-v5 itself."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from lerobot.configs.types import FeatureType, PolicyFeature
+
+from helpers import load_benchmark
+from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy, make_djfm_pre_post_processors
+
+
+@pytest.fixture(scope="module")
+def ens():
+    return load_benchmark("ensemble_rollouts")
+
+
+def _checkpoint(folder, seed):
+    """An untrained Walker2d-shaped djfm checkpoint (17-D state, 6-D action) with its processors."""
+    cfg = DenseJumpFlowConfig(device="cpu", obs_encoder_dims=(16,), velocity_dims=(32,))
+    cfg.input_features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(17,))}
+    cfg.output_features = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(6,))}
+    stats = {"observation.state": {"mean": torch.zeros(17), "std": torch.full((17,), 2.0)},
+             "action": {"mean": torch.full((6,), 0.1), "std": torch.full((6,), 0.5)}}
+    torch.manual_seed(seed)
+    policy = DenseJumpFlowPolicy(cfg)
+    pre, post = make_djfm_pre_post_processors(cfg, stats)
+    for obj in (policy, pre, post):
+        obj.save_pretrained(folder)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def checkpoints(tmp_path_factory):
+    base = tmp_path_factory.mktemp("ens")
+    return [_checkpoint(base / f"seed{s}", s) for s in (0, 1)]
+
+
+def test_act_is_the_mean_of_the_members_unnormalised_actions(ens, checkpoints):
+    a, b = (ens.load_member(c, "euler", 2, 0.0) for c in checkpoints)
+    obs = np.random.default_rng(0).normal(size=(3, 17)).astype(np.float32)
+    noise = torch.randn(3, 6)
+    one_a, one_b = ens.act([a], obs, noise), ens.act([b], obs, noise)
+    assert not np.allclose(one_a, one_b)  # two different members
+    np.testing.assert_allclose(ens.act([a, b], obs, noise), (one_a + one_b) / 2, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(ens.act([a, a], obs, noise), one_a, rtol=1e-6, atol=1e-7)
+    # noise_scale 0: the start noise does not matter
+    np.testing.assert_array_equal(ens.act([a], obs, -noise), one_a)
+    # unnormalised: the member's own action = postprocessor(predicted chunk)
+    with torch.no_grad():
+        expected = a.postprocessor(a.predict_action_chunk(a.preprocessor({"observation.state": torch.as_tensor(obs)}), noise=noise)[:, 0])
+    np.testing.assert_allclose(one_a, expected.numpy(), rtol=1e-6)
+
+
+def test_rollouts_and_the_written_table(ens, checkpoints, tmp_path):
+    a = ens.load_member(checkpoints[0], "euler", 1, 0.0)
+    single = ens.rollouts([a], "Walker2d-v5", 3, 5, 2, 7, "member")
+    twice = ens.rollouts([a, a], "Walker2d-v5", 3, 5, 2, 7, "ensemble")
+    assert len(single["returns"]) == 3 and single["returns"] == pytest.approx(twice["returns"])  # same episodes, same actions
+    # an untrained policy falls: survival 0 of 3, with its Wilson interval
+    assert single["survival_pct"] == 0.0 and single["survival_ci"][0] == pytest.approx(0.0, abs=1e-9) and 0 < single["survival_ci"][1] < 100
+    assert ens.main(["--checkpoints", *map(str, checkpoints), "--episodes", "2", "--n", "1", "2", "--members",
+                     "--out", str(tmp_path / "out")]) == 0
+    summary = json.loads((tmp_path / "out" / "ensemble.json").read_text())
+    assert [(r["label"], r["n"]) for r in summary["rows"]] == [
+        (label, n) for n in (1, 2) for label in ("member 0", "member 1", "ensemble of 2")]
+    table = (tmp_path / "out" / "ensemble.md").read_text()
+    assert "| ensemble of 2 |" in table and "N=2" in table and not list((tmp_path / "out").glob("*.tmp"))
+
+
+def test_refuses_bad_input(ens, checkpoints, tmp_path):
+    with pytest.raises(SystemExit, match=">= 2 checkpoints, got 1"):
+        ens.main(["--checkpoints", str(checkpoints[0]), "--out", str(tmp_path / "o")])
+    with pytest.raises(SystemExit, match="not a djfm pretrained_model folder"):
+        ens.main(["--checkpoints", str(checkpoints[0]), str(tmp_path / "missing"), "--out", str(tmp_path / "o")])
+    with pytest.raises(SystemExit, match="--episodes must be >= 1, got 0"):
+        ens.main(["--checkpoints", *map(str, checkpoints), "--episodes", "0", "--out", str(tmp_path / "o")])
+    assert not (tmp_path / "o").exists()
