@@ -255,6 +255,25 @@ OBSNOISE_FINDINGS = """- **Observation noise hurts at the full budget too, by mo
 """
 
 
+ENSEMBLE_FINDINGS = """- **The mean action of the 5 recipe seeds walks like the best seed, at every N >= 2: 3,939-4,033
+  return and 76-81% survival,** against 3,271-3,531 and 56-65% for the same 5 models one at a time
+  (the "Euler, 0" row; at N = 1 and 2 its dense-jump cells, which take the same step). The best
+  single model (seed 0) has 3,986-4,109 and 78-81%; the ensemble needs no validation to find it.
+  At N = 1 the ensemble is lower (3,720, 69%; seed 0 alone 79%).
+- **It is the averaging, not the best member:** the three weakest seeds (1, 3, 4; 40-49% at N = 4,
+  50-68% at N = 16) average to 68% at N = 4 and 80% at N = 16, above each of their own models; at
+  N = 1 (31% against 33 / 35 / 7%) they do not gain.
+- The member rows of this script match lerobot-eval's cells for the same checkpoints and test
+  seeds to within 35 return and 1 point of survival (5 of the 15 to the digit; the rest differ by
+  float round-off, which a falling walker amplifies), so the rows are comparable with the tables above.
+- **What this is and is not:** one ensemble of 5 models on 100 episodes, where the issue's protocol
+  is 5 seeds x 100 episodes of the thing being measured (5 ensembles, 25 models: not trained); the
+  cost is 5 x the training and 5 x the inference. It is still short of the goal (4,340 and 98%).
+  A LeRobot user cannot use it yet: one `--policy.path` is one checkpoint, and an ensemble inside
+  one djfm policy (K velocity networks trained together, their actions averaged) is the next step.
+"""
+
+
 def recipe_section() -> str:
     return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
 
@@ -353,7 +372,19 @@ The recipe with `--policy.obs_noise_std=0.05` (Gaussian noise on the normalised 
 conditions on, training only), the same 312k steps, evaluated like the preset; two seeds as a screening:
 
 {archived("recipe_walker2d_obsnoise/table.md")}
-{OBSNOISE_FINDINGS}"""
+{OBSNOISE_FINDINGS}
+**Walker2d: an ensemble of the 5 recipe seeds (the mean of their actions)**
+
+`benchmarks/ensemble_rollouts.py` rolls out the 5 final recipe models (312k steps, Euler, noise_scale 0)
+on the test episodes of the tables above (env seeds 100000 + i): each model alone and the ensemble, which
+acts with the mean of the 5 models' unnormalised actions (5 x the inference cost, no retraining).
+
+{archived("ensemble_walker2d_recipe/ensemble.md")}
+{archived("ensemble_walker2d_recipe_n2_64/ensemble.md")}
+The three weakest seeds (1, 3, 4) as an ensemble (their own rows are in the first table):
+
+{archived("ensemble_walker2d_recipe_weak3/ensemble.md")}
+{ENSEMBLE_FINDINGS}"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -897,6 +928,14 @@ djfm-bench run walker2d --out runs/recipe_walker2d_obsnoise --seeds 0 1 --models
   --eval-episodes 100 --steps 312000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
   --config-dir runs/recipe_walker2d_5x100/config --jobs 2 --train-arg=--policy.obs_noise_std=0.05 --eval-arg=--policy.noise_scale=0.0
 python benchmarks/archive_bench.py runs/recipe_walker2d_obsnoise docs/results/recipe_walker2d_obsnoise
+# an ensemble of the 5 recipe seeds (and of seeds 1, 3, 4), Euler, noise_scale 0:
+M=runs/recipe_walker2d_5x100/train; L=checkpoints/312000/pretrained_model
+python benchmarks/ensemble_rollouts.py --checkpoints $M/uniform_seed{0,1,2,3,4}/$L --solver euler --n 1 4 16 \\
+  --episodes 100 --members --out docs/results/ensemble_walker2d_recipe
+python benchmarks/ensemble_rollouts.py --checkpoints $M/uniform_seed{0,1,2,3,4}/$L --solver euler --n 2 64 \\
+  --episodes 100 --out docs/results/ensemble_walker2d_recipe_n2_64
+python benchmarks/ensemble_rollouts.py --checkpoints $M/uniform_seed{1,3,4}/$L --solver euler --n 1 4 16 \\
+  --episodes 100 --out docs/results/ensemble_walker2d_recipe_weak3
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
