@@ -251,7 +251,21 @@ OBSNOISE_FINDINGS = """- **Observation noise hurts at the full budget too, by mo
   turns a walker that survives 78-81% of episodes (seed 0) into one that survives 0-14%. Walker2d's
   expert needs precise state-dependent actions, and a policy trained to give the same action over a
   ball of states gives it where it should not. One reading: the recipe underfits the expert's
-  mapping rather than overfitting its 7,477 frames; a wider network tests that.
+  mapping rather than overfitting its 7,477 frames; the wider network below tests that.
+"""
+
+
+WIDE_FINDINGS = """- **Mixed on two seeds, and flat in N: 3,676-3,777 return and 68.5-71.0% survival at every N**
+  (the two seeds pooled), against the base network's 2,679-4,109 and 33-81% for the same seeds. It
+  lowers seed 0 (61-70% against 78-81%; -330 to -499 return) and lifts seed 1 (72-76% against
+  33-68%; +242 to +1,122). The seed spread shrinks: the two wide models are within 88-289 return of
+  each other in every cell, where the base ones are 390-1,400 apart, and the wide models' N = 1 is
+  as good as their N = 64 (70%, where the base pair has 56% at N = 1).
+- Two seeds cannot say whether it is better on average (pooled intervals overlap at every N; at
+  N = 1, 70% [63, 76] against 56% [49, 63]). Seeds 2-4 (about 60 minutes per pair on 2 cores) are
+  the next run; until then the preset keeps the paper's sizes (128x128 encoder, 256x256 velocity).
+- Against the underfitting reading of the observation-noise row: capacity alone does not lift the
+  best seed; it makes the seeds agree.
 """
 
 
@@ -373,6 +387,14 @@ conditions on, training only), the same 312k steps, evaluated like the preset; t
 
 {archived("recipe_walker2d_obsnoise/table.md")}
 {OBSNOISE_FINDINGS}
+**Walker2d: the preset with a 4x wider network**
+
+The recipe with `--policy.obs_encoder_dims=[256,256] --policy.velocity_dims=[512,512]` (0.95M parameters
+against 0.25M; 2.2x the training time per step here), the same 312k steps, evaluated like the preset;
+two seeds as a screening:
+
+{archived("recipe_walker2d_wide/table.md")}
+{WIDE_FINDINGS}
 **Walker2d: an ensemble of the 5 recipe seeds (the mean of their actions)**
 
 `benchmarks/ensemble_rollouts.py` rolls out the 5 final recipe models (312k steps, Euler, noise_scale 0)
@@ -928,6 +950,12 @@ djfm-bench run walker2d --out runs/recipe_walker2d_obsnoise --seeds 0 1 --models
   --eval-episodes 100 --steps 312000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
   --config-dir runs/recipe_walker2d_5x100/config --jobs 2 --train-arg=--policy.obs_noise_std=0.05 --eval-arg=--policy.noise_scale=0.0
 python benchmarks/archive_bench.py runs/recipe_walker2d_obsnoise docs/results/recipe_walker2d_obsnoise
+# the Walker2d preset with a 4x wider network, seeds 0-1:
+djfm-bench run walker2d --out runs/recipe_walker2d_wide --seeds 0 1 --models uniform --solvers euler \\
+  --eval-episodes 100 --steps 312000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
+  --config-dir runs/recipe_walker2d_5x100/config --jobs 2 '--train-arg=--policy.obs_encoder_dims=[256,256]' \\
+  '--train-arg=--policy.velocity_dims=[512,512]' --eval-arg=--policy.noise_scale=0.0
+python benchmarks/archive_bench.py runs/recipe_walker2d_wide docs/results/recipe_walker2d_wide
 # an ensemble of the 5 recipe seeds (and of seeds 1, 3, 4), Euler, noise_scale 0:
 M=runs/recipe_walker2d_5x100/train; L=checkpoints/312000/pretrained_model
 python benchmarks/ensemble_rollouts.py --checkpoints $M/uniform_seed{0,1,2,3,4}/$L --solver euler --n 1 4 16 \\
