@@ -689,7 +689,10 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   episodes): above every paper-recipe row we trained on Walker2d, level with the best one on pen
   (FM-DJ, which trains 8x longer), and short of the issue's goal on both (4,340 and 98%; 87%).
   On the Walker2d recipe models Euler does not degrade with N and beats dense-jump from N = 4; on
-  the pen recipe models it falls with N, as in the paper, and dense-jump does not.
+  the pen recipe models it falls with N, as in the paper, and dense-jump does not. The mean action
+  of the 5 Walker2d recipe models (one ensemble, 100 episodes) reaches 3,939-4,033 and 76-81% at
+  N >= 2, as good as the best single model; observation noise (0-10%) and the best checkpoint by
+  validation do not help, and a 4x wider network (2 seeds: 68.5-71% at every N) is undecided.
 
 ## What was run, and what was cut
 
