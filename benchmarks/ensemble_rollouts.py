@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
 import platform
 import shlex
 import sys
@@ -44,6 +43,19 @@ def load_member(path: Path, solver: str, n: int, noise_scale: float) -> DenseJum
     cfg.solver, cfg.num_inference_steps, cfg.noise_scale = solver, n, noise_scale
     policy.eval()
     return policy
+
+
+def check_shapes(policies: list[DenseJumpFlowPolicy], paths: list[Path], task: str) -> None:
+    """Every member must read the env's observation and write its action (else a shape error mid-rollout)."""
+    env = gym.make(task)
+    want = (env.observation_space.shape[0], env.action_space.shape[0])
+    env.close()
+    for policy, path in zip(policies, paths):
+        cfg = policy.config
+        got = (cfg.input_features["observation.state"].shape[0], cfg.action_dim)
+        if got != want:
+            raise SystemExit(f"error: {path} reads {got[0]}-D states and writes {got[1]}-D actions, but {task} has "
+                             f"{want[0]}-D observations and {want[1]}-D actions: not a checkpoint for this task")
 
 
 def act(policies: list[DenseJumpFlowPolicy], obs: np.ndarray, noise: torch.Tensor) -> np.ndarray:
@@ -116,6 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for n in args.n:
         policies = [load_member(c, args.solver, n, args.noise_scale) for c in args.checkpoints]
+        check_shapes(policies, args.checkpoints, args.task)
         groups = [(f"member {i}", [m]) for i, m in enumerate(policies)] if args.members else []
         for label, members in [*groups, (f"ensemble of {len(policies)}", policies)]:
             t0 = time.perf_counter()

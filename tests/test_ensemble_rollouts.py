@@ -76,4 +76,6 @@ def test_refuses_bad_input(ens, checkpoints, tmp_path):
         ens.main(["--checkpoints", str(checkpoints[0]), str(tmp_path / "missing"), "--out", str(tmp_path / "o")])
     with pytest.raises(SystemExit, match="--episodes must be >= 1, got 0"):
         ens.main(["--checkpoints", *map(str, checkpoints), "--episodes", "0", "--out", str(tmp_path / "o")])
+    with pytest.raises(SystemExit, match=r"reads 17-D states and writes 6-D actions, but Hopper-v5 has 11-D observations and 3-D"):
+        ens.main(["--checkpoints", *map(str, checkpoints), "--task", "Hopper-v5", "--out", str(tmp_path / "o")])
     assert not (tmp_path / "o").exists()
