@@ -3,10 +3,11 @@
 The recipe's Walker2d seeds differ a lot (33-81% survival with the same data and recipe), so an
 ensemble of deterministic policies (noise_scale 0) is a cheap inference-side idea: no retraining,
 K x the inference cost. This script rolls out, on the same episodes (seeds --seed + i), each member
-alone and the ensemble (mean of the members' unnormalised actions), with the paper's rule
-(Walker2d: survival = not terminated over the 1,000-step horizon) and the benchmark wrapper's
-action clipping. It drives gymnasium directly, not lerobot-eval, because one LeRobot policy is one
-checkpoint; the member rows are therefore the control, measured the same way as the ensemble.
+alone and the ensemble (mean of the members' unnormalised actions), in the benchmark's own env
+(`lerobot_djfm.envs.wrappers.make_state_env`: the paper's success rule, e.g. Walker2d survival over
+the 1,000-step horizon or the pen goal, and its action clipping). It steps that env itself, not
+through lerobot-eval, because one LeRobot policy is one checkpoint; the member rows are therefore
+the control, measured the same way as the ensemble.
 
     python benchmarks/ensemble_rollouts.py --checkpoints runs/X/train/uniform_seed{0,1,2,3,4}/checkpoints/last/pretrained_model \
         --task Walker2d-v5 --solver euler --n 4 --episodes 100 --out docs/results/ensemble_walker2d
@@ -30,6 +31,8 @@ import torch
 from tqdm import tqdm
 
 from lerobot_djfm import DenseJumpFlowPolicy
+from lerobot_djfm.envs.configs import TASKS
+from lerobot_djfm.envs.wrappers import make_state_env
 from lerobot_djfm.bench.stats import wilson_ci95
 
 log = logging.getLogger("ensemble_rollouts")
@@ -45,10 +48,19 @@ def load_member(path: Path, solver: str, n: int, noise_scale: float) -> DenseJum
     return policy
 
 
+def make_env(task: str) -> gym.Env:
+    """The benchmark env of a supported task (no rendering)."""
+    family = next((f for f, tasks in TASKS.items() if task in tasks), None)
+    if family is None:
+        raise SystemExit(f"error: unknown task {task!r}; expected a djfm benchmark task, e.g. Walker2d-v5 or "
+                         "AdroitHandPenSparse-v1")
+    return make_state_env(task, family, render=False)
+
+
 def check_shapes(policies: list[DenseJumpFlowPolicy], paths: list[Path], task: str) -> None:
     """Every member must read the env's observation and write its action (else a shape error mid-rollout)."""
-    env = gym.make(task)
-    want = (env.observation_space.shape[0], env.action_space.shape[0])
+    env = make_env(task)
+    want = (env.observation_space["agent_pos"].shape[0], env.action_space.shape[0])
     env.close()
     for policy, path in zip(policies, paths):
         cfg = policy.config
@@ -71,16 +83,16 @@ def act(policies: list[DenseJumpFlowPolicy], obs: np.ndarray, noise: torch.Tenso
 
 
 def rollouts(policies, task: str, episodes: int, seed: int, batch: int, noise_seed: int, label: str) -> dict:
-    """Returns and survivals of `episodes` episodes (env seeds seed + i), `batch` envs at a time."""
-    returns, survived = [], []
+    """Returns and successes of `episodes` episodes (env seeds seed + i), `batch` envs at a time."""
+    returns, successes = [], []
     bar = tqdm(total=episodes, desc=label, leave=False)
     for start in range(0, episodes, batch):
-        envs = [gym.make(task) for _ in range(min(batch, episodes - start))]
-        obs = np.stack([e.reset(seed=seed + start + i)[0] for i, e in enumerate(envs)])
+        envs = [make_env(task) for _ in range(min(batch, episodes - start))]
+        obs = np.stack([e.reset(seed=seed + start + i)[0]["agent_pos"] for i, e in enumerate(envs)])
         low, high = envs[0].action_space.low, envs[0].action_space.high
         ret = np.zeros(len(envs))
         alive = np.ones(len(envs), dtype=bool)
-        fell = np.zeros(len(envs), dtype=bool)
+        success = np.zeros(len(envs), dtype=bool)
         gen = torch.Generator().manual_seed(noise_seed + start)
         while alive.any():
             noise = torch.randn(len(envs), low.shape[0], generator=gen)
@@ -88,28 +100,35 @@ def rollouts(policies, task: str, episodes: int, seed: int, batch: int, noise_se
             for i, env in enumerate(envs):
                 if not alive[i]:
                     continue
-                o, r, terminated, truncated, _ = env.step(action[i])
-                obs[i] = o
+                o, r, terminated, truncated, info = env.step(action[i])
+                obs[i] = o["agent_pos"]
                 ret[i] += r
+                success[i] |= bool(info["is_success"])
                 if terminated or truncated:
                     alive[i] = False
-                    fell[i] = terminated
         returns += ret.tolist()
-        survived += (~fell).tolist()
+        successes += success.tolist()
         bar.update(len(envs))
         for env in envs:
             env.close()
     bar.close()
-    k = int(sum(survived))
+    k = int(sum(successes))
     lo, hi = wilson_ci95(k, episodes)
     return {"label": label, "mean_return": float(np.mean(returns)), "sd_return": float(np.std(returns)),
-            "survival_pct": 100.0 * k / episodes, "survival_ci": [100.0 * lo, 100.0 * hi], "returns": returns}
+            "success_pct": 100.0 * k / episodes, "success_ci": [100.0 * lo, 100.0 * hi], "returns": returns}
+
+
+def _cell(row: dict) -> str:
+    """'4,010 (81.0% [72, 87])'; small returns (pen's) keep two decimals."""
+    ret = f"{row['mean_return']:,.2f}" if abs(row["mean_return"]) < 100 else f"{row['mean_return']:,.0f}"
+    lo, hi = row["success_ci"]
+    return f"{ret} ({row['success_pct']:.1f}% [{lo:.0f}, {hi:.0f}])"
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--checkpoints", type=Path, nargs="+", required=True, help="djfm pretrained_model folders (>= 2)")
-    p.add_argument("--task", default="Walker2d-v5", help="a gymnasium MuJoCo task with a survival rule")
+    p.add_argument("--task", default="Walker2d-v5", help="a benchmark task (Walker2d-v5, AdroitHandPenSparse-v1, ..)")
     p.add_argument("--solver", choices=("euler", "dense_jump"), default="euler")
     p.add_argument("--n", type=int, nargs="+", default=[4], help="velocity evaluations per action")
     p.add_argument("--noise-scale", type=float, default=0.0)
@@ -134,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             row = rollouts(members, args.task, args.episodes, args.seed, args.batch, 7, f"{label} N={n}")
             row.update(label=label, n=n, wall_s=time.perf_counter() - t0)
-            log.info("N=%d %s: return %.0f, survival %.1f%%", n, label, row["mean_return"], row["survival_pct"])
+            log.info("N=%d %s: return %.0f, success %.1f%%", n, label, row["mean_return"], row["success_pct"])
             rows.append(row)
     args.out.mkdir(parents=True, exist_ok=True)
     meta = {"command": shlex.join(["python", "benchmarks/ensemble_rollouts.py", *(argv or sys.argv[1:])]),
@@ -145,13 +164,12 @@ def main(argv: list[str] | None = None) -> int:
     tmp.write_text(json.dumps({**meta, "rows": rows}, indent=1))
     tmp.replace(args.out / "ensemble.json")
     lines = [f"Task {args.task}, {args.solver}, noise_scale {args.noise_scale:g}, {args.episodes} episodes (seeds "
-             f"{args.seed} + i) per row; mean return (survival % [95% Wilson interval]).", "",
+             f"{args.seed} + i) per row; mean return (success % [95% Wilson interval]; the task's rule).", "",
              "| policy | " + " | ".join(f"N={n}" for n in args.n) + " |", "|---|" + "---|" * len(args.n)]
     for label in dict.fromkeys(r["label"] for r in rows):
         cells = [next(r for r in rows if r["label"] == label and r["n"] == n) for n in args.n]
         lines.append(f"| {label} | " + " | ".join(
-            f"{r['mean_return']:,.0f} ({r['survival_pct']:.1f}% [{r['survival_ci'][0]:.0f}, {r['survival_ci'][1]:.0f}])"
-            for r in cells) + " |")
+_cell(r) for r in cells) + " |")
     lines += ["", f"Command: `{meta['command']}`", f"Date: {meta['date']}; machine: {meta['machine']}"]
     (args.out / "ensemble.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -1,4 +1,4 @@
-"""benchmarks/ensemble_rollouts.py: the action average and the rollout loop, on Walker2d-v5 itself."""
+"""benchmarks/ensemble_rollouts.py: the action average and the rollout loop, in the benchmark's Walker2d-v5."""
 
 import json
 
@@ -58,8 +58,8 @@ def test_rollouts_and_the_written_table(ens, checkpoints, tmp_path):
     single = ens.rollouts([a], "Walker2d-v5", 3, 5, 2, 7, "member")
     twice = ens.rollouts([a, a], "Walker2d-v5", 3, 5, 2, 7, "ensemble")
     assert len(single["returns"]) == 3 and single["returns"] == pytest.approx(twice["returns"])  # same episodes, same actions
-    # an untrained policy falls: survival 0 of 3, with its Wilson interval
-    assert single["survival_pct"] == 0.0 and single["survival_ci"][0] == pytest.approx(0.0, abs=1e-9) and 0 < single["survival_ci"][1] < 100
+    # an untrained policy falls: success (survival) 0 of 3, with its Wilson interval
+    assert single["success_pct"] == 0.0 and single["success_ci"][0] == pytest.approx(0.0, abs=1e-9) and 0 < single["success_ci"][1] < 100
     assert ens.main(["--checkpoints", *map(str, checkpoints), "--episodes", "2", "--n", "1", "2", "--members",
                      "--out", str(tmp_path / "out")]) == 0
     summary = json.loads((tmp_path / "out" / "ensemble.json").read_text())
@@ -78,4 +78,6 @@ def test_refuses_bad_input(ens, checkpoints, tmp_path):
         ens.main(["--checkpoints", *map(str, checkpoints), "--episodes", "0", "--out", str(tmp_path / "o")])
     with pytest.raises(SystemExit, match=r"reads 17-D states and writes 6-D actions, but Hopper-v5 has 11-D observations and 3-D"):
         ens.main(["--checkpoints", *map(str, checkpoints), "--task", "Hopper-v5", "--out", str(tmp_path / "o")])
+    with pytest.raises(SystemExit, match="unknown task 'Walker2d-v9'; expected a djfm benchmark task"):
+        ens.main(["--checkpoints", *map(str, checkpoints), "--task", "Walker2d-v9", "--out", str(tmp_path / "o")])
     assert not (tmp_path / "o").exists()
