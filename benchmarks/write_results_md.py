@@ -287,6 +287,15 @@ ENSEMBLE_FINDINGS = """- **The mean action of the 5 recipe seeds walks like the 
   one djfm policy (K velocity networks trained together, their actions averaged) is the next step.
 """
 
+PEN_ENSEMBLE_FINDINGS = """- **On pen the ensemble gains nothing: 77 / 84 / 84 / 83 / 85% at N = 1 / 2 / 4 / 16 / 64,** against
+  79.0 / 81.2 / 82.8% for the mean member of the same run at N = 1 / 4 / 16 (and lerobot-eval's pooled
+  78.6-85.2%). Every cell is inside the members' range (75-87%), and at noise_scale 0 it is 80-83%.
+  The pen models already agree (75-87% across seeds, against Walker2d's 7-81%), so there is little
+  spread for an average to remove; whatever limits pen to ~85% is shared by all five models.
+- The member rows are not lerobot-eval's to the digit here: at noise_scale 1 the script draws its
+  own start noise, so only the statistics are comparable.
+"""
+
 
 def recipe_section() -> str:
     return f"""**The final recipe at more steps (seeds 0-2, 20 episodes, dense-jump jump_t 0.5)**
@@ -406,7 +415,17 @@ acts with the mean of the 5 models' unnormalised actions (5 x the inference cost
 The three weakest seeds (1, 3, 4) as an ensemble (their own rows are in the first table):
 
 {archived("ensemble_walker2d_recipe_weak3/ensemble.md")}
-{ENSEMBLE_FINDINGS}"""
+{ENSEMBLE_FINDINGS}
+**Pen: an ensemble of the 5 recipe seeds (30k steps, dense-jump, noise_scale 1: the pen preset)**
+
+The same script, in the benchmark's pen env (success: the goal reached, which ends the episode):
+
+{archived("ensemble_pen_recipe/ensemble.md")}
+{archived("ensemble_pen_recipe_n2_64/ensemble.md")}
+With noise_scale 0:
+
+{archived("ensemble_pen_recipe_noise0/ensemble.md")}
+{PEN_ENSEMBLE_FINDINGS}"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -691,8 +710,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   On the Walker2d recipe models Euler does not degrade with N and beats dense-jump from N = 4; on
   the pen recipe models it falls with N, as in the paper, and dense-jump does not. The mean action
   of the 5 Walker2d recipe models (one ensemble, 100 episodes) reaches 3,939-4,033 and 76-81% at
-  N >= 2, as good as the best single model; observation noise (0-10%) and the best checkpoint by
-  validation do not help, and a 4x wider network (2 seeds: 68.5-71% at every N) is undecided.
+  N >= 2, as good as the best single model (on pen it gains nothing: 77-85%); observation noise
+  (0-10%) and the best checkpoint by validation do not help, and a 4x wider network (2 seeds:
+  68.5-71% at every N) is undecided.
 
 ## What was run, and what was cut
 
@@ -967,6 +987,14 @@ python benchmarks/ensemble_rollouts.py --checkpoints $M/uniform_seed{0,1,2,3,4}/
   --episodes 100 --out docs/results/ensemble_walker2d_recipe_n2_64
 python benchmarks/ensemble_rollouts.py --checkpoints $M/uniform_seed{1,3,4}/$L --solver euler --n 1 4 16 \\
   --episodes 100 --out docs/results/ensemble_walker2d_recipe_weak3
+# ... and of the 5 pen recipe seeds (dense-jump; noise_scale 1, then 0):
+P=runs/recipe_pen_5x100/train; Q=checkpoints/030000/pretrained_model; A="--task AdroitHandPenSparse-v1 --solver dense_jump --episodes 100"
+python benchmarks/ensemble_rollouts.py --checkpoints $P/uniform_seed{0,1,2,3,4}/$Q $A --noise-scale 1.0 --n 1 4 16 --members \\
+  --out docs/results/ensemble_pen_recipe
+python benchmarks/ensemble_rollouts.py --checkpoints $P/uniform_seed{0,1,2,3,4}/$Q $A --noise-scale 1.0 --n 2 64 \\
+  --out docs/results/ensemble_pen_recipe_n2_64
+python benchmarks/ensemble_rollouts.py --checkpoints $P/uniform_seed{0,1,2,3,4}/$Q $A --noise-scale 0.0 --n 1 4 16 \\
+  --out docs/results/ensemble_pen_recipe_noise0
 # the Diffusion rows (same folders: the flow cells are kept):
 djfm-bench run walker2d --out runs/walker2d_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
 djfm-bench run pen --out runs/pen_30k --models ddpm --seeds 0 1 2 --steps 30000 --eval-episodes 20
