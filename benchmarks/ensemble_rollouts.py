@@ -31,7 +31,7 @@ import torch
 from tqdm import tqdm
 
 from lerobot_djfm import DenseJumpFlowPolicy
-from lerobot_djfm.envs.configs import TASKS
+from lerobot_djfm.envs.configs import TASKS, task_spec
 from lerobot_djfm.envs.wrappers import make_state_env
 from lerobot_djfm.bench.stats import wilson_ci95
 
@@ -48,20 +48,24 @@ def load_member(path: Path, solver: str, n: int, noise_scale: float) -> DenseJum
     return policy
 
 
-def make_env(task: str) -> gym.Env:
-    """The benchmark env of a supported task (no rendering)."""
+def task_family(task: str) -> str:
+    """The env family ('mujoco', 'adroit') of a benchmark task."""
     family = next((f for f, tasks in TASKS.items() if task in tasks), None)
     if family is None:
         raise SystemExit(f"error: unknown task {task!r}; expected a djfm benchmark task, e.g. Walker2d-v5 or "
                          "AdroitHandPenSparse-v1")
-    return make_state_env(task, family, render=False)
+    return family
+
+
+def make_env(task: str) -> gym.Env:
+    """The benchmark env of a supported task (no rendering)."""
+    return make_state_env(task, task_family(task), render=False)
 
 
 def check_shapes(policies: list[DenseJumpFlowPolicy], paths: list[Path], task: str) -> None:
     """Every member must read the env's observation and write its action (else a shape error mid-rollout)."""
-    env = make_env(task)
-    want = (env.observation_space["agent_pos"].shape[0], env.action_space.shape[0])
-    env.close()
+    spec = task_spec(task_family(task), task)
+    want = (spec.state_shape[0], spec.action_shape[0])
     for policy, path in zip(policies, paths):
         cfg = policy.config
         got = (cfg.input_features["observation.state"].shape[0], cfg.action_dim)
@@ -144,10 +148,12 @@ def main(argv: list[str] | None = None) -> int:
     if not args.episodes >= 1:
         raise SystemExit(f"error: --episodes must be >= 1, got {args.episodes}")
     torch.set_num_threads(1)
+    policies = [load_member(c, args.solver, args.n[0], args.noise_scale) for c in args.checkpoints]
+    check_shapes(policies, args.checkpoints, args.task)
     rows = []
     for n in args.n:
-        policies = [load_member(c, args.solver, n, args.noise_scale) for c in args.checkpoints]
-        check_shapes(policies, args.checkpoints, args.task)
+        for policy in policies:  # read at every predict_action_chunk call
+            policy.config.num_inference_steps = n
         groups = [(f"member {i}", [m]) for i, m in enumerate(policies)] if args.members else []
         for label, members in [*groups, (f"ensemble of {len(policies)}", policies)]:
             t0 = time.perf_counter()
