@@ -40,6 +40,13 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # policy. An inference choice, beyond the paper: override it at eval time (--policy.noise_scale=0).
     noise_scale: float = 1.0
 
+    # A deep ensemble inside one policy (1 = one network, the paper): K velocity networks, each with
+    # its own obs encoder and initialisation, trained together on the same batches, each on its own
+    # noise and times (the loss is the mean of theirs); the policy acts with the mean of the K actions
+    # they integrate from the same start noise. K x the training and inference cost. Trained models
+    # of one config can also be packed into one (`djfm-ensemble`).
+    ensemble_size: int = 1
+
     def check_own_fields(self) -> None:
         check_choice("time_sampling", self.time_sampling, TIME_SAMPLERS)
         check_beta_alpha(self.beta_alpha)
@@ -47,6 +54,10 @@ class DenseJumpFlowConfig(StateOnlyConfig):
         check_jump_t(self.jump_t)
         check_num_steps(self.num_inference_steps)
         check_positive("noise_scale", self.noise_scale, allow_zero=True)
+        if isinstance(self.ensemble_size, bool) or not isinstance(self.ensemble_size, int) or self.ensemble_size < 1:
+            raise ValueError(
+                f"ensemble_size must be an integer >= 1 (1 = one network, the paper), got {self.ensemble_size!r}"
+            )
 
     @property
     def variant(self) -> str:

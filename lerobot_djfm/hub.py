@@ -88,6 +88,8 @@ def make_model_card(
         f"| velocity evaluations per action (N) | {config.num_inference_steps} |",
         f"| chunk_size / n_action_steps | {config.chunk_size} / {config.n_action_steps} |",
     ]
+    if getattr(config, "ensemble_size", 1) > 1:
+        lines.append(f"| ensemble | {config.ensemble_size} networks; acts with the mean of their actions |")
     use = [
         f"lerobot-eval --policy.path={name} --env.type=... --env.task=...",
         f"# another solver or step budget, same weights:",

@@ -112,10 +112,12 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         a1 = self._flat_actions(batch)
         a0, t, obs_noise, dropout_seed = self._training_draws(a1, state)
         state = self._with_obs_noise(state, obs_noise)
-        a_t = (1.0 - t[:, None]) * a0 + t[:, None] * a1
+        a_t = (1.0 - t[..., None]) * a0 + t[..., None] * a1  # an ensemble's draws have a leading K axis
         with _seeded_rng(dropout_seed, a1.device):  # dropout masks: step-keyed too (None: torch's RNG)
             velocity = self._loss_network()(a_t, t, state)
         error = (velocity - (a1 - a0)) ** 2
+        if error.ndim == 3:  # (K, B, A): the ensemble's loss is the mean of its members'
+            error = error.mean(0)
         loss, info = self._reduce_loss(error, batch, reduction)
         if self.training and not math.isfinite(info["loss"]):
             raise FloatingPointError(self._non_finite_loss_message(info["loss"], batch))
@@ -124,7 +126,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
     def _dtype(self) -> torch.dtype:
         # = next(self.parameters()).dtype (the obs encoder's first weight is the first parameter), read
         # directly: the generator walks every submodule, ~25 us per call, a sixth of an N=4 action.
-        first = self.model.obs_encoder._modules.get("0")
+        encoder = getattr(self.model, "obs_encoder", None)  # an ensemble's are its members'
+        first = encoder._modules.get("0") if encoder is not None else None
         weight = getattr(first, "weight", None)
         return weight.dtype if isinstance(weight, Tensor) else next(self.parameters()).dtype
 
@@ -133,7 +136,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
     ) -> tuple[Tensor, Tensor, Tensor | None, int | None]:
         """The random draws of one loss evaluation: the noise a0 ~ N(0, I), the times t, the
         observation noise N(0, I) of `state`'s shape (with `obs_noise_std` > 0 in training, given
-        `state`; else None) and the seed of the network's dropout masks (None: torch's RNG).
+        `state`; else None) and the seed of the network's dropout masks (None: torch's RNG). An
+        ensemble of K draws a0 (K, B, A) and t (K, B): each member its own; the state noise is shared.
 
         Under lerobot-train (once `update()` has counted a step, or a checkpoint's step was
         restored), the draws are a pure function of (torch's seed, optimizer step, rank): they do
@@ -146,18 +150,20 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         a seed of their own, so a0 and t are the same with these options or without them.
         """
         cfg = self.config
-        batch_size = a1.shape[0]
+        k = cfg.ensemble_size
+        shape = a1.shape if k == 1 else torch.Size((k, *a1.shape))  # K = 1 draws exactly what one network always did
         with_obs = state is not None and self.training and cfg.obs_noise_std > 0.0
         if not (self.training and self._step_keyed_noise):
-            a0 = torch.randn_like(a1)
-            t = sample_time(cfg.time_sampling, batch_size, alpha=cfg.beta_alpha, device=a1.device, dtype=a1.dtype)
-            return a0, t, (torch.randn_like(state) if with_obs else None), None
+            a0 = torch.randn(shape, dtype=a1.dtype, device=a1.device)
+            t = sample_time(cfg.time_sampling, shape[:-1].numel(), alpha=cfg.beta_alpha, device=a1.device, dtype=a1.dtype)
+            return a0, t.reshape(shape[:-1]), (torch.randn_like(state) if with_obs else None), None
         key = (torch.initial_seed(), self._optimizer_steps, self._forwards_in_step, _rank())
         self._forwards_in_step += 1  # a second forward in the same step (no update() between) draws anew
         with torch.random.fork_rng(devices=[]):  # CPU generator only; restored on exit
             torch.random.default_generator.manual_seed(_mix_seed(*key))
-            a0 = torch.randn(a1.shape, dtype=a1.dtype)
-            t = sample_time(cfg.time_sampling, batch_size, alpha=cfg.beta_alpha, device="cpu", dtype=a1.dtype)
+            a0 = torch.randn(shape, dtype=a1.dtype)
+            t = sample_time(cfg.time_sampling, shape[:-1].numel(), alpha=cfg.beta_alpha, device="cpu", dtype=a1.dtype)
+            t = t.reshape(shape[:-1])
             obs = torch.randn(state.shape, dtype=state.dtype) if with_obs else None
         obs = obs.to(state.device, non_blocking=True) if obs is not None else None
         dropout_seed = _mix_seed(*key, 1) if cfg.dropout > 0.0 else None

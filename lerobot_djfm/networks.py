@@ -2,7 +2,8 @@
 
 The observation encoding is exposed separately (`encode_obs`) so a solver computes it once per
 action and reuses it across all N velocity evaluations; `integrate` runs that solver loop with the
-step-invariant parts of the first velocity layer computed once.
+step-invariant parts of the first velocity layer computed once. `VelocityEnsemble` holds K such
+networks with the same two calls, and averages the actions they integrate to.
 """
 
 from __future__ import annotations
@@ -213,6 +214,42 @@ class VelocityNetwork(nn.Module):
                     h = act(h)
             x = torch.add(x, h, alpha=dt)  # x + dt * v in one kernel
         return x
+
+
+class VelocityEnsemble(nn.Module):
+    """K velocity networks (each with its own obs encoder) whose integrated actions are averaged.
+
+    A deep ensemble: the members differ by their initialisation and their own training noise, so
+    part of each member's error cancels in the mean action. There is no single velocity field (the
+    mean of K flows' actions is not the flow of their mean velocity), so this has `encode_obs` and
+    `integrate`, what the policy acts with, but no `velocity`.
+    """
+
+    def __init__(self, members: Sequence[VelocityNetwork]):
+        super().__init__()
+        if len(members) < 2:
+            raise ValueError(f"an ensemble needs at least 2 members, got {len(members)}")
+        self.members = nn.ModuleList(members)
+
+    def encode_obs(self, state: Tensor) -> Tensor:
+        """(B, S) -> (K, B, F): each member's own encoding."""
+        return torch.stack([member.encode_obs(state) for member in self.members])
+
+    def forward(self, a_t: Tensor, t: Tensor, state: Tensor) -> Tensor:
+        """Member k's velocity at its own (a_t[k], t[k]): (K, B, A), (K, B), (B, S) -> (K, B, A)."""
+        if a_t.shape[0] != len(self.members) or t.shape[0] != len(self.members):
+            raise ValueError(
+                f"an ensemble of {len(self.members)} takes a_t (K, B, A) and t (K, B) with K = {len(self.members)}, "
+                f"got {tuple(a_t.shape)} and {tuple(t.shape)}"
+            )
+        return torch.stack([member(a, tk, state) for member, a, tk in zip(self.members, a_t, t, strict=True)])
+
+    def integrate(self, noise: Tensor, obs_feature: Tensor, grid: list[float]) -> Tensor:
+        """The mean of the members' actions, each integrated from the same `noise` with its own field
+        (`VelocityNetwork.integrate`) and its own `obs_feature[k]`."""
+        return torch.stack(
+            [member.integrate(noise, feature, grid) for member, feature in zip(self.members, obs_feature, strict=True)]
+        ).mean(0)
 
 
 def _layer_tensors(layer: tuple) -> tuple[Tensor, ...]:

@@ -39,7 +39,7 @@ from torch import Tensor
 
 from lerobot_djfm.ema import check_ema_decay, ema_decay_at, ema_update_
 from lerobot_djfm.hub import load_eval_results, load_processors_for
-from lerobot_djfm.networks import VelocityNetwork
+from lerobot_djfm.networks import VelocityEnsemble, VelocityNetwork
 
 ACTIVATIONS = ("relu", "gelu", "silu", "mish", "tanh")
 TIME_EMBEDDINGS = ("scalar", "sinusoidal")
@@ -371,20 +371,26 @@ class CosineDecayToRunEndSchedulerConfig(LRSchedulerConfig):
         ).build(optimizer, num_training_steps)
 
 
-def make_network(config) -> VelocityNetwork:
+def make_network(config) -> VelocityNetwork | VelocityEnsemble:
     """The paper's MLP on [noisy action chunk, time, obs feature]: djfm reads its output as a
-    velocity, djfm_ddpm as the noise epsilon."""
-    return VelocityNetwork(
-        state_dim=config.state_dim,
-        flat_action_dim=config.chunk_size * config.action_dim,
-        obs_encoder_dims=config.obs_encoder_dims,
-        velocity_dims=config.velocity_dims,
-        activation=config.activation,
-        time_embedding=config.time_embedding,
-        time_embedding_dim=config.time_embedding_dim,
-        dropout=config.dropout,
-        layer_norm=config.layer_norm,
-    )
+    velocity, djfm_ddpm as the noise epsilon. With `ensemble_size` K > 1 (djfm), K of them,
+    initialised one after the other (member 0 has the init a single network would have)."""
+    members = [
+        VelocityNetwork(
+            state_dim=config.state_dim,
+            flat_action_dim=config.chunk_size * config.action_dim,
+            obs_encoder_dims=config.obs_encoder_dims,
+            velocity_dims=config.velocity_dims,
+            activation=config.activation,
+            time_embedding=config.time_embedding,
+            time_embedding_dim=config.time_embedding_dim,
+            dropout=config.dropout,
+            layer_norm=config.layer_norm,
+        )
+        for _ in range(getattr(config, "ensemble_size", 1))
+    ]
+    # one network keeps the plain keys (`model.obs_encoder.0.weight`): every checkpoint before ensembles
+    return members[0] if len(members) == 1 else VelocityEnsemble(members)
 
 
 def _ema_load_pre_hook(module, state_dict, prefix, *args) -> None:

@@ -4,6 +4,7 @@ import json
 
 import pytest
 import torch
+from safetensors.torch import load_file
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 from lerobot.policies.factory import make_pre_post_processors
@@ -34,7 +35,11 @@ def train(tmp_path, *extra):
     return root, out / "checkpoints" / "last" / "pretrained_model"
 
 
-@pytest.mark.parametrize("extra", [(), ("--policy.chunk_size=4", "--policy.n_action_steps=2", "--policy.time_sampling=uniform")])
+@pytest.mark.parametrize("extra", [
+    (),
+    ("--policy.chunk_size=4", "--policy.n_action_steps=2", "--policy.time_sampling=uniform"),
+    ("--policy.ensemble_size=2", "--policy.ema_decay=0.9"),
+])
 def test_lerobot_train_writes_a_checkpoint_that_loads_and_acts(tmp_path, extra):
     root, ckpt = train(tmp_path, *extra)
     names = {p.name for p in ckpt.iterdir()}
@@ -42,6 +47,11 @@ def test_lerobot_train_writes_a_checkpoint_that_loads_and_acts(tmp_path, extra):
             "policy_postprocessor.json"} <= names
     config = json.loads((ckpt / "config.json").read_text())
     assert config["type"] == "djfm" and config["push_to_hub"] is False
+    if "--policy.ensemble_size=2" in extra:  # both members trained and saved, with their EMA
+        assert config["ensemble_size"] == 2
+        saved = load_file(ckpt / "model.safetensors")
+        for prefix in ("model.members.0.", "model.members.1.", "raw_model.members.1."):
+            assert any(key.startswith(prefix) for key in saved), prefix
 
     policy = DenseJumpFlowPolicy.from_pretrained(ckpt)
     cfg = PreTrainedConfig.from_pretrained(ckpt)

@@ -72,6 +72,12 @@ def load_djfm_policy(checkpoint: Path, purpose: str):
     policy_type = checkpoint_type(checkpoint)
     if policy_type != "djfm":
         raise ValueError(f"{checkpoint} is a {policy_type!r} checkpoint: {purpose}")
+    size = json.loads((checkpoint / "config.json").read_text()).get("ensemble_size", 1)
+    if size != 1:
+        raise ValueError(
+            f"{checkpoint} is an ensemble of {size} networks (ensemble_size {size}), which has no single velocity "
+            f"field: {purpose}; run it on one member (the checkpoints its ensemble_members.json names)"
+        )
     policy = DenseJumpFlowPolicy.from_pretrained(checkpoint, strict=True)
     policy.eval()
     return policy
