@@ -27,6 +27,7 @@ import tempfile
 from pathlib import Path
 
 import torch
+from safetensors import safe_open
 
 log = logging.getLogger("djfm-ensemble")
 
@@ -140,8 +141,6 @@ def pack(paths: list[Path], out: Path) -> Path:
             shutil.copy2(file, tmp / file.name)
         record = {"ensemble_size": len(paths), "members": []}
         for path in paths:
-            from safetensors import safe_open
-
             with safe_open(str(path / WEIGHTS_FILE), framework="pt") as f:
                 digest = (f.metadata() or {}).get(DIGEST_KEY)
             record["members"].append({"path": str(path.resolve()), DIGEST_KEY: digest})
