@@ -33,8 +33,8 @@ def test_paper_presets_hold_the_papers_recipe(path):
     cfg = draccus.decode(PreTrainedConfig, json.loads(path.read_text())["policy"])
     for key, value in PAPER_RECIPE.items():
         assert getattr(cfg, key) == value, f"{path.name}: {key}"
-    if cfg.type == "djfm":  # the flow sampler starts from N(0, I) itself (djfm_ddpm has no noise_scale)
-        assert cfg.noise_scale == 1.0, path.name
+    if cfg.type == "djfm":  # the flow sampler starts from N(0, I) itself, with one network (djfm_ddpm has neither field)
+        assert cfg.noise_scale == 1.0 and cfg.ensemble_size == 1, path.name
 
 
 def test_a_misspelt_field_is_refused():
