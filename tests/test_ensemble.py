@@ -247,3 +247,15 @@ def test_lerobot_eval_runs_a_packed_checkpoint_as_the_ensemble(members, packed, 
     assert got == pytest.approx(expected["returns"], rel=1e-2)
     alone = ens.rollouts([ens.load_member(members[0], "euler", 2, 0.0)], "Walker2d-v5", 3, 1000, 3, 0, "member 0")
     assert max(alone["returns"]) < 0.5 * min(got)
+
+
+def test_the_cost_benchmark_writes_its_ratios(tmp_path):
+    bench = load_benchmark("bench_ensemble_cost")
+    assert bench.main(["--sizes", "1", "2", "--n", "2", "--train-steps", "2", "--actions", "2", "--repeats", "1",
+                       "--out", str(tmp_path)]) == 0
+    rows = json.loads((tmp_path / "cost.json").read_text())["rows"]
+    assert [r["ensemble_size"] for r in rows] == [1, 2] and rows[0]["train_ratio"] == rows[0]["action_ratio"] == 1.0
+    assert all(r["train_step_ms"] > 0 and r["action_ms"] > 0 for r in rows)
+    assert "| 2 |" in (tmp_path / "cost.md").read_text()
+    with pytest.raises(SystemExit, match=r"include the baseline 1, got \[2, 3\]"):
+        bench.main(["--sizes", "2", "3", "--out", str(tmp_path)])

@@ -1,0 +1,104 @@
+"""What `ensemble_size` K costs: one training step (forward, backward, AdamW, EMA update) and one action
+(batch 1) of the Walker2d recipe's policy at K = 1 and K members, measured in the same run, on the CPU
+with one thread. Ratios are the result; absolute times depend on the machine and its load.
+
+    python benchmarks/bench_ensemble_cost.py --sizes 1 3 5 --out docs/results/ensemble_cost
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import torch
+from lerobot.configs.types import FeatureType, PolicyFeature
+
+from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
+
+
+def recipe_policy(k: int, n: int) -> DenseJumpFlowPolicy:
+    """configs/walker2d_recipe.json's network and options on Walker2d's sizes (17-D state, 6-D action)."""
+    torch.manual_seed(0)
+    return DenseJumpFlowPolicy(DenseJumpFlowConfig(
+        device="cpu", input_features={"observation.state": PolicyFeature(FeatureType.STATE, (17,))},
+        output_features={"action": PolicyFeature(FeatureType.ACTION, (6,))}, ensemble_size=k, layer_norm=True,
+        ema_decay=0.999, time_sampling="uniform", solver="euler", num_inference_steps=n, noise_scale=0.0))
+
+
+def train_step_s(policy: DenseJumpFlowPolicy, steps: int, warmup: int = 30) -> float:
+    """Seconds per lerobot-train-like step at batch 128 (data excluded)."""
+    g = torch.Generator().manual_seed(0)
+    batch = {"observation.state": torch.randn(128, 17, generator=g), "action": torch.randn(128, 6, generator=g)}
+    optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=3e-4)
+    policy.train()
+    for i in range(warmup + steps):
+        if i == warmup:
+            start = time.perf_counter()
+        loss, _ = policy.forward(batch)
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.get_optim_params(), 10.0)
+        optimizer.step()
+        policy.update()
+    return (time.perf_counter() - start) / steps
+
+
+def action_s(policy: DenseJumpFlowPolicy, calls: int, warmup: int = 50) -> float:
+    """Seconds per predict_action_chunk at batch 1 (one env step of lerobot-eval's policy work)."""
+    policy.eval()
+    state = {"observation.state": torch.randn(1, 17, generator=torch.Generator().manual_seed(1))}
+    for i in range(warmup + calls):
+        if i == warmup:
+            start = time.perf_counter()
+        policy.predict_action_chunk(state)
+    return (time.perf_counter() - start) / calls
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--sizes", type=int, nargs="+", default=[1, 3, 5], help="ensemble sizes K (1 is the baseline)")
+    p.add_argument("--n", type=int, default=16, help="velocity evaluations per action (N)")
+    p.add_argument("--train-steps", type=int, default=300)
+    p.add_argument("--actions", type=int, default=500)
+    p.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the median round is reported")
+    p.add_argument("--out", type=Path, required=True)
+    args = p.parse_args(argv)
+    if 1 not in args.sizes or any(k < 1 for k in args.sizes):
+        raise SystemExit(f"error: --sizes must be integers >= 1 and include the baseline 1, got {args.sizes}")
+    torch.set_num_threads(1)
+    policies = {k: recipe_policy(k, args.n) for k in args.sizes}
+    rounds = {k: {"train": [], "act": []} for k in args.sizes}
+    for _ in range(args.repeats):  # interleaved, so a change in the machine's load hits every K alike
+        for k, policy in policies.items():
+            rounds[k]["train"].append(train_step_s(policy, args.train_steps))
+            rounds[k]["act"].append(action_s(policy, args.actions))
+    median = {k: {what: sorted(v)[len(v) // 2] for what, v in r.items()} for k, r in rounds.items()}
+    base = median[1]
+    rows = [{"ensemble_size": k, "train_step_ms": 1e3 * m["train"], "action_ms": 1e3 * m["act"],
+             "train_ratio": m["train"] / base["train"], "action_ratio": m["act"] / base["act"]} for k, m in median.items()]
+    args.out.mkdir(parents=True, exist_ok=True)
+    meta = {"command": "python " + shlex.join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]),
+            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}, "
+                       f"1 thread; load average at start {', '.join(f'{x:.2f}' for x in os.getloadavg())}",
+             "n": args.n}
+    (args.out / "cost.json").write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
+    lines = [f"| ensemble_size K | training step, batch 128 | ratio | action at N = {args.n}, batch 1 | ratio |",
+             "|---|---|---|---|---|"]
+    lines += [f"| {r['ensemble_size']} | {r['train_step_ms']:.2f} ms | {r['train_ratio']:.2f}x | {r['action_ms']:.3f} ms | "
+              f"{r['action_ratio']:.2f}x |" for r in rows]
+    lines += ["", f"Command: `{meta['command']}`  ", f"Machine: {meta['machine']}; {meta['date']}"]
+    (args.out / "cost.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
