@@ -44,11 +44,11 @@ def ablation_block(task: str, title: str) -> str:
 """
 
 
-def method_rows(first: str, runs, method: str = "FM-DJ") -> str:
+def method_rows(first: str, runs, method: str = "FM-DJ", n_values=(1, 2, 4, 16, 64)) -> str:
     """One table of several archived djfm-bench runs' `method` rows, each relabelled: runs are
     (label, run folder, required[, method]); a missing required run is a "(not run)" row, a missing
-    optional one no row."""
-    head = f"| {first} | N=1 | N=2 | N=4 | N=16 | N=64 |\n|---|---|---|---|---|---|\n"
+    optional one no row. `n_values`: the budgets the runs' tables have, in their order."""
+    head = f"| {first} | " + " | ".join(f"N={n}" for n in n_values) + " |\n|---|" + "---|" * len(n_values) + "\n"
     lines = []
     for label, run, required, *own in runs:
         f = Path("docs/results") / run / "table.md"
@@ -57,7 +57,7 @@ def method_rows(first: str, runs, method: str = "FM-DJ") -> str:
             row = next(line for line in f.read_text().splitlines() if line.startswith(f"| {name} |"))
             lines.append(row.replace(f"| {name} |", f"| {label} |", 1))
         elif required:
-            lines.append(f"| {label} | (not run) | | | | |")
+            lines.append(f"| {label} | (not run) |" + " |" * (len(n_values) - 1))
     return head + "\n".join(lines) + "\n"
 
 
@@ -426,6 +426,102 @@ With noise_scale 0:
 
 {archived("ensemble_pen_recipe_noise0/ensemble.md")}
 {PEN_ENSEMBLE_FINDINGS}"""
+
+
+ENSEMBLE_CHECK_FINDINGS = """- **The packed checkpoint plays as the screening's ensemble did: 3,761-4,075 return and 71-81%
+  survival** at N = 1..64, against the script's 3,720-4,033 and 69-81% for the same 5 models on the
+  same episodes: within 48 return and 3 points in every cell, and level with the best of the 5 models
+  alone (seed 0, 78-81%). The episodes agree statistically, not to the digit: the pack averages the
+  normalised actions and then unnormalises, the script the other way round, and a falling walker
+  amplifies that round-off (tests/test_ensemble.py checks the actions agree to 1e-5, and a short
+  lerobot-eval run's returns to 1%).
+- So the screening's result is now one `--policy.path`: `lerobot-eval`, `from_pretrained`,
+  `push_to_hub` and fine-tuning take the pack like any djfm checkpoint; the analysis tools
+  (`djfm-analyze`, `djfm-tune`'s field rules), which read one velocity field, refuse it by name.
+"""
+
+ENSEMBLE_JOINT_FINDINGS = """- **Trained as one or packed, the 3-member ensembles score alike, and both above their members at
+  N >= 4:** 73% and 66% survival (trained as one) against 59% and 71% (packed) at N = 4 and 16, with
+  overlapping intervals in every cell, where the members alone have 48-54% at N = 4 and 51-60% at
+  N = 16. One lerobot-train run with `--policy.ensemble_size` is thus a substitute for training the
+  seeds separately; it costs about K times a single model per step (the table below).
+- **At N = 1 nothing helps at 30k steps: 0-4% survival**, for the ensembles and for each member.
+  With noise_scale 0 one Euler step is v(0, 0, o), the field's regression of the action on the
+  observation, which these short runs have not fitted well enough to walk with; the same recipe at
+  312k steps has 43% at N = 1 (5 seeds pooled), and 71% as an ensemble.
+"""
+
+ENSEMBLE_PRESET_FINDINGS = """TODO"""
+
+
+def ensemble_section() -> str:
+    """The ensemble as one checkpoint: packed (djfm-ensemble) or trained as one (ensemble_size)."""
+    joint = method_rows("Walker2d recipe, 30k steps, Euler, noise_scale 0", (
+        ("the 3 models alone (seeds 0-2 pooled)", "ensemble_members_walker2d_30k", True, "FM"),
+        ("the 3 packed (djfm-ensemble)", "ensemble_packed_walker2d_30k", True, "FM"),
+        ("3 trained as one (ensemble_size 3, seed 0)", "ensemble_joint_walker2d_30k", True, "FM"),
+    ), n_values=(1, 4, 16))
+    return f"""## An ensemble in one checkpoint (djfm-ensemble, ensemble_size)
+
+The screening above averaged the actions of separately loaded checkpoints in a script. A LeRobot user
+needs it as one policy, so djfm now has both ways to make one: `--policy.ensemble_size=K` trains K
+velocity networks (each with its own encoder, init, noise and times; the loss is the mean of theirs)
+in one lerobot-train run, and `djfm-ensemble CKPT_1 .. CKPT_K --out ENS` packs models already trained
+with one config on one dataset. Either acts with the mean of the K actions integrated from the same
+start noise, and is evaluated like any checkpoint (`lerobot-eval --policy.path=ENS`, through
+`djfm-bench` here). Cells: return (survival % [95% Wilson interval]), 100 episodes per seed and cell.
+
+**The 5 Walker2d recipe models (312k steps) packed, through lerobot-eval** (Euler, noise_scale 0; the
+same 5 models as the screening's `ensemble of 5` row, on the same test episodes):
+
+{archived("ensemble_pack_walker2d/table.md")}
+{ENSEMBLE_CHECK_FINDINGS}
+**Trained as one, or packed: 3 members at 30k steps** (the ablation's 3 recipe seeds, packed, against
+one lerobot-train run with `--policy.ensemble_size=3`; each ensemble on the test episodes of seed 0,
+each member alone on its own seed's):
+
+{joint}
+{ENSEMBLE_JOINT_FINDINGS}
+What K costs (`benchmarks/bench_ensemble_cost.py`: the recipe's policy on Walker2d's sizes, one CPU
+thread, median of interleaved rounds):
+
+{archived("ensemble_cost/cost.md")}
+**The ensemble preset, 5 seeds: `configs/walker2d_recipe_ensemble.json`** (the Walker2d recipe with
+`ensemble_size` 5, trained as one policy for 30k steps; Euler, noise_scale 0; lerobot-eval with 25
+envs per vector env, on the usual test episodes of each seed):
+
+{archived("recipe_walker2d_ensemble5_30k/table.md")}
+{ENSEMBLE_PRESET_FINDINGS}
+Commands:
+
+```bash
+# pack the 5 recipe models, then evaluate the pack like a trained model (djfm-bench skips training: DONE is there)
+M=runs/recipe_walker2d_5x100/train; L=checkpoints/312000/pretrained_model; E=runs/ensemble_pack_walker2d
+djfm-ensemble $M/uniform_seed{{0,1,2,3,4}}/$L --out $E/train/uniform_seed0/$L
+echo '{{"steps": 312000, "packed_by": "djfm-ensemble"}}' > $E/train/uniform_seed0/DONE
+djfm-bench run walker2d --out $E --seeds 0 --models uniform --solvers euler --eval-episodes 100 --steps 312000 \\
+  --episodes 8 --dataset-root runs/walker2d_30k/data --config-dir runs/recipe_walker2d_5x100/config \\
+  --eval-arg=--policy.noise_scale=0.0
+# 3 members at 30k: packed (the ablation's recipe seeds), trained as one, and alone
+A=runs/ablation_walker2d/recipe/train; L=checkpoints/030000/pretrained_model; P=runs/ensemble_packed_walker2d_30k
+djfm-ensemble $A/uniform_seed{{0,1,2}}/$L --out $P/train/uniform_seed0/$L
+echo '{{"steps": 30000, "packed_by": "djfm-ensemble"}}' > $P/train/uniform_seed0/DONE
+C="walker2d --models uniform --solvers euler --n-values 1 4 16 --eval-episodes 100 --steps 30000 --episodes 8 \\
+  --dataset-root runs/walker2d_30k/data --config-dir runs/recipe_walker2d_5x100/config --eval-arg=--policy.noise_scale=0.0"
+djfm-bench run $C --out $P --seeds 0
+djfm-bench run $C --out runs/ensemble_joint_walker2d_30k --seeds 0 --train-arg=--policy.ensemble_size=3
+mkdir -p runs/ensemble_members_walker2d_30k/train && ln -s $(realpath $A)/uniform_seed{{0,1,2}} runs/ensemble_members_walker2d_30k/train/
+djfm-bench run $C --out runs/ensemble_members_walker2d_30k --seeds 0 1 2
+# the ensemble preset (its training settings are the recipe's plus these flags), 5 seeds:
+djfm-bench run walker2d --out runs/recipe_walker2d_ensemble5_30k --seeds 0 1 2 3 4 --models uniform --solvers euler \\
+  --eval-episodes 100 --eval-batch-size 25 --steps 30000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
+  --config-dir runs/recipe_walker2d_5x100/config --jobs 2 --train-arg=--policy.ensemble_size=5 \\
+  --eval-arg=--policy.noise_scale=0.0
+python benchmarks/bench_ensemble_cost.py --sizes 1 3 5 --out docs/results/ensemble_cost
+for r in ensemble_pack_walker2d ensemble_packed_walker2d_30k ensemble_joint_walker2d_30k ensemble_members_walker2d_30k \\
+  recipe_walker2d_ensemble5_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
 
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
@@ -878,6 +974,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 (The brace lists expand in the order uniform_seed0..2, beta_seed0..2, matching `--labels`.)
 
 {ABLATION}
+{ensemble_section()}
 ## Commands
 
 ```bash
