@@ -10,7 +10,7 @@ training K seeds separately and averaging their actions gives (benchmarks/ensemb
 usable wherever one checkpoint goes: lerobot-eval, from_pretrained, push_to_hub, fine-tuning.
 
 The members must agree on everything that shapes the network and how it acts (their config fields,
-except the training-only ones in TRAINING_ONLY_FIELDS) and on their processors (the same
+except those in MAY_DIFFER_FIELDS) and on their processors (the same
 normalisation stats: the mean is taken in one normalised space); a difference is named, not packed.
 """
 
@@ -31,13 +31,14 @@ from safetensors import safe_open
 
 log = logging.getLogger("djfm-ensemble")
 
-# Fields that only shape training: members may differ in them (packed: member 1's values, which
-# matter only if the ensemble is trained further).
-TRAINING_ONLY_FIELDS = frozenset({
+# Fields that shape neither the network nor how it acts (training options, where it runs, Hub
+# metadata): members may differ in them; the pack takes member 1's, which matter only if the
+# ensemble is trained further.
+MAY_DIFFER_FIELDS = frozenset({
     "time_sampling", "beta_alpha", "obs_noise_std", "optimizer_lr", "optimizer_betas", "optimizer_eps",
     "optimizer_weight_decay", "optimizer_grad_clip_norm", "scheduler", "scheduler_warmup_steps",
     "scheduler_decay_steps", "scheduler_min_lr", "in_memory_dataset", "in_memory_max_gb", "push_to_hub",
-    "repo_id", "private", "tags", "license", "pretrained_path", "pretrained_revision",
+    "repo_id", "private", "tags", "license", "pretrained_path", "pretrained_revision", "device", "use_amp",
 })
 MEMBERS_FILE = "ensemble_members.json"
 _MEMBER_KEY = re.compile(r"^(.*)members\.(\d+)\.(.*)$")
@@ -74,7 +75,7 @@ def check_members(paths: list[Path]) -> list[dict]:
         raise ValueError(f"{paths[0]} has no policy_*processor* files (the normalisation stats it acts with)")
     for path, config in zip(paths[1:], configs[1:], strict=True):
         for name in sorted(set(first) | set(config)):
-            if name not in TRAINING_ONLY_FIELDS and name != "ensemble_size" and first.get(name) != config.get(name):
+            if name not in MAY_DIFFER_FIELDS and name != "ensemble_size" and first.get(name) != config.get(name):
                 raise ValueError(
                     f"{path} has {name} = {json.dumps(config.get(name))} but {paths[0]} has "
                     f"{json.dumps(first.get(name))}: ensemble members must share the network and how it acts "

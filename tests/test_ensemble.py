@@ -216,7 +216,7 @@ def test_packing_refuses_members_that_do_not_fit(members, packed, tmp_path):
         with pytest.raises(ValueError, match=message):
             pack(paths, out)
         assert not out.exists() and not list(tmp_path.glob(".out.tmp-*"))  # nothing half-written
-    # training-only fields may differ (member 1's are kept); inference fields may not
+    # training fields may differ (member 1's are kept); inference fields may not
     pack([members[0], _checkpoint(tmp_path / "lr", 5, optimizer_lr=3e-4, time_sampling="uniform")], out)
     assert DenseJumpFlowPolicy.from_pretrained(out).config.optimizer_lr == 1e-4
     with pytest.raises(FileExistsError, match="already exists; choose another --out"):
