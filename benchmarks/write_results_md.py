@@ -451,7 +451,26 @@ ENSEMBLE_JOINT_FINDINGS = """- **Trained as one or packed, the 3-member ensemble
   312k steps has 43% at N = 1 (5 seeds pooled), and 71% as an ensemble.
 """
 
-ENSEMBLE_PRESET_FINDINGS = """TODO"""
+ENSEMBLE_PRESET_FINDINGS = """- **At N >= 2 the ensemble preset is the best Walker2d recipe measured here: 3,594-3,909 return
+  and 65-75% survival** over 5 seeds x 100 episodes, against 3,298-3,531 and 57-65% for the
+  one-network recipe at 312k steps with the same sampler. The pooled intervals do not overlap at
+  N = 4, 16 and 64 (e.g. 75% [71, 79] against 56% [51, 60] at N = 4) and touch at N = 2. It is
+  3-6 points below the pack of the five 312k-step models (78-81%, one ensemble) at N >= 4, and 13
+  below it at N = 2.
+- **It takes less training than one 312k-step network:** 5 members x 30k steps, at 4.4x a single
+  network's step time (the cost table), is about 0.42x the 312k-step run's training time. Acting
+  costs 4.8x per action at N = 16.
+- **The seeds agree:** the return's sd over seeds is 116-266 at N >= 2, against 382-552 for the
+  one-network recipe, and every seed has 69-87% survival from N = 4 on. Seed 0 at N = 4 (4,238,
+  87%) is the best Walker2d cell of any model evaluated in this project.
+- **N = 1 fails: 1,702 return, 8% survival** (3-25% per seed), far below the one-network recipe at
+  312k steps (2,916, 43%). The 30k-step members do not learn a one-step (t = 0) action that walks,
+  and averaging five of them does not fix it (as with 3 members above). A user who must act with a
+  single evaluation should use the 312k-step recipe, or a pack of 312k-step models (71% at N = 1).
+- **The goal is still not met:** the best cells reach 88% of the expert's return (3,909 of 4,433)
+  and 75% survival, against 98% for both; it stays below the paper's own FM-DJbeta row (4,410-4,634,
+  82-90%) too. The preset is kept, as the recipe for N >= 2.
+"""
 
 
 def ensemble_section() -> str:
@@ -491,6 +510,13 @@ thread, median of interleaved rounds):
 envs per vector env, on the usual test episodes of each seed):
 
 {archived("recipe_walker2d_ensemble5_30k/table.md")}
+Against the one-network recipe (the same test episodes and sampler; 5 seeds each, except the pack):
+
+{method_rows("Walker2d, Euler, noise_scale 0", (
+        ("one network, 312k steps (the `walker2d_recipe.json` recipe)", "recipe_walker2d_euler_noise0", True, "FM"),
+        ("5 networks x 30k steps (`walker2d_recipe_ensemble.json`)", "recipe_walker2d_ensemble5_30k", True, "FM"),
+        ("the five 312k networks packed (1 ensemble)", "ensemble_pack_walker2d", True, "FM"),
+    ))}
 {ENSEMBLE_PRESET_FINDINGS}
 Commands:
 
@@ -808,7 +834,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   of the 5 Walker2d recipe models (one ensemble, 100 episodes) reaches 3,939-4,033 and 76-81% at
   N >= 2, as good as the best single model (on pen it gains nothing: 77-85%); observation noise
   (0-10%) and the best checkpoint by validation do not help, and a 4x wider network (2 seeds:
-  68.5-71% at every N) is undecided.
+  68.5-71% at every N) is undecided. **An ensemble in one policy** (`--policy.ensemble_size`, or
+  `djfm-ensemble` to pack trained models) makes that usable through lerobot-eval: the Walker2d
+  ensemble preset (5 networks x 30k steps, less training than one 312k-step network) reaches
+  3,594-3,909 return and 65-75% survival at N >= 2 over 5 seeds x 100 episodes, the best Walker2d
+  recipe here, but fails at N = 1 (8%), and is still short of the goal.
 
 ## What was run, and what was cut
 
