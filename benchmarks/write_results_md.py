@@ -461,7 +461,7 @@ ENSEMBLE_PRESET_FINDINGS = """- **At N >= 2 the ensemble preset is the best Walk
   network's step time (the cost table), is about 0.42x the 312k-step run's training time. Acting
   costs 4.8x per action at N = 16.
 - **The seeds agree:** the return's sd over seeds is 116-266 at N >= 2, against 382-552 for the
-  one-network recipe, and every seed has 69-87% survival from N = 4 on. Seed 0 at N = 4 (4,238,
+  one-network recipe, and every seed has 67-87% survival from N = 4 on. Seed 0 at N = 4 (4,238,
   87%) is the best Walker2d cell of any model evaluated in this project.
 - **N = 1 fails: 1,702 return, 8% survival** (3-25% per seed), far below the one-network recipe at
   312k steps (2,916, 43%). The 30k-step members do not learn a one-step (t = 0) action that walks,
