@@ -472,6 +472,16 @@ ENSEMBLE_PRESET_FINDINGS = """- **At N >= 2 the ensemble preset is the best Walk
   82-90%) too. The preset is kept, as the recipe for N >= 2.
 """
 
+ENSEMBLE_60K_FINDINGS = """- **Twice the steps lifts N = 1 and leaves N >= 2 where it was.** The same two seeds at 30k steps
+  pool to 1,929 / 3,605 / 4,000 / 4,012 / 3,939 (15 / 65 / 80 / 80 / 76%) at N = 1 / 2 / 4 / 16 / 64;
+  at 60k they score 2,522 / 3,838 / 3,736 / 3,905 / 3,994 (31 / 72 / 73 / 76.5 / 78.5%). N = 1
+  doubles, to 31% [25, 38] from 15% [11, 21], still far from the 312k one-network recipe's 43%; the
+  other cells move both ways within their intervals. Seed 0 at 60k reaches 4,189-4,271 and 86-87%
+  at N = 16 and 64, level with the best cell above.
+- Two seeds, so the preset keeps 30k steps (its 5-seed table); 60k is the setting to run on seeds 2-4
+  next, for users who need N = 1.
+"""
+
 
 def ensemble_section() -> str:
     """The ensemble as one checkpoint: packed (djfm-ensemble) or trained as one (ensemble_size)."""
@@ -518,6 +528,10 @@ Against the one-network recipe (the same test episodes and sampler; 5 seeds each
         ("the five 312k networks packed (1 ensemble)", "ensemble_pack_walker2d", True, "FM"),
     ))}
 {ENSEMBLE_PRESET_FINDINGS}
+**The preset at 60k steps, seeds 0-1 (a screening):**
+
+{archived("recipe_walker2d_ensemble5_60k/table.md")}
+{ENSEMBLE_60K_FINDINGS}
 Commands:
 
 ```bash
@@ -543,9 +557,10 @@ djfm-bench run walker2d --out runs/recipe_walker2d_ensemble5_30k --seeds 0 1 2 3
   --eval-episodes 100 --eval-batch-size 25 --steps 30000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
   --config-dir runs/recipe_walker2d_5x100/config --jobs 2 --train-arg=--policy.ensemble_size=5 \\
   --eval-arg=--policy.noise_scale=0.0
+# ... and at 60k steps, seeds 0-1 (the same flags, --steps 60000 --seeds 0 1 --out runs/recipe_walker2d_ensemble5_60k)
 python benchmarks/bench_ensemble_cost.py --sizes 1 3 5 --out docs/results/ensemble_cost
 for r in ensemble_pack_walker2d ensemble_packed_walker2d_30k ensemble_joint_walker2d_30k ensemble_members_walker2d_30k \\
-  recipe_walker2d_ensemble5_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+  recipe_walker2d_ensemble5_30k recipe_walker2d_ensemble5_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -838,7 +853,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   `djfm-ensemble` to pack trained models) makes that usable through lerobot-eval: the Walker2d
   ensemble preset (5 networks x 30k steps, less training than one 312k-step network) reaches
   3,594-3,909 return and 65-75% survival at N >= 2 over 5 seeds x 100 episodes, the best Walker2d
-  recipe here, but fails at N = 1 (8%), and is still short of the goal.
+  recipe here, but fails at N = 1 (8%; 31% at 60k steps on 2 seeds), and is still short of the goal.
 
 ## What was run, and what was cut
 
