@@ -103,3 +103,30 @@ def run_cli(args: list[str], tmp_path: Path, timeout: int = 600) -> subprocess.C
             f"\n--- stderr ---\n{proc.stderr[-6000:]}"
         )
     return proc
+
+
+def perturbed(policy, seed=1):
+    """The policy with non-trivial weights everywhere (LayerNorm's included), so every term matters
+    and two policies built alike act differently."""
+    import torch
+
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for p in policy.parameters():
+            p.add_(0.2 * torch.randn(p.shape, generator=g))
+    return policy
+
+
+def save_walker2d_checkpoint(folder: Path, policy, action_mean: float = 0.1) -> Path:
+    """Saves a Walker2d-shaped djfm policy (17-D state, 6-D action) to `folder` with processors
+    holding fixed normalisation stats (state mean 0 / std 2, action mean `action_mean` / std 0.5)."""
+    import torch
+
+    from lerobot_djfm import make_djfm_pre_post_processors
+
+    stats = {"observation.state": {"mean": torch.zeros(17), "std": torch.full((17,), 2.0)},
+             "action": {"mean": torch.full((6,), action_mean), "std": torch.full((6,), 0.5)}}
+    pre, post = make_djfm_pre_post_processors(policy.config, stats)
+    for obj in (policy, pre, post):
+        obj.save_pretrained(folder)
+    return folder

@@ -12,8 +12,8 @@ import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 from safetensors.torch import load_file
 
-from helpers import load_benchmark
-from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy, make_djfm_pre_post_processors
+from helpers import load_benchmark, perturbed, save_walker2d_checkpoint
+from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
 from lerobot_djfm.analysis.heldout import load_djfm_policy
 from lerobot_djfm.ensemble_cli import MEMBERS_FILE, main as ensemble_main, pack
 from lerobot_djfm.flow.time_sampling import sample_time
@@ -34,15 +34,6 @@ def make_policy(seed=0, state=STATE, act=ACT, **kw):
     )
     torch.manual_seed(seed)
     return DenseJumpFlowPolicy(cfg)
-
-
-def perturbed(policy, seed=1):
-    """Non-trivial weights everywhere, so every member acts differently from its init."""
-    g = torch.Generator().manual_seed(seed)
-    with torch.no_grad():
-        for p in policy.parameters():
-            p.add_(0.2 * torch.randn(p.shape, generator=g))
-    return policy
 
 
 def batch(n=8, seed=0):
@@ -152,12 +143,7 @@ def _checkpoint(folder, seed, action_mean=0.1, **kw):
     """A Walker2d-shaped djfm checkpoint (17-D state, 6-D action) with weights moved off their init
     and its processors."""
     policy = perturbed(make_policy(seed, state=17, act=6, ema_decay=0.9, **kw), seed=seed + 100)
-    stats = {"observation.state": {"mean": torch.zeros(17), "std": torch.full((17,), 2.0)},
-             "action": {"mean": torch.full((6,), action_mean), "std": torch.full((6,), 0.5)}}
-    pre, post = make_djfm_pre_post_processors(policy.config, stats)
-    for obj in (policy, pre, post):
-        obj.save_pretrained(folder)
-    return folder
+    return save_walker2d_checkpoint(folder, policy, action_mean)
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import pytest
 import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 
-from helpers import load_benchmark
-from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy, make_djfm_pre_post_processors
+from helpers import load_benchmark, save_walker2d_checkpoint
+from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
 
 
 @pytest.fixture(scope="module")
@@ -21,14 +21,8 @@ def _checkpoint(folder, seed):
     cfg = DenseJumpFlowConfig(device="cpu", obs_encoder_dims=(16,), velocity_dims=(32,))
     cfg.input_features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(17,))}
     cfg.output_features = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(6,))}
-    stats = {"observation.state": {"mean": torch.zeros(17), "std": torch.full((17,), 2.0)},
-             "action": {"mean": torch.full((6,), 0.1), "std": torch.full((6,), 0.5)}}
     torch.manual_seed(seed)
-    policy = DenseJumpFlowPolicy(cfg)
-    pre, post = make_djfm_pre_post_processors(cfg, stats)
-    for obj in (policy, pre, post):
-        obj.save_pretrained(folder)
-    return folder
+    return save_walker2d_checkpoint(folder, DenseJumpFlowPolicy(cfg))
 
 
 @pytest.fixture(scope="module")

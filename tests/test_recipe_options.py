@@ -9,6 +9,7 @@ import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 from torch import nn
 
+from helpers import perturbed
 from lerobot_djfm import DDPMBaselineConfig, DDPMBaselinePolicy, DenseJumpFlowConfig, DenseJumpFlowPolicy
 from lerobot_djfm.flow.integrate import euler_integrate
 from lerobot_djfm.flow.time_grids import make_time_grid
@@ -39,15 +40,6 @@ def batch(n=8, seed=0, chunk=None):
     g = torch.Generator().manual_seed(seed)
     shape = (n, ACT) if chunk is None else (n, chunk, ACT)
     return {"observation.state": torch.randn(n, STATE, generator=g), "action": torch.randn(*shape, generator=g)}
-
-
-def perturbed(policy, seed=1):
-    """Non-trivial weights everywhere (LayerNorm's included), so every term matters."""
-    g = torch.Generator().manual_seed(seed)
-    with torch.no_grad():
-        for p in policy.parameters():
-            p.add_(0.2 * torch.randn(p.shape, generator=g))
-    return policy
 
 
 # --- config validation ------------------------------------------------------------------------------
