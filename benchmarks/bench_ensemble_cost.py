@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import shlex
 import sys
 import time
@@ -20,7 +18,11 @@ from pathlib import Path
 import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 
-from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import git_rev, machine, median  # noqa: E402
+
+from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy  # noqa: E402
 
 
 def recipe_policy(k: int, n: int) -> DenseJumpFlowPolicy:
@@ -79,22 +81,20 @@ def main(argv: list[str] | None = None) -> int:
         for k, policy in policies.items():
             rounds[k]["train"].append(train_step_s(policy, args.train_steps))
             rounds[k]["act"].append(action_s(policy, args.actions))
-    median = {k: {what: sorted(v)[len(v) // 2] for what, v in r.items()} for k, r in rounds.items()}
-    base = median[1]
+    medians = {k: {what: median(v) for what, v in r.items()} for k, r in rounds.items()}
+    base = medians[1]
     rows = [{"ensemble_size": k, "train_step_ms": 1e3 * m["train"], "action_ms": 1e3 * m["act"],
-             "train_ratio": m["train"] / base["train"], "action_ratio": m["act"] / base["act"]} for k, m in median.items()]
+             "train_ratio": m["train"] / base["train"], "action_ratio": m["act"] / base["act"]} for k, m in medians.items()]
     args.out.mkdir(parents=True, exist_ok=True)
     meta = {"command": "python " + shlex.join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]),
             "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-            "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}, "
-                       f"1 thread; load average at start {', '.join(f'{x:.2f}' for x in os.getloadavg())}",
-             "n": args.n}
+            "machine": f"{machine()}; 1 torch thread", "git": git_rev(), "n": args.n}
     (args.out / "cost.json").write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
     lines = [f"| ensemble_size K | training step, batch 128 | ratio | action at N = {args.n}, batch 1 | ratio |",
              "|---|---|---|---|---|"]
     lines += [f"| {r['ensemble_size']} | {r['train_step_ms']:.2f} ms | {r['train_ratio']:.2f}x | {r['action_ms']:.3f} ms | "
               f"{r['action_ratio']:.2f}x |" for r in rows]
-    lines += ["", f"Command: `{meta['command']}`  ", f"Machine: {meta['machine']}; {meta['date']}"]
+    lines += ["", f"Command: `{meta['command']}`  ", f"Machine: {meta['machine']}; git {meta['git']}; {meta['date']}"]
     (args.out / "cost.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
