@@ -3,6 +3,7 @@
     djfm-prep minari mujoco/walker2d/expert-v0 --episodes 8 --output data/walker2d_8ep
     djfm-prep d4rl pen-expert-v1.hdf5 --env AdroitHandPen-v1 --episodes 30 --output data/pen_30ep
     djfm-prep minari mujoco/walker2d/expert-v0 --episodes 8 --mirror --output data/walker2d_8ep_mirror
+    djfm-prep minari mujoco/walker2d/expert-v0 --episodes 8 --min-return 3000 --output data/walker2d_8ep_kept
 
 User errors print `error: ...` on stderr and exit 2; Ctrl-C exits 130; neither leaves an output behind.
 """
@@ -46,6 +47,13 @@ def _add_common(p: argparse.ArgumentParser, env_required: bool) -> None:
     sel.add_argument("--episodes", type=_positive_int, metavar="K", help="convert the first K episodes")
     sel.add_argument(
         "--max-frames", type=_positive_int, metavar="M", help="convert the first M steps (last episode cut)"
+    )
+    p.add_argument(
+        "--min-return",
+        type=float,
+        metavar="R",
+        help="of the selected episodes keep those whose return is >= R (filtered BC: drop the expert's "
+        "failures); the dropped ids and returns are recorded in meta/djfm_source.json",
     )
     p.add_argument("--task", help="task string stored with every frame (default: the env id)")
     p.add_argument(
@@ -109,7 +117,14 @@ def run(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         progress=not args.quiet,
         mirror=args.mirror,
+        min_return=args.min_return,
     )
+    if result.dropped:
+        print(
+            f"--min-return {args.min_return:g} dropped {len(result.dropped)} episode(s): source ids "
+            + ", ".join(map(str, result.dropped)),
+            file=sys.stderr,
+        )
     print(
         f"wrote {result.num_frames} frames in {result.num_episodes} episodes to {result.root} "
         f"(repo_id {result.repo_id}, {result.frames_per_second:,.0f} frames/s)"

@@ -56,6 +56,8 @@ class Selection:
     episodes: int | None = None  # the user's --episodes, for the record
     max_frames: int | None = None  # the user's --max-frames, for the record
     last_cut: bool = False  # True when --max-frames cut the last episode short
+    min_return: float | None = None  # the user's --min-return, for the record
+    dropped: tuple[tuple[int, float], ...] = ()  # (source id, return) of the episodes --min-return dropped
 
     @property
     def num_frames(self) -> int:
@@ -69,6 +71,8 @@ class Selection:
             "num_episodes": len(self.source_ids),
             "num_frames": self.num_frames,
             "last_episode_cut": self.last_cut,
+            "min_return": self.min_return,
+            "dropped_by_min_return": [{"source_id": sid, "return": ret} for sid, ret in self.dropped],
         }
 
 
@@ -98,6 +102,40 @@ def select_episodes(
     if total == 0 or sum(lengths) == 0:
         raise DatasetPrepError("empty selection: the source has no episodes (0 frames)")
     return Selection(tuple(source_ids), tuple(lengths))
+
+
+def filter_by_return(selection: Selection, returns: Sequence[float], min_return: float) -> Selection:
+    """Keeps the selected episodes whose return (over their selected steps) is >= `min_return`.
+
+    Filtered behaviour cloning: a failed expert episode (a Walker2d fall, a dropped pen) teaches the
+    policy what the expert did while failing. The pool stays the user's selection (the paper's first
+    K), so the kept episodes are a subset of it, in the same order; what was dropped is recorded.
+    """
+    if not np.isfinite(min_return):
+        raise DatasetPrepError(f"--min-return {min_return}: expected a finite number")
+    if len(returns) != len(selection.source_ids):
+        raise DatasetPrepError(f"{len(returns)} returns for {len(selection.source_ids)} selected episodes")
+    for sid, ret in zip(selection.source_ids, returns, strict=True):
+        if not np.isfinite(ret):
+            raise DatasetPrepError(f"episode {sid}: its return is {ret}; --min-return needs finite rewards")
+    keep = [i for i, ret in enumerate(returns) if ret >= min_return]
+    if not keep:
+        raise DatasetPrepError(
+            f"--min-return {min_return:g} drops all {len(returns)} selected episodes "
+            f"(returns {min(returns):,.1f} to {max(returns):,.1f}); expected at least one to be kept"
+        )
+    last = len(returns) - 1
+    return Selection(
+        tuple(selection.source_ids[i] for i in keep),
+        tuple(selection.lengths[i] for i in keep),
+        episodes=selection.episodes,
+        max_frames=selection.max_frames,
+        last_cut=selection.last_cut and last in keep,
+        min_return=float(min_return),
+        dropped=tuple(
+            (int(selection.source_ids[i]), float(ret)) for i, ret in enumerate(returns) if ret < min_return
+        ),
+    )
 
 
 def _select_frames(source_ids: Sequence[int], lengths: Sequence[int], max_frames: int) -> Selection:

@@ -29,7 +29,14 @@ import numpy as np
 
 from datasets_prep import __version__
 from datasets_prep.envs import EnvInfo, env_info
-from datasets_prep.episodes import Episode, EpisodeSource, Selection, iter_selected, select_episodes
+from datasets_prep.episodes import (
+    Episode,
+    EpisodeSource,
+    Selection,
+    filter_by_return,
+    iter_selected,
+    select_episodes,
+)
 from datasets_prep.errors import DatasetPrepError
 from datasets_prep.metadata import write_source_metadata
 from datasets_prep.mirror import Mirror, mirror_for, mirror_frames
@@ -61,6 +68,7 @@ class ConversionResult:
     num_episodes: int
     num_frames: int
     seconds: float
+    dropped: tuple[int, ...] = ()  # source ids --min-return left out
 
     @property
     def frames_per_second(self) -> float:
@@ -394,12 +402,14 @@ def convert(
     method: str = "episodes",
     progress: bool = True,
     mirror: bool = False,
+    min_return: float | None = None,
 ) -> ConversionResult:
     """Converts the selected episodes of `source` into a LeRobotDataset at `output`, atomically.
 
     Everything that can be checked before writing is checked first (output, env, selection); each
     episode is validated before it is written; on any error or interrupt nothing is left behind.
     `mirror` appends each selected episode's left-right mirror after them (datasets_prep/mirror.py).
+    `min_return` keeps only the selected episodes whose return reaches it (`filter_by_return`).
     """
     if method not in METHODS:
         raise DatasetPrepError(f"method {method!r}; expected one of {METHODS}")
@@ -413,6 +423,9 @@ def convert(
     selection = select_episodes(
         source.episode_ids, source.episode_lengths, episodes=episodes, max_frames=max_frames
     )
+    if min_return is not None:  # one read of the selected episodes' rewards, before anything is written
+        returns = [float(np.sum(ep.rewards, dtype=np.float64)) for ep in iter_selected(source, selection)]
+        selection = filter_by_return(selection, returns, min_return)
     repo_id = repo_id or f"local/{output.name}"
     task = task or env_id
 
@@ -436,7 +449,8 @@ def convert(
         _abandon(opened[0] if opened else None, staging)
         raise
     seconds = time.perf_counter() - start
-    return ConversionResult(output, repo_id, n_episodes, copies * selection.num_frames, seconds)
+    dropped = tuple(sid for sid, _ in selection.dropped)
+    return ConversionResult(output, repo_id, n_episodes, copies * selection.num_frames, seconds, dropped)
 
 
 def push_to_hub(root: Path, repo_id: str, *, private: bool = False, license: str | None = None) -> None:

@@ -329,6 +329,81 @@ def test_minari_max_frames_cuts_the_last_episode(minari_root, tmp_path, capsys):
     )
 
 
+# ---------------------------------------------------------------------------------------------
+# --min-return: filtered BC (datasets_prep.episodes.filter_by_return)
+# ---------------------------------------------------------------------------------------------
+
+
+def test_filter_by_return_keeps_the_order_and_records_what_it_drops():
+    from datasets_prep.episodes import Selection, filter_by_return
+
+    sel = Selection((4, 7, 9, 12), (10, 20, 30, 5), episodes=4)
+    kept = filter_by_return(sel, [5.0, -1.0, 5.0, 2.5], 2.5)  # the threshold itself is kept
+    assert kept.source_ids == (4, 9, 12) and kept.lengths == (10, 30, 5) and kept.num_frames == 45
+    assert kept.episodes == 4 and kept.min_return == 2.5 and kept.dropped == ((7, -1.0),)
+    record = kept.to_dict()
+    assert record["num_episodes"] == 3 and record["source_episode_ids"] == [4, 9, 12]
+    assert record["min_return"] == 2.5
+    assert record["dropped_by_min_return"] == [{"source_id": 7, "return": -1.0}]
+    # a --max-frames cut survives only if its (cut) episode is kept
+    cut = Selection((0, 1), (8, 3), max_frames=11, last_cut=True)
+    assert filter_by_return(cut, [1.0, 2.0], 1.5).last_cut is True
+    assert filter_by_return(cut, [2.0, 1.0], 1.5).last_cut is False
+    assert Selection((0,), (8,)).to_dict()["min_return"] is None
+
+
+@pytest.mark.parametrize(
+    "returns, min_return, message",
+    [
+        ([1.0, 2.0], 3.0, "--min-return 3 drops all 2 selected episodes (returns 1.0 to 2.0)"),
+        ([1.0, float("nan")], 0.0, "episode 8: its return is nan; --min-return needs finite rewards"),
+        ([1.0, 2.0], float("nan"), "--min-return nan: expected a finite number"),
+    ],
+)
+def test_filter_by_return_refuses_what_it_cannot_decide(returns, min_return, message):
+    from datasets_prep.episodes import Selection, filter_by_return
+    from datasets_prep.errors import DatasetPrepError
+
+    with pytest.raises(DatasetPrepError) as err:
+        filter_by_return(Selection((3, 8), (5, 5)), returns, min_return)
+    assert message in str(err.value)
+
+
+def test_min_return_writes_only_the_kept_episodes_exactly(minari_root, tmp_path, capsys):
+    source = _minari_episodes(WALKER_ID)
+    returns = {k: float(np.sum(source[k].rewards, dtype=np.float64)) for k in range(6)}
+    threshold = float(np.median(list(returns.values())))
+    kept = [k for k in range(6) if returns[k] >= threshold]
+    dropped = [k for k in range(6) if returns[k] < threshold]
+    assert kept and dropped  # random-action walkers differ in return
+    out = tmp_path / "walker_kept"
+    argv = ["minari", WALKER_ID, "--episodes", 6, "--min-return", repr(threshold), "--mirror", "--output", out]
+    code, stdout, err = _run(argv, capsys)
+    assert code == 0, err
+    assert f"dropped {len(dropped)} episode(s): source ids {', '.join(map(str, dropped))}" in err
+    ds, cols = _load(out, "local/walker_kept")
+    assert ds.meta.total_episodes == 2 * len(kept)  # the mirrors are of the kept episodes only
+    for index, k in enumerate(kept):
+        rows = _episode_rows(cols, index)
+        state = source[k].observations[:-1].astype(np.float32)
+        np.testing.assert_array_equal(cols["observation.state"][rows], state)
+        np.testing.assert_array_equal(cols["action"][rows], source[k].actions)
+    frames = sum(len(source[k].actions) for k in kept)
+    assert f"wrote {2 * frames} frames in {2 * len(kept)} episodes" in stdout
+    sel = read_source_metadata(out)["selection"]
+    assert sel["source_episode_ids"] == kept and sel["num_frames"] == frames and sel["episodes"] == 6
+    assert sel["min_return"] == threshold
+    assert [d["source_id"] for d in sel["dropped_by_min_return"]] == dropped
+    assert [d["return"] for d in sel["dropped_by_min_return"]] == pytest.approx([returns[k] for k in dropped])
+
+
+def test_min_return_above_every_episode_is_refused_before_writing(minari_root, tmp_path, capsys):
+    argv = ["minari", WALKER_ID, "--episodes", 3, "--min-return", "1e9", "--output", tmp_path / "out"]
+    code, _, err = _run(argv, capsys)
+    assert code == 2 and "--min-return 1e+09 drops all 3 selected episodes" in err
+    _no_leftovers(tmp_path, "out")
+
+
 def test_minari_pen_success_and_fps_from_the_adroit_env(minari_root, tmp_path, capsys):
     out = tmp_path / "pen"
     code, _, err = _run(["minari", PEN_ID, "--output", out, "--task", "pen"], capsys)
