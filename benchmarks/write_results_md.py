@@ -451,8 +451,8 @@ ENSEMBLE_JOINT_FINDINGS = """- **Trained as one or packed, the 3-member ensemble
   312k steps has 43% at N = 1 (5 seeds pooled), and 71% as an ensemble.
 """
 
-ENSEMBLE_PRESET_FINDINGS = """- **At N >= 2 the ensemble preset is the best Walker2d recipe measured here: 3,594-3,909 return
-  and 65-75% survival** over 5 seeds x 100 episodes, against 3,298-3,531 and 57-65% for the
+ENSEMBLE_PRESET_FINDINGS = """- **At N >= 2 the ensemble at 30k steps beat every one-network recipe measured here: 3,594-3,909
+  return and 65-75% survival** over 5 seeds x 100 episodes, against 3,298-3,531 and 57-65% for the
   one-network recipe at 312k steps with the same sampler. The pooled intervals do not overlap at
   N = 4, 16 and 64 (e.g. 75% [71, 79] against 56% [51, 60] at N = 4) and touch at N = 2. It is
   3-6 points below the pack of the five 312k-step models (78-81%, one ensemble) at N >= 4, and 13
@@ -462,24 +462,29 @@ ENSEMBLE_PRESET_FINDINGS = """- **At N >= 2 the ensemble preset is the best Walk
   costs 4.8x per action at N = 16.
 - **The seeds agree:** the return's sd over seeds is 116-266 at N >= 2, against 382-552 for the
   one-network recipe, and every seed has 67-87% survival from N = 4 on. Seed 0 at N = 4 (4,238,
-  87%) is the best Walker2d cell of any model evaluated in this project.
+  87%) was the best Walker2d cell here until the 60k-step run below.
 - **N = 1 fails: 1,702 return, 8% survival** (3-25% per seed), far below the one-network recipe at
   312k steps (2,916, 43%). The 30k-step members do not learn a one-step (t = 0) action that walks,
-  and averaging five of them does not fix it (as with 3 members above). A user who must act with a
-  single evaluation should use the 312k-step recipe, or a pack of 312k-step models (71% at N = 1).
-- **The goal is still not met:** the best cells reach 88% of the expert's return (3,909 of 4,433)
-  and 75% survival, against 98% for both; it stays below the paper's own FM-DJbeta row (4,410-4,634,
-  82-90%) too. The preset is kept, as the recipe for N >= 2.
+  and averaging five of them does not fix it (as with 3 members above). Training them for 60k
+  steps does (below), and the preset now trains for 60k.
 """
 
-ENSEMBLE_60K_FINDINGS = """- **Twice the steps lifts N = 1 and leaves N >= 2 where it was.** The same two seeds at 30k steps
-  pool to 1,929 / 3,605 / 4,000 / 4,012 / 3,939 (15 / 65 / 80 / 80 / 76%) at N = 1 / 2 / 4 / 16 / 64;
-  at 60k they score 2,522 / 3,838 / 3,736 / 3,905 / 3,994 (31 / 72 / 73 / 76.5 / 78.5%). N = 1
-  doubles, to 31% [25, 38] from 15% [11, 21], still far from the 312k one-network recipe's 43%; the
-  other cells move both ways within their intervals. Seed 0 at 60k reaches 4,189-4,271 and 86-87%
-  at N = 16 and 64, level with the best cell above.
-- Two seeds, so the preset keeps 30k steps (its 5-seed table); 60k is the setting to run on seeds 2-4
-  next, for users who need N = 1.
+ENSEMBLE_60K_FINDINGS = """- **Twice the steps fixes N = 1 and lifts N = 2: 2,838 / 3,939 / 3,935 / 3,987 / 4,015 return and
+  39.4 / 75.8 / 78.4 / 79.8 / 79.0% survival at N = 1 / 2 / 4 / 16 / 64** (5 seeds x 100 episodes),
+  against 8.0 / 65.2 / 75.2 / 74.2 / 75.4% at 30k steps. The pooled intervals do not overlap at
+  N = 1 (39.4% [35, 44] against 8.0% [6, 11]) and N = 2 ([72, 79] against [61, 69]); at N >= 4 the
+  cells rise by 3-6 points, inside their intervals.
+- **It is now level with the one-network recipe at N = 1 and above it everywhere else:** 39.4%
+  [35, 44] against 43.4% [39, 48] at N = 1 (overlapping), and 75.8-79.8% against 55.6-64.8% at
+  N >= 2 (no overlap). It is level with the pack of the five 312k-step models (71-81%, one
+  ensemble) at N >= 2, and below it at N = 1. Its training takes about 0.84x that of one 312k-step
+  network.
+- **Seed 2 at N = 2 scores 4,366 return and 92% survival**, the best Walker2d cell of any model
+  trained on the goal's 8 episodes, and the first above the goal's 4,340 return; its survival is still short of 98%. Per seed,
+  survival at N >= 2 ranges from 64-71% (seed 1) to 87-92% (seed 2).
+- **So the preset trains for 60k steps** (`configs/walker2d_recipe_ensemble.json`). The goal is
+  still not met: its best cells are at 91% of the expert's return (4,015 of 4,433) and 80%
+  survival, against 98% for both, and below the paper's own FM-DJbeta row (4,410-4,634, 82-90%).
 """
 
 
@@ -515,8 +520,8 @@ What K costs (`benchmarks/bench_ensemble_cost.py`: the recipe's policy on Walker
 thread, median of interleaved rounds):
 
 {archived("ensemble_cost/cost.md")}
-**The ensemble preset, 5 seeds: `configs/walker2d_recipe_ensemble.json`** (the Walker2d recipe with
-`ensemble_size` 5, trained as one policy for 30k steps; Euler, noise_scale 0; lerobot-eval with 25
+**The ensemble at 30k steps, 5 seeds** (the Walker2d recipe with `ensemble_size` 5, trained as one
+policy for 30k steps, the first setting of `configs/walker2d_recipe_ensemble.json`; Euler, noise_scale 0; lerobot-eval with 25
 envs per vector env, on the usual test episodes of each seed):
 
 {archived("recipe_walker2d_ensemble5_30k/table.md")}
@@ -524,11 +529,12 @@ Against the one-network recipe (the same test episodes and sampler; 5 seeds each
 
 {method_rows("Walker2d, Euler, noise_scale 0", (
         ("one network, 312k steps (the `walker2d_recipe.json` recipe)", "recipe_walker2d_euler_noise0", True, "FM"),
-        ("5 networks x 30k steps (`walker2d_recipe_ensemble.json`)", "recipe_walker2d_ensemble5_30k", True, "FM"),
+        ("5 networks x 30k steps", "recipe_walker2d_ensemble5_30k", True, "FM"),
+        ("5 networks x 60k steps (`walker2d_recipe_ensemble.json`)", "recipe_walker2d_ensemble5_60k", True, "FM"),
         ("the five 312k networks packed (1 ensemble)", "ensemble_pack_walker2d", True, "FM"),
     ))}
 {ENSEMBLE_PRESET_FINDINGS}
-**The preset at 60k steps, seeds 0-1 (a screening):**
+**The ensemble at 60k steps, 5 seeds (the preset):**
 
 {archived("recipe_walker2d_ensemble5_60k/table.md")}
 {ENSEMBLE_60K_FINDINGS}
@@ -557,13 +563,116 @@ djfm-bench run walker2d --out runs/recipe_walker2d_ensemble5_30k --seeds 0 1 2 3
   --eval-episodes 100 --eval-batch-size 25 --steps 30000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
   --config-dir runs/recipe_walker2d_5x100/config --jobs 2 --train-arg=--policy.ensemble_size=5 \\
   --eval-arg=--policy.noise_scale=0.0
-# ... and at 60k steps, seeds 0-1 (the same flags, --steps 60000 --seeds 0 1 --out runs/recipe_walker2d_ensemble5_60k)
+# ... and at 60k steps, the preset (the same flags, --steps 60000 --out runs/recipe_walker2d_ensemble5_60k)
 python benchmarks/bench_ensemble_cost.py --sizes 1 3 5 --out docs/results/ensemble_cost
 for r in ensemble_pack_walker2d ensemble_packed_walker2d_30k ensemble_joint_walker2d_30k ensemble_members_walker2d_30k \\
   recipe_walker2d_ensemble5_30k recipe_walker2d_ensemble5_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
+
+
+KEPT_FINDINGS = """- **Leaving out the fall hurts: 7.5 / 59 / 63 / 60 / 58% survival at N = 1 / 2 / 4 / 16 / 64**
+  (seeds 0-1 pooled), against 15 / 65 / 80 / 80 / 76% for the same seeds on all 8 episodes. The
+  intervals do not overlap at N = 4, 16 and 64 (e.g. [56, 69] against [74, 85] at N = 4), and the
+  return falls by 290-670 in every cell. Seed 0 loses 21-27 points at N >= 4; seed 1 gains 9 at
+  N = 2 and loses 7-13 at N >= 4.
+- The fall is 477 of the 7,477 frames (6%), and most of it is walking. One reading: its last steps
+  are the only off-balance states in the 8 episodes, the states a drifting policy meets, and what
+  the expert does there is the nearest thing to recovery data the set has; a return filter throws
+  that away with the fall. `--min-return` stays in djfm-prep as a tested option, out of the
+  Walker2d recipe.
+"""
+
+DATA_FINDINGS = """- **More data lifts N = 1 first, and even all 50 episodes stop short of the goal's survival.**
+  Twice the episodes (16, seeds 0-1) lift N = 1 from 15% to 40.5% and leave N >= 2 where it was
+  (69-78% against 65-80%, inside the intervals). All 50 episodes lift every cell: 48 / 77 / 88 / 90 / 87%
+  survival at N = 1 / 2 / 4 / 16 / 64, with returns of 4,062-4,337 at N >= 2 (92-98% of the
+  expert's 4,433; N = 16 reaches 4,337, at the goal's 4,340), and the two seeds agree to 21-66
+  return. The expert itself survives 49 of its 50 episodes.
+- **With all 50 episodes and the preset's 60k steps, one seed nearly imitates the expert:** 4,001 /
+  4,369 / 4,426 / 4,401 / 4,244 return and 79 / 93 / 93 / 95 / 89% survival at N = 1 / 2 / 4 / 16 /
+  64. The return passes the goal's 4,340 at N = 2, 4 and 16 (99-100% of the expert's), and survival
+  is 3-5 points short of 98% there (the interval at N = 16 is [89, 98]); N = 1 rises from 48% to
+  79%. It is one seed; the 30k-step seeds above agreed to within 66 return.
+- So, on this evidence, the goal is out of reach at 8 episodes mainly because of the data: the same
+  recipe that stops at 76-80% survival on 8 episodes comes within a few points of the expert on 50.
+  The goal fixes the data at the paper's 8 episodes, so this does not meet it.
+"""
+
+PEN_KEPT_FINDINGS = """- **On pen the filter is level with the recipe: 81.2 / 84.4 / 85.2 / 84.8 / 82.6% success at
+  N = 1 / 2 / 4 / 16 / 64**, against 78.6 / 81.8 / 82.0 / 84.0 / 85.2% on all 30 episodes (the same
+  seeds and test episodes). It is 2.6-3.2 points higher at N <= 4 and 2.6 lower at N = 64, every
+  cell inside the other's interval. One seed (3) reaches 87-88% at N >= 4; on all 30 episodes only
+  one cell of one seed did (seed 3, 89% at N = 64).
+- It does not reach the goal's 87% at any N, pooled, so the pen recipe keeps all 30 episodes; a
+  user who wants the filter has it in `djfm-prep --min-return`.
+"""
+
+
+def data_section() -> str:
+    """Filtered BC (djfm-prep --min-return) and the amount of data: what the recipe is short of."""
+    kept = method_rows("Walker2d ensemble preset (5 x 30k steps), Euler, noise_scale 0, seeds 0-1", (
+        ("the first 8 episodes (7,477 frames; the preset)", "preset_seeds01_walker2d", True, "FM"),
+        ("the same less the fall (episode 3): 7 episodes, 7,000 frames", "kept_walker2d_ensemble5", True, "FM"),
+    ))
+    data = method_rows("Walker2d ensemble preset (5 x 30k steps), Euler, noise_scale 0", (
+        ("8 episodes (the goal's data), seeds 0-1", "preset_seeds01_walker2d", True, "FM"),
+        ("16 episodes, seeds 0-1", "data16_walker2d_ensemble5", True, "FM"),
+        ("all 50 episodes, seeds 0-1", "data50_walker2d_ensemble5", True, "FM"),
+        ("all 50 episodes, 60k steps, seed 0", "data50_walker2d_ensemble5_60k", False, "FM"),
+    ))
+    pen = method_rows("pen recipe (30k steps, dense-jump), 5 seeds", (
+        ("the first 30 episodes (6,000 frames; the recipe)", "recipe_pen_5x100", True),
+        ("the same less the 4 that never reach the goal: 26 episodes, 5,200 frames", "kept_pen_recipe", True),
+    ))
+    return f"""## Filtered BC and the amount of data: what the recipe is short of
+
+The expert data are not all successes: episode 3 of the first 8 Walker2d episodes falls at step 477
+(return 1,830 against 4,471-4,562 for the others), and 4 of the first 30 pen episodes (ids 3, 10, 17,
+29; returns -628 to 592 against 2,240-11,364) never reach the goal. Filtered behaviour cloning, a
+practitioner's standard step, trains only on the successes: `djfm-prep --min-return R` keeps the
+selected episodes whose return reaches R (3,000 on Walker2d, 1,000 on pen; the dropped ids and
+returns are recorded in the dataset's `meta/djfm_source.json`). It trains on a subset of the goal's
+data, never on more. A second question is how far the data, rather than the recipe, hold Walker2d
+back: the same preset trained on the first 16 and on all 50 episodes of `djfm/walker2d/expert-v0`
+(a diagnostic beyond the goal's 8 episodes). Cells: return (survival or success % [95% Wilson
+interval]), 100 test episodes per seed and cell, on the usual test episodes of each seed.
+
+**Walker2d, the fall left out (`--min-return 3000`):**
+
+{kept}
+{KEPT_FINDINGS}
+**Walker2d, more episodes of the same expert:**
+
+{data}
+{DATA_FINDINGS}
+**Pen, the 4 failed episodes left out (`--min-return 1000`):**
+
+{pen}
+{PEN_KEPT_FINDINGS}
+Commands:
+
+```bash
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --min-return 3000 --output runs/walker2d_8ep_kept
+djfm-prep minari djfm/pen/expert-v0 --episodes 30 --min-return 1000 --output runs/pen_30ep_kept
+P="--models uniform --eval-episodes 100 --steps 30000"
+W="walker2d $P --solvers euler --eval-batch-size 25 --config-dir runs/recipe_walker2d_5x100/config --jobs 2 \\
+  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0"
+djfm-bench run $W --out runs/kept_walker2d_ensemble5 --seeds 0 1 --episodes 7 --dataset-root runs/walker2d_8ep_kept
+djfm-bench run $W --out runs/data16_walker2d_ensemble5 --seeds 0 1 --episodes 16
+djfm-bench run $W --out runs/data50_walker2d_ensemble5 --seeds 0 1 --episodes 50
+djfm-bench run $W --out runs/data50_walker2d_ensemble5_60k --seeds 0 --episodes 50 --steps 60000 \\
+  --dataset-root runs/data50_walker2d_ensemble5/data
+djfm-bench run pen $P --solvers dense_jump --out runs/kept_pen_recipe --seeds 0 1 2 3 4 --episodes 26 \\
+  --dataset-root runs/pen_30ep_kept --config-dir runs/recipe_pen_5x100/config
+# the preset's own seeds 0-1 as one table: their eval_info.json files and plan (seeds [0, 1]) from
+# runs/recipe_walker2d_ensemble5_30k copied to runs/preset_seeds01_walker2d, then
+djfm-bench report runs/preset_seeds01_walker2d --task walker2d
+for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensemble5 data50_walker2d_ensemble5 \\
+  data50_walker2d_ensemble5_60k kept_pen_recipe; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
 
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
@@ -851,9 +960,14 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   (0-10%) and the best checkpoint by validation do not help, and a 4x wider network (2 seeds:
   68.5-71% at every N) is undecided. **An ensemble in one policy** (`--policy.ensemble_size`, or
   `djfm-ensemble` to pack trained models) makes that usable through lerobot-eval: the Walker2d
-  ensemble preset (5 networks x 30k steps, less training than one 312k-step network) reaches
-  3,594-3,909 return and 65-75% survival at N >= 2 over 5 seeds x 100 episodes, the best Walker2d
-  recipe here, but fails at N = 1 (8%; 31% at 60k steps on 2 seeds), and is still short of the goal.
+  ensemble preset (5 networks x 60k steps, 0.84x the training of one 312k-step network) reaches
+  3,935-4,015 return and 75.8-79.8% survival at N >= 2 and 39.4% at N = 1 over 5 seeds x 100
+  episodes, the best Walker2d recipe here (one seed: 4,366 and 92% at N = 2), and is still short
+  of the goal. Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts
+  Walker2d (58-63% survival at N >= 2 against 65-80%, 2 seeds) and is level with the recipe on pen
+  (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
+  preset to 77-90% at N >= 2 and 48% at N = 1, and at 60k steps (one seed) to 4,369-4,426 return
+  and 93-95% survival at N = 2-16: near the expert, with data the goal does not allow.
 
 ## What was run, and what was cut
 
@@ -1020,6 +1134,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 
 {ABLATION}
 {ensemble_section()}
+{data_section()}
 ## Commands
 
 ```bash
