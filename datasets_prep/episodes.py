@@ -107,9 +107,10 @@ def select_episodes(
 def filter_by_return(selection: Selection, returns: Sequence[float], min_return: float) -> Selection:
     """Keeps the selected episodes whose return (over their selected steps) is >= `min_return`.
 
-    Filtered behaviour cloning: a failed expert episode (a Walker2d fall, a dropped pen) teaches the
-    policy what the expert did while failing. The pool stays the user's selection (the paper's first
-    K), so the kept episodes are a subset of it, in the same order; what was dropped is recorded.
+    Filtered behaviour cloning: leaves out the expert's failed episodes (a Walker2d fall, a pen that
+    never reaches the goal) so the policy does not imitate them; docs/results.md measures it (it hurt
+    Walker2d, it was level on pen). The pool stays the user's selection (the paper's first K), so the
+    kept episodes are a subset of it, in the same order; what was dropped is recorded.
     """
     if not np.isfinite(min_return):
         raise DatasetPrepError(f"--min-return {min_return}: expected a finite number")
