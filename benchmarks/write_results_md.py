@@ -590,14 +590,16 @@ DATA_FINDINGS = """- **More data lifts N = 1 first, and even all 50 episodes sto
   survival at N = 1 / 2 / 4 / 16 / 64, with returns of 4,062-4,337 at N >= 2 (92-98% of the
   expert's 4,433; N = 16 reaches 4,337, at the goal's 4,340), and the two seeds agree to 21-66
   return. The expert itself survives 49 of its 50 episodes.
-- **With all 50 episodes and the preset's 60k steps, one seed nearly imitates the expert:** 4,001 /
-  4,369 / 4,426 / 4,401 / 4,244 return and 79 / 93 / 93 / 95 / 89% survival at N = 1 / 2 / 4 / 16 /
-  64. The return passes the goal's 4,340 at N = 2, 4 and 16 (99-100% of the expert's), and survival
-  is 3-5 points short of 98% there (the interval at N = 16 is [89, 98]); N = 1 rises from 48% to
-  79%. It is one seed; the 30k-step seeds above agreed to within 66 return.
+- **At the preset's 60k steps the data make a monotone curve, and 50 episodes come near the
+  expert:** survival at N >= 2 is 76-80% on 8 episodes (5 seeds), 81-86% on 16 (one seed) and
+  90-93% on 50 (2 seeds: 3,758 / 4,330 / 4,329 / 4,369 / 4,276 return and 71 / 91.5 / 90 / 93 / 90%
+  at N = 1 / 2 / 4 / 16 / 64). On 50 episodes the return is 96-99% of the expert's at N >= 2 and
+  passes the goal's 4,340 at N = 16; survival stays 5-8 points short of 98% (intervals up to
+  [89, 96]). N = 1 rises with the data too: 39% / 64% / 71%.
 - So, on this evidence, the goal is out of reach at 8 episodes mainly because of the data: the same
-  recipe that stops at 76-80% survival on 8 episodes comes within a few points of the expert on 50.
-  The goal fixes the data at the paper's 8 episodes, so this does not meet it.
+  recipe that stops at 76-80% survival on 8 episodes comes within 5-8 points of the goal's survival
+  on 50, and passes its return in one cell. The goal fixes the data at the paper's 8 episodes, so
+  this does not meet it, and even 50 episodes do not reach 98% survival here.
 """
 
 PEN_KEPT_FINDINGS = """- **On pen the filter is level with the recipe: 81.2 / 84.4 / 85.2 / 84.8 / 82.6% success at
@@ -616,11 +618,13 @@ def data_section() -> str:
         ("the first 8 episodes (7,477 frames; the preset)", "preset_seeds01_walker2d", True, "FM"),
         ("the same less the fall (episode 3): 7 episodes, 7,000 frames", "kept_walker2d_ensemble5", True, "FM"),
     ))
-    data = method_rows("Walker2d ensemble preset (5 x 30k steps), Euler, noise_scale 0", (
+    data = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0; 30k steps unless the row says", (
         ("8 episodes (the goal's data), seeds 0-1", "preset_seeds01_walker2d", True, "FM"),
         ("16 episodes, seeds 0-1", "data16_walker2d_ensemble5", True, "FM"),
         ("all 50 episodes, seeds 0-1", "data50_walker2d_ensemble5", True, "FM"),
-        ("all 50 episodes, 60k steps, seed 0", "data50_walker2d_ensemble5_60k", False, "FM"),
+        ("8 episodes, 60k steps (the preset), seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
+        ("16 episodes, 60k steps, seed 0", "data16_walker2d_ensemble5_60k", True, "FM"),
+        ("all 50 episodes, 60k steps, seeds 0-1", "data50_walker2d_ensemble5_60k", True, "FM"),
     ))
     pen = method_rows("pen recipe (30k steps, dense-jump), 5 seeds", (
         ("the first 30 episodes (6,000 frames; the recipe)", "recipe_pen_5x100", True),
@@ -662,15 +666,17 @@ W="walker2d $P --solvers euler --eval-batch-size 25 --config-dir runs/recipe_wal
 djfm-bench run $W --out runs/kept_walker2d_ensemble5 --seeds 0 1 --episodes 7 --dataset-root runs/walker2d_8ep_kept
 djfm-bench run $W --out runs/data16_walker2d_ensemble5 --seeds 0 1 --episodes 16
 djfm-bench run $W --out runs/data50_walker2d_ensemble5 --seeds 0 1 --episodes 50
-djfm-bench run $W --out runs/data50_walker2d_ensemble5_60k --seeds 0 --episodes 50 --steps 60000 \\
+djfm-bench run $W --out runs/data50_walker2d_ensemble5_60k --seeds 0 1 --episodes 50 --steps 60000 \\
   --dataset-root runs/data50_walker2d_ensemble5/data
+djfm-bench run $W --out runs/data16_walker2d_ensemble5_60k --seeds 0 --episodes 16 --steps 60000 \\
+  --dataset-root runs/data16_walker2d_ensemble5/data
 djfm-bench run pen $P --solvers dense_jump --out runs/kept_pen_recipe --seeds 0 1 2 3 4 --episodes 26 \\
   --dataset-root runs/pen_30ep_kept --config-dir runs/recipe_pen_5x100/config
 # the preset's own seeds 0-1 as one table: their eval_info.json files and plan (seeds [0, 1]) from
 # runs/recipe_walker2d_ensemble5_30k copied to runs/preset_seeds01_walker2d, then
 djfm-bench report runs/preset_seeds01_walker2d --task walker2d
 for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensemble5 data50_walker2d_ensemble5 \\
-  data50_walker2d_ensemble5_60k kept_pen_recipe; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+  data50_walker2d_ensemble5_60k data16_walker2d_ensemble5_60k kept_pen_recipe; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -966,8 +972,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   of the goal. Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts
   Walker2d (58-63% survival at N >= 2 against 65-80%, 2 seeds) and is level with the recipe on pen
   (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
-  preset to 77-90% at N >= 2 and 48% at N = 1, and at 60k steps (one seed) to 4,369-4,426 return
-  and 93-95% survival at N = 2-16: near the expert, with data the goal does not allow.
+  preset to 77-90% at N >= 2 and 48% at N = 1, and at the preset's 60k steps to 4,276-4,369 return
+  and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
 
 ## What was run, and what was cut
 
