@@ -614,8 +614,8 @@ PEN_KEPT_FINDINGS = """- **On pen the filter is level with the recipe: 81.2 / 84
 
 def data_section() -> str:
     """Filtered BC (djfm-prep --min-return) and the amount of data: what the recipe is short of."""
-    kept = method_rows("Walker2d ensemble preset (5 x 30k steps), Euler, noise_scale 0, seeds 0-1", (
-        ("the first 8 episodes (7,477 frames; the preset)", "preset_seeds01_walker2d", True, "FM"),
+    kept = method_rows("Walker2d ensemble, 5 networks x 30k steps, Euler, noise_scale 0, seeds 0-1", (
+        ("the first 8 episodes (7,477 frames)", "preset_seeds01_walker2d", True, "FM"),
         ("the same less the fall (episode 3): 7 episodes, 7,000 frames", "kept_walker2d_ensemble5", True, "FM"),
     ))
     data = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0; 30k steps unless the row says", (
@@ -972,7 +972,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   of the goal. Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts
   Walker2d (58-63% survival at N >= 2 against 65-80%, 2 seeds) and is level with the recipe on pen
   (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
-  preset to 77-90% at N >= 2 and 48% at N = 1, and at the preset's 60k steps to 4,276-4,369 return
+  30k-step ensemble to 77-90% at N >= 2 and 48% at N = 1, and at the preset's 60k steps to 4,276-4,369 return
   and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
 
 ## What was run, and what was cut
