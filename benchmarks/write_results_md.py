@@ -680,6 +680,46 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 ```
 """
 
+SCALE_FINDINGS = """(findings: filled in when the runs finish)
+"""
+
+
+def scale_section() -> str:
+    """The ensemble preset with twice the steps, or with 4x wider members (a one-seed screening)."""
+    rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seed 0", (
+        ("the preset: 128x128 encoder, 256x256 velocity, 60k steps", "preset60k_seed0_walker2d", True, "FM"),
+        ("the same at 120k steps", "ens5_120k_walker2d", True, "FM"),
+        ("4x wider members (256x256, 512x512), 60k steps", "ens5_wide_60k_walker2d", True, "FM"),
+    ))
+    return f"""## The ensemble preset with more steps or wider members (a screening)
+
+Two levers that had each helped before, taken further on the goal's 8 episodes: training time (60k
+steps lifted the 30k preset at every N, most at N = 1) and width (one 4x wider network at 312k steps
+was flat in N, 68.5-71% survival, N = 1 included, the preset's weakest budget). Each row changes one
+thing in `configs/walker2d_recipe_ensemble.json`; one seed (0), 100 test episodes per cell, so a
+cell's survival is known to about +/-9 points. Cells: return (survival % [95% Wilson interval]).
+
+{rows}
+{SCALE_FINDINGS}
+Commands:
+
+```bash
+mkdir -p runs/recipe_cfg && cp configs/walker2d_recipe.json runs/recipe_cfg/walker2d_uniform.json
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --output runs/walker2d_8ep/data --repo-id local/walker2d_expert_8ep
+B="walker2d --seeds 0 --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
+  --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
+  --eval-arg=--policy.noise_scale=0.0"
+djfm-bench run $B --out runs/ens5_120k_walker2d --steps 120000
+djfm-bench run $B --out runs/ens5_wide_60k_walker2d --steps 60000 '--train-arg=--policy.obs_encoder_dims=[256,256]' \\
+  '--train-arg=--policy.velocity_dims=[512,512]'
+# the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
+# docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
+djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
+for r in preset60k_seed0_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -1141,6 +1181,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {ABLATION}
 {ensemble_section()}
 {data_section()}
+{scale_section()}
 ## Commands
 
 ```bash
