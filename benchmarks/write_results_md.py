@@ -683,39 +683,67 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 SCALE_FINDINGS = """(findings: filled in when the runs finish)
 """
 
+PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 84.8 / 83.8 / 84.0 / 85.2% success at
+  N = 1 / 2 / 4 / 16 / 64**, against 78.6 / 81.8 / 82.0 / 84.0 / 85.2% with uniform times (the same
+  seeds and test episodes). It is 1.4-3.0 points higher at N <= 4 and equal at N >= 16, every cell
+  inside the other's interval; the mean return is higher in every cell (1.05-2.42 against
+  0.62-2.04). No cell reaches the goal's 87% pooled; one seed (2) has 87-89% at N >= 2.
+- With the filter above (81.2-85.2%) this is the second pen change that moves N <= 4 by 1-3 points
+  and leaves the pen recipe at 80-85%: the 30 episodes, which the expert itself solves 87% of the
+  time, look like the limit. The pen preset keeps uniform times.
+"""
+
 
 def scale_section() -> str:
-    """The ensemble preset with twice the steps, or with 4x wider members (a one-seed screening)."""
-    rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seed 0", (
-        ("the preset: 128x128 encoder, 256x256 velocity, 60k steps", "preset60k_seed0_walker2d", True, "FM"),
-        ("the same at 120k steps", "ens5_120k_walker2d", True, "FM"),
-        ("4x wider members (256x256, 512x512), 60k steps", "ens5_wide_60k_walker2d", True, "FM"),
+    """The ensemble preset with twice the steps or 4x wider members, and pen with Beta(0.5, 0.5) times (screenings)."""
+    rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0", (
+        ("the preset (128x128 encoder, 256x256 velocity, 60k steps), seed 0", "preset60k_seed0_walker2d", True, "FM"),
+        ("4x wider members (256x256, 512x512), 60k steps, seed 0", "ens5_wide_60k_walker2d", True, "FM"),
+        ("the preset, seeds 0-1", "preset60k_seeds01_walker2d", True, "FM"),
+        ("the preset at 120k steps, seeds 0-1", "ens5_120k_walker2d", True, "FM"),
     ))
-    return f"""## The ensemble preset with more steps or wider members (a screening)
+    pen = method_rows("pen recipe (30k steps, dense-jump), 5 seeds", (
+        ("uniform training times (the recipe)", "recipe_pen_5x100", True),
+        ("Beta(0.5, 0.5) training times", "recipe_pen_beta05", True),
+    ))
+    return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen (screenings)
 
-Two levers that had each helped before, taken further on the goal's 8 episodes: training time (60k
-steps lifted the 30k preset at every N, most at N = 1) and width (one 4x wider network at 312k steps
-was flat in N, 68.5-71% survival, N = 1 included, the preset's weakest budget). Each row changes one
-thing in `configs/walker2d_recipe_ensemble.json`; one seed (0), 100 test episodes per cell, so a
-cell's survival is known to about +/-9 points. Cells: return (survival % [95% Wilson interval]).
+Two levers that had each helped Walker2d before, taken further on the goal's 8 episodes: training
+time (60k steps lifted the 30k preset at every N, most at N = 1) and width (one 4x wider network at
+312k steps was flat in N, 68.5-71% survival, N = 1 included, the preset's weakest budget). Each row
+changes one thing in `configs/walker2d_recipe_ensemble.json` and is compared with the preset on the
+same seeds and test episodes; 100 test episodes per seed and cell, so one seed's survival is known to
+about +/-9 points. The two seed-0 runs trained at the same time on the 2 cores: 120k steps took 64
+minutes, the wide members' 60k took 65. Cells: return (survival % [95% Wilson interval]).
 
 {rows}
 {SCALE_FINDINGS}
+**Pen: the recipe with Beta(0.5, 0.5) training times** (the one-seed screening's flattest pen row,
+85% at every N; the paper's Beta(0.2, 0.2) is the benchmark's FM-DJbeta), the same 5 seeds and test
+episodes as the recipe's table:
+
+{pen}
+{PEN_BETA_FINDINGS}
 Commands:
 
 ```bash
 mkdir -p runs/recipe_cfg && cp configs/walker2d_recipe.json runs/recipe_cfg/walker2d_uniform.json
+mkdir -p runs/pen_cfg && cp configs/pen_recipe.json runs/pen_cfg/pen_uniform.json
 djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --output runs/walker2d_8ep/data --repo-id local/walker2d_expert_8ep
-B="walker2d --seeds 0 --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
+B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
   --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
   --eval-arg=--policy.noise_scale=0.0"
-djfm-bench run $B --out runs/ens5_120k_walker2d --steps 120000
-djfm-bench run $B --out runs/ens5_wide_60k_walker2d --steps 60000 '--train-arg=--policy.obs_encoder_dims=[256,256]' \\
+djfm-bench run $B --out runs/ens5_120k_walker2d --steps 120000 --seeds 0 1
+djfm-bench run $B --out runs/ens5_wide_60k_walker2d --steps 60000 --seeds 0 '--train-arg=--policy.obs_encoder_dims=[256,256]' \\
   '--train-arg=--policy.velocity_dims=[512,512]'
-# the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
-# docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
+djfm-bench run pen --out runs/recipe_pen_beta05 --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg \\
+  --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5
+# the preset's seed 0 (and seeds 0-1) as a table: its eval/uniform_seed0 (and _seed1) and plan (seeds [0], [0, 1])
+# from docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d (runs/preset60k_seeds01_walker2d), then
 djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
-for r in preset60k_seed0_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d; do
+djfm-bench report runs/preset60k_seeds01_walker2d --task walker2d
+for r in preset60k_seed0_walker2d preset60k_seeds01_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
