@@ -680,7 +680,19 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 ```
 """
 
-SCALE_FINDINGS = """(findings: filled in when the runs finish)
+SCALE_FINDINGS = """- **Twice the steps lifts N = 1 and N = 4 clearly: 59.0 / 75.5 / 86.0 / 86.0 / 82.5% survival at
+  N = 1 / 2 / 4 / 16 / 64 (3,468-4,167 return; seeds 0-1 pooled)**, against the preset's 31.0 / 72.0 /
+  73.0 / 76.5 / 78.5% on the same two seeds. The intervals do not overlap at N = 1 ([52, 66] against
+  [25, 38]) and N = 4 ([81, 90] against [66, 79]); at N = 2, 16 and 64 it is 3.5-9.5 points higher,
+  inside them. Both seeds gain at N = 1 (40 to 63%, 22 to 55%) and N = 4 (82 to 88%, 64 to 84%);
+  seed 0 loses one point at N = 2. 86% at N = 4 and 16 is the best Walker2d survival on the goal's
+  8 episodes so far, and still 12 points short of 98%.
+- **Wider members do not help: 42 / 70 / 77 / 84 / 84% (seed 0)** against the preset's 40 / 79 / 82 /
+  87 / 86% on that seed, for the same wall time as the 120k-step run. Left out.
+- Two seeds are a screening: the preset stays at 60k steps until 120k has its 5 seeds (about 65
+  minutes per seed here with two runs at once). From 30k to 60k to 120k steps the ensemble's N = 1
+  goes 8% / 39% / 59% and its N = 4 75% / 78% / 86%, so training length is the lever that still
+  moves the 8-episode result; the data diagnostic above says what it is likely to stop at.
 """
 
 PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 84.8 / 83.8 / 84.0 / 85.2% success at
@@ -689,8 +701,8 @@ PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 
   inside the other's interval; the mean return is higher in every cell (1.05-2.42 against
   0.62-2.04). No cell reaches the goal's 87% pooled; one seed (2) has 87-89% at N >= 2.
 - With the filter above (81.2-85.2%) this is the second pen change that moves N <= 4 by 1-3 points
-  and leaves the pen recipe at 80-85%: the 30 episodes, which the expert itself solves 87% of the
-  time, look like the limit. The pen preset keeps uniform times.
+  and leaves the pen recipe at 80-85%. On this evidence the 30 episodes (26 of them successes) are
+  the limit, not the time sampler. The pen preset keeps uniform times.
 """
 
 
