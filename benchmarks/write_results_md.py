@@ -690,9 +690,9 @@ SCALE_FINDINGS = """- **Twice the steps lifts N = 1 and N = 4 clearly: 59.0 / 75
 - **Wider members do not help: 42 / 70 / 77 / 84 / 84% (seed 0)** against the preset's 40 / 79 / 82 /
   87 / 86% on that seed, for the same wall time as the 120k-step run. Left out.
 - Two seeds are a screening: the preset stays at 60k steps until 120k has its 5 seeds (about 65
-  minutes per seed here with two runs at once). From 30k to 60k to 120k steps the ensemble's N = 1
-  goes 8% / 39% / 59% and its N = 4 75% / 78% / 86%, so training length is the lever that still
-  moves the 8-episode result; the data diagnostic above says what it is likely to stop at.
+  minutes per seed here with two runs at once). On seeds 0-1, N = 1 goes 15% / 31% / 59% from 30k
+  to 60k to 120k steps, while N >= 2 is not monotone (N = 4: 80% / 73% / 86%). Training length is
+  the lever that still moves N = 1 on the 8 episodes.
 """
 
 PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 84.8 / 83.8 / 84.0 / 85.2% success at
@@ -1054,6 +1054,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
   30k-step ensemble to 77-90% at N >= 2 and 48% at N = 1, and at the preset's 60k steps to 4,276-4,369 return
   and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
+  On the 8 episodes, the preset at 120k steps (a 2-seed screening) reaches 59 / 75.5 / 86 / 86 /
+  82.5% survival against 31 / 72 / 73 / 76.5 / 78.5% for the preset's same seeds; 4x wider members
+  and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help.
 
 ## What was run, and what was cut
 
