@@ -680,19 +680,24 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 ```
 """
 
-SCALE_FINDINGS = """- **Twice the steps lifts N = 1 and N = 4 clearly: 59.0 / 75.5 / 86.0 / 86.0 / 82.5% survival at
-  N = 1 / 2 / 4 / 16 / 64 (3,468-4,167 return; seeds 0-1 pooled)**, against the preset's 31.0 / 72.0 /
-  73.0 / 76.5 / 78.5% on the same two seeds. The intervals do not overlap at N = 1 ([52, 66] against
-  [25, 38]) and N = 4 ([81, 90] against [66, 79]); at N = 2, 16 and 64 it is 3.5-9.5 points higher,
-  inside them. Both seeds gain at N = 1 (40 to 63%, 22 to 55%) and N = 4 (82 to 88%, 64 to 84%);
-  seed 0 loses one point at N = 2. 86% at N = 4 and 16 is the best Walker2d survival on the goal's
-  8 episodes so far, and still 12 points short of 98%.
+SCALE_FINDINGS = """- **Twice the steps lifts N = 1 by 21 points and N = 4 by 8: 60.2 / 77.5 / 86.8 / 84.2 / 84.8%
+  survival at N = 1 / 2 / 4 / 16 / 64 (3,562-4,203 return; seeds 0-3 pooled, 400 episodes a
+  cell)**, against the preset's 39.4 / 75.8 / 78.4 / 79.8 / 79.0% (seeds 0-4). The intervals do not
+  overlap at N = 1 ([55, 65] against [35, 44]) and N = 4 ([83, 90] against [75, 82]); at N = 2, 16
+  and 64 it is 1.7-5.8 points higher, inside them.
+- **Per seed (0-3, paired), N = 1 gains on every seed** (40 / 22 / 49 / 50% to 63 / 55 / 63 / 60%).
+  At N >= 2 most of the gain is the preset's weakest seed, 1 (64-71% to 73-84%); seed 2 loses 12
+  points at N = 2 (92 to 80%). The seeds agree more: the return's sd over seeds is 91-238 against
+  277-389 at 60k.
+- 86.8% at N = 4 is the best Walker2d survival on the goal's 8 episodes so far, 11 points short of
+  98%, and 4,125-4,203 return at N >= 4 is 93-95% of the expert's 4,433 (the goal: 4,340).
 - **Wider members do not help: 42 / 70 / 77 / 84 / 84% (seed 0)** against the preset's 40 / 79 / 82 /
   87 / 86% on that seed, for the same wall time as the 120k-step run. Left out.
-- Two seeds are a screening: the preset stays at 60k steps until 120k has its 5 seeds (about 65
-  minutes per seed here with two runs at once). On seeds 0-1, N = 1 goes 15% / 31% / 59% from 30k
-  to 60k to 120k steps, while N >= 2 is not monotone (N = 4: 80% / 73% / 86%). Training length is
-  the lever that still moves N = 1 on the 8 episodes.
+- What it costs: 5 members x 120k steps is about 1.7x the training of one 312k-step network (60k:
+  0.84x). Here seeds 2 and 3, trained side by side on the 2 cores, took about 90 minutes each.
+- The preset stays at 60k steps until 120k has its 5th seed. Over 5 seeds (4 at 120k), N = 1 goes
+  8.0% / 39.4% / 60.2% from 30k to 60k to 120k steps; training length is the lever that still
+  moves N = 1 on the 8 episodes.
 """
 
 PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 84.8 / 83.8 / 84.0 / 85.2% success at
@@ -711,8 +716,8 @@ def scale_section() -> str:
     rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0", (
         ("the preset (128x128 encoder, 256x256 velocity, 60k steps), seed 0", "preset60k_seed0_walker2d", True, "FM"),
         ("4x wider members (256x256, 512x512), 60k steps, seed 0", "ens5_wide_60k_walker2d", True, "FM"),
-        ("the preset, seeds 0-1", "preset60k_seeds01_walker2d", True, "FM"),
-        ("the preset at 120k steps, seeds 0-1", "ens5_120k_walker2d", True, "FM"),
+        ("the preset, seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
+        ("the preset at 120k steps, seeds 0-3", "ens5_120k_walker2d", True, "FM"),
     ))
     pen = method_rows("pen recipe (30k steps, dense-jump), 5 seeds", (
         ("uniform training times (the recipe)", "recipe_pen_5x100", True),
@@ -729,6 +734,9 @@ about +/-9 points. The two seed-0 runs trained at the same time on the 2 cores: 
 minutes, the wide members' 60k took 65. Cells: return (survival % [95% Wilson interval]).
 
 {rows}
+**The preset at 120k steps** (`--steps 120000`), its own table:
+
+{archived("ens5_120k_walker2d/table.md")}
 {SCALE_FINDINGS}
 **Pen: the recipe with Beta(0.5, 0.5) training times** (the one-seed screening's flattest pen row,
 85% at every N; the paper's Beta(0.2, 0.2) is the benchmark's FM-DJbeta), the same 5 seeds and test
@@ -745,17 +753,16 @@ djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --output runs/walker2d_8ep
 B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
   --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
   --eval-arg=--policy.noise_scale=0.0"
-djfm-bench run $B --out runs/ens5_120k_walker2d --steps 120000 --seeds 0 1
+djfm-bench run $B --out runs/ens5_120k_walker2d --steps 120000 --seeds 0 1 2 3 4
 djfm-bench run $B --out runs/ens5_wide_60k_walker2d --steps 60000 --seeds 0 '--train-arg=--policy.obs_encoder_dims=[256,256]' \\
   '--train-arg=--policy.velocity_dims=[512,512]'
 djfm-bench run pen --out runs/recipe_pen_beta05 --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg \\
   --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5
-# the preset's seed 0 (and seeds 0-1) as a table: its eval/uniform_seed0 (and _seed1) and plan (seeds [0], [0, 1])
-# from docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d (runs/preset60k_seeds01_walker2d), then
+# the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
+# docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
 djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
-djfm-bench report runs/preset60k_seeds01_walker2d --task walker2d
-for r in preset60k_seed0_walker2d preset60k_seeds01_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05; do
+for r in preset60k_seed0_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -1054,9 +1061,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
   30k-step ensemble to 77-90% at N >= 2 and 48% at N = 1, and at the preset's 60k steps to 4,276-4,369 return
   and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
-  On the 8 episodes, the preset at 120k steps (a 2-seed screening) reaches 59 / 75.5 / 86 / 86 /
-  82.5% survival against 31 / 72 / 73 / 76.5 / 78.5% for the preset's same seeds; 4x wider members
-  and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help.
+  On the 8 episodes, the preset at 120k steps (seeds 0-3 so far) reaches 60.2 / 77.5 / 86.8 / 84.2 /
+  84.8% survival at N = 1..64 (3,562-4,203 return) against the preset's 39.4 / 75.8 / 78.4 / 79.8 /
+  79.0%; 4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help.
 
 ## What was run, and what was cut
 
