@@ -466,7 +466,7 @@ ENSEMBLE_PRESET_FINDINGS = """- **At N >= 2 the ensemble at 30k steps beat every
 - **N = 1 fails: 1,702 return, 8% survival** (3-25% per seed), far below the one-network recipe at
   312k steps (2,916, 43%). The 30k-step members do not learn a one-step (t = 0) action that walks,
   and averaging five of them does not fix it (as with 3 members above). Training them for 60k
-  steps does (below), and the preset now trains for 60k.
+  steps does (below), and 120k steps more so (the preset now trains for 120k).
 """
 
 ENSEMBLE_60K_FINDINGS = """- **Twice the steps fixes N = 1 and lifts N = 2: 2,838 / 3,939 / 3,935 / 3,987 / 4,015 return and
@@ -482,9 +482,10 @@ ENSEMBLE_60K_FINDINGS = """- **Twice the steps fixes N = 1 and lifts N = 2: 2,83
 - **Seed 2 at N = 2 scores 4,366 return and 92% survival**, the best Walker2d cell of any model
   trained on the goal's 8 episodes, and the first above the goal's 4,340 return; its survival is still short of 98%. Per seed,
   survival at N >= 2 ranges from 64-71% (seed 1) to 87-92% (seed 2).
-- **So the preset trains for 60k steps** (`configs/walker2d_recipe_ensemble.json`). The goal is
-  still not met: its best cells are at 91% of the expert's return (4,015 of 4,433) and 80%
-  survival, against 98% for both, and below the paper's own FM-DJbeta row (4,410-4,634, 82-90%).
+- **So the preset trained for 60k steps**, until 120k steps lifted it again (5 seeds, in "More
+  steps or wider members" below); `configs/walker2d_recipe_ensemble.json` now trains for 120k. At
+  60k its best cells are at 91% of the expert's return (4,015 of 4,433) and 80% survival, against
+  98% for both in the goal, and below the paper's own FM-DJbeta row (4,410-4,634, 82-90%).
 """
 
 
@@ -530,11 +531,13 @@ Against the one-network recipe (the same test episodes and sampler; 5 seeds each
 {method_rows("Walker2d, Euler, noise_scale 0", (
         ("one network, 312k steps (the `walker2d_recipe.json` recipe)", "recipe_walker2d_euler_noise0", True, "FM"),
         ("5 networks x 30k steps", "recipe_walker2d_ensemble5_30k", True, "FM"),
-        ("5 networks x 60k steps (`walker2d_recipe_ensemble.json`)", "recipe_walker2d_ensemble5_60k", True, "FM"),
+        ("5 networks x 60k steps", "recipe_walker2d_ensemble5_60k", True, "FM"),
+        (f"5 networks x 120k steps (`walker2d_recipe_ensemble.json`), {seeds_label(bench_cells('ens5_120k_walker2d')['seeds'])}",
+         "ens5_120k_walker2d", True, "FM"),
         ("the five 312k networks packed (1 ensemble)", "ensemble_pack_walker2d", True, "FM"),
     ))}
 {ENSEMBLE_PRESET_FINDINGS}
-**The ensemble at 60k steps, 5 seeds (the preset):**
+**The ensemble at 60k steps, 5 seeds (the preset's length until the 120k-step run below):**
 
 {archived("recipe_walker2d_ensemble5_60k/table.md")}
 {ENSEMBLE_60K_FINDINGS}
@@ -563,7 +566,7 @@ djfm-bench run walker2d --out runs/recipe_walker2d_ensemble5_30k --seeds 0 1 2 3
   --eval-episodes 100 --eval-batch-size 25 --steps 30000 --episodes 8 --dataset-root runs/walker2d_30k/data \\
   --config-dir runs/recipe_walker2d_5x100/config --jobs 2 --train-arg=--policy.ensemble_size=5 \\
   --eval-arg=--policy.noise_scale=0.0
-# ... and at 60k steps, the preset (the same flags, --steps 60000 --out runs/recipe_walker2d_ensemble5_60k)
+# ... and at 60k steps (the same flags, --steps 60000 --out runs/recipe_walker2d_ensemble5_60k); 120k: the section below
 python benchmarks/bench_ensemble_cost.py --sizes 1 3 5 --out docs/results/ensemble_cost
 for r in ensemble_pack_walker2d ensemble_packed_walker2d_30k ensemble_joint_walker2d_30k ensemble_members_walker2d_30k \\
   recipe_walker2d_ensemble5_30k recipe_walker2d_ensemble5_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
@@ -590,7 +593,7 @@ DATA_FINDINGS = """- **More data lifts N = 1 first, and even all 50 episodes sto
   survival at N = 1 / 2 / 4 / 16 / 64, with returns of 4,062-4,337 at N >= 2 (92-98% of the
   expert's 4,433; N = 16 reaches 4,337, at the goal's 4,340), and the two seeds agree to 21-66
   return. The expert itself survives 49 of its 50 episodes.
-- **At the preset's 60k steps the data make a monotone curve, and 50 episodes come near the
+- **At 60k steps the data make a monotone curve, and 50 episodes come near the
   expert:** survival at N >= 2 is 76-80% on 8 episodes (5 seeds), 81-86% on 16 (one seed) and
   90-93% on 50 (2 seeds: 3,758 / 4,330 / 4,329 / 4,369 / 4,276 return and 71 / 91.5 / 90 / 93 / 90%
   at N = 1 / 2 / 4 / 16 / 64). On 50 episodes the return is 96-99% of the expert's at N >= 2 and
@@ -622,7 +625,7 @@ def data_section() -> str:
         ("8 episodes (the goal's data), seeds 0-1", "preset_seeds01_walker2d", True, "FM"),
         ("16 episodes, seeds 0-1", "data16_walker2d_ensemble5", True, "FM"),
         ("all 50 episodes, seeds 0-1", "data50_walker2d_ensemble5", True, "FM"),
-        ("8 episodes, 60k steps (the preset), seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
+        ("8 episodes, 60k steps, seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
         ("16 episodes, 60k steps, seed 0", "data16_walker2d_ensemble5_60k", True, "FM"),
         ("all 50 episodes, 60k steps, seeds 0-1", "data50_walker2d_ensemble5_60k", True, "FM"),
     ))
@@ -680,24 +683,73 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 ```
 """
 
-SCALE_FINDINGS = """- **Twice the steps lifts N = 1 by 21 points and N = 4 by 8: 60.2 / 77.5 / 86.8 / 84.2 / 84.8%
-  survival at N = 1 / 2 / 4 / 16 / 64 (3,562-4,203 return; seeds 0-3 pooled, 400 episodes a
-  cell)**, against the preset's 39.4 / 75.8 / 78.4 / 79.8 / 79.0% (seeds 0-4). The intervals do not
-  overlap at N = 1 ([55, 65] against [35, 44]) and N = 4 ([83, 90] against [75, 82]); at N = 2, 16
-  and 64 it is 1.7-5.8 points higher, inside them.
-- **Per seed (0-3, paired), N = 1 gains on every seed** (40 / 22 / 49 / 50% to 63 / 55 / 63 / 60%).
-  At N >= 2 most of the gain is the preset's weakest seed, 1 (64-71% to 73-84%); seed 2 loses 12
-  points at N = 2 (92 to 80%). The seeds agree more: the return's sd over seeds is 91-238 against
-  277-389 at 60k.
-- 86.8% at N = 4 is the best Walker2d survival on the goal's 8 episodes so far, 11 points short of
-  98%, and 4,125-4,203 return at N >= 4 is 93-95% of the expert's 4,433 (the goal: 4,340).
-- **Wider members do not help: 42 / 70 / 77 / 84 / 84% (seed 0)** against the preset's 40 / 79 / 82 /
-  87 / 86% on that seed, for the same wall time as the 120k-step run. Left out.
+N_VALUES = (1, 2, 4, 16, 64)
+
+
+def bench_cells(run: str, method: str = "FM") -> dict:
+    """One archived djfm-bench row as numbers: pooled survival %, its Wilson interval, mean return and its
+    sd over seeds per N, plus each seed's survival % per N (from its eval_info.json files)."""
+    import json
+    import re
+    root = Path("docs/results") / run
+    row = next(line for line in (root / "table.md").read_text().splitlines() if line.startswith(f"| {method} |"))
+    cell = re.compile(r"([\d,]+) ± ([\d.,]+) \(([\d.]+)% \[(\d+), (\d+)\]\)")
+    parsed = [cell.match(c.strip()).groups() for c in row.strip("|").split("|")[1:]]
+    seeds = json.loads((root / "plan.json").read_text())["seeds"]
+    per_seed = {s: [json.loads((root / f"eval/uniform_seed{s}/euler_N{n}/eval_info.json").read_text())["overall"]["pc_success"]
+                    for n in N_VALUES] for s in seeds}
+    return {"ret": [int(p[0].replace(",", "")) for p in parsed], "sd": [float(p[1].replace(",", "")) for p in parsed],
+            "surv": [float(p[2]) for p in parsed], "ci": [(int(p[3]), int(p[4])) for p in parsed],
+            "seeds": seeds, "per_seed": per_seed}
+
+
+def seeds_label(seeds) -> str:
+    return f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
+
+
+def preset_summary(run: str = "ens5_120k_walker2d") -> dict:
+    """The Walker2d ensemble preset's headline numbers, as the summaries quote them."""
+    c = bench_cells(run)
+    return {"ret": f"{min(c['ret'][1:]):,}-{max(c['ret'][1:]):,}", "surv": f"{min(c['surv'][1:]):.1f}-{max(c['surv'][1:]):.1f}",
+            "n1": f"{c['surv'][0]:.1f}", "seeds": f"{len(c['seeds'])} seeds" + (f" ({seeds_label(c['seeds'])})" if len(c["seeds"]) < 5 else "")}
+
+
+def steps_findings() -> str:
+    """The 120k-step preset against the 60k one: the numbers are read from both archives."""
+    new, old = bench_cells("ens5_120k_walker2d"), bench_cells("recipe_walker2d_ensemble5_60k")
+    slash = lambda xs: " / ".join(f"{x:.1f}" for x in xs)
+    apart = [i for i in range(5) if new["ci"][i][0] > old["ci"][i][1] or new["ci"][i][1] < old["ci"][i][0]]
+    inside = [i for i in range(5) if i not in apart]
+    delta = [new["surv"][i] - old["surv"][i] for i in range(5)]
+    paired = [s for s in new["seeds"] if s in old["per_seed"]]
+    gains = sum(new["per_seed"][s][0] > old["per_seed"][s][0] for s in paired)
+    seed_rows = "\n".join(f"| {s} | " + " | ".join(f"{old['per_seed'][s][i]:.0f} → {new['per_seed'][s][i]:.0f}" for i in range(5)) + " |"
+                          for s in paired)
+    names = lambda idx: "N = " + ", ".join(str(N_VALUES[i]) for i in idx)
+    ci = lambda c: f"[{c[0]}, {c[1]}]"
+    lifts = "every N" if min(delta) > 0 else f"{sum(d > 0 for d in delta)} of the 5 budgets"
+    ret_ge2 = new["ret"][1:]
+    return f"""- **Twice the steps lifts {lifts}, most at N = {N_VALUES[delta.index(max(delta))]}: {slash(new['surv'])}% survival at N = 1 / 2 / 4
+  / 16 / 64 ({min(new['ret']):,}-{max(new['ret']):,} return; {seeds_label(new['seeds'])} pooled, 100 episodes per seed and
+  cell)**, against {slash(old['surv'])}% for the 60k-step preset ({seeds_label(old['seeds'])}). The intervals do not overlap
+  at {names(apart) or "no N"} ({"; ".join(f"{ci(new['ci'][i])} against {ci(old['ci'][i])}" for i in apart)}); at {names(inside)} it is
+  {min(delta[i] for i in inside):+.1f} to {max(delta[i] for i in inside):+.1f} points, inside them.
+- **Per seed (paired), N = 1 gains on {gains} of {len(paired)} seeds** (the table below: survival %, 60k → 120k).
+  The return's sd over seeds is {min(new['sd']):.0f}-{max(new['sd']):.0f} at 120k against {min(old['sd']):.0f}-{max(old['sd']):.0f} at 60k.
+- {max(new['surv']):.1f}% at N = {N_VALUES[new['surv'].index(max(new['surv']))]} is the best pooled Walker2d survival on the goal's 8 episodes so far, {98 - max(new['surv']):.0f}
+  points short of 98%, and {min(ret_ge2):,}-{max(ret_ge2):,} return at N >= 2 is {100 * min(ret_ge2) / 4433:.0f}-{100 * max(ret_ge2) / 4433:.0f}% of the expert's 4,433 (the
+  goal: 4,340).
+- **Wider members do not help: 42 / 70 / 77 / 84 / 84% (seed 0)** against the 60k preset's 40 / 79 / 82
+  / 87 / 86% on that seed, for the same wall time as the 120k-step run. Left out.
 - What it costs: 5 members x 120k steps is about 1.7x the training of one 312k-step network (60k:
   0.84x). Here seeds 2 and 3, trained side by side on the 2 cores, took about 90 minutes each.
-- The preset stays at 60k steps until 120k has its 5th seed. Over 5 seeds (4 at 120k), N = 1 goes
-  8.0% / 39.4% / 60.2% from 30k to 60k to 120k steps; training length is the lever that still
-  moves N = 1 on the 8 episodes.
+- **So the preset now trains for 120k steps.** Over the 5 seeds at 30k and 60k and the
+  {len(new['seeds'])} at 120k, N = 1 goes 8.0% / {old['surv'][0]:.1f}% / {new['surv'][0]:.1f}%: training length is the lever that
+  still moves N = 1 on the 8 episodes. The goal is still not met.
+
+| seed | N=1 | N=2 | N=4 | N=16 | N=64 |
+|---|---|---|---|---|---|
+{seed_rows}
 """
 
 PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 84.8 / 83.8 / 84.0 / 85.2% success at
@@ -712,32 +764,32 @@ PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 
 
 
 def scale_section() -> str:
-    """The ensemble preset with twice the steps or 4x wider members, and pen with Beta(0.5, 0.5) times (screenings)."""
+    """The ensemble preset with twice the steps (now the preset) or 4x wider members, and pen with Beta(0.5, 0.5) times."""
     rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0", (
-        ("the preset (128x128 encoder, 256x256 velocity, 60k steps), seed 0", "preset60k_seed0_walker2d", True, "FM"),
+        ("60k steps (the former preset: 128x128 encoder, 256x256 velocity), seed 0", "preset60k_seed0_walker2d", True, "FM"),
         ("4x wider members (256x256, 512x512), 60k steps, seed 0", "ens5_wide_60k_walker2d", True, "FM"),
-        ("the preset, seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
-        ("the preset at 120k steps, seeds 0-3", "ens5_120k_walker2d", True, "FM"),
+        ("60k steps, seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
+        (f"120k steps (the preset now), {seeds_label(bench_cells('ens5_120k_walker2d')['seeds'])}", "ens5_120k_walker2d", True, "FM"),
     ))
     pen = method_rows("pen recipe (30k steps, dense-jump), 5 seeds", (
         ("uniform training times (the recipe)", "recipe_pen_5x100", True),
         ("Beta(0.5, 0.5) training times", "recipe_pen_beta05", True),
     ))
-    return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen (screenings)
+    return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen
 
 Two levers that had each helped Walker2d before, taken further on the goal's 8 episodes: training
 time (60k steps lifted the 30k preset at every N, most at N = 1) and width (one 4x wider network at
 312k steps was flat in N, 68.5-71% survival, N = 1 included, the preset's weakest budget). Each row
-changes one thing in `configs/walker2d_recipe_ensemble.json` and is compared with the preset on the
-same seeds and test episodes; 100 test episodes per seed and cell, so one seed's survival is known to
+changes one thing in the 60k-step preset (`configs/walker2d_recipe_ensemble.json` as it was) and is
+compared with it on the same seeds and test episodes; 100 test episodes per seed and cell, so one seed's survival is known to
 about +/-9 points. The two seed-0 runs trained at the same time on the 2 cores: 120k steps took 64
 minutes, the wide members' 60k took 65. Cells: return (survival % [95% Wilson interval]).
 
 {rows}
-**The preset at 120k steps** (`--steps 120000`), its own table:
+**The preset: 120k steps** (`configs/walker2d_recipe_ensemble.json`; here `--steps 120000` on the 60k flags), its own table:
 
 {archived("ens5_120k_walker2d/table.md")}
-{SCALE_FINDINGS}
+{steps_findings()}
 **Pen: the recipe with Beta(0.5, 0.5) training times** (the one-seed screening's flattest pen row,
 85% at every N; the paper's Beta(0.2, 0.2) is the benchmark's FM-DJbeta), the same 5 seeds and test
 episodes as the recipe's table:
@@ -1014,6 +1066,7 @@ w = Path("docs/results/walker2d_30k/table.md").read_text()
 p = Path("docs/results/pen_30k/table.md").read_text()
 hum_path = Path("docs/results/humanoid_pipeline/table.md")
 hum = hum_path.read_text() if hum_path.is_file() else None
+PRESET = preset_summary()
 doc = f"""# Reproducing the paper's tables
 
 Everything here was produced by `djfm-bench` through LeRobot's own `lerobot-train` and `lerobot-eval`
@@ -1053,17 +1106,15 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   (0-10%) and the best checkpoint by validation do not help, and a 4x wider network (2 seeds:
   68.5-71% at every N) is undecided. **An ensemble in one policy** (`--policy.ensemble_size`, or
   `djfm-ensemble` to pack trained models) makes that usable through lerobot-eval: the Walker2d
-  ensemble preset (5 networks x 60k steps, 0.84x the training of one 312k-step network) reaches
-  3,935-4,015 return and 75.8-79.8% survival at N >= 2 and 39.4% at N = 1 over 5 seeds x 100
-  episodes, the best Walker2d recipe here (one seed: 4,366 and 92% at N = 2), and is still short
-  of the goal. Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts
+  ensemble preset (5 networks x 120k steps, 1.7x the training of one 312k-step network) reaches
+  {PRESET['ret']} return and {PRESET['surv']}% survival at N >= 2 and {PRESET['n1']}% at N = 1 over {PRESET['seeds']} x 100
+  episodes (at 60k steps: 3,935-4,015, 75.8-79.8% and 39.4%), the best Walker2d recipe here, and
+  is still short of the goal. Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts
   Walker2d (58-63% survival at N >= 2 against 65-80%, 2 seeds) and is level with the recipe on pen
   (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
-  30k-step ensemble to 77-90% at N >= 2 and 48% at N = 1, and at the preset's 60k steps to 4,276-4,369 return
+  30k-step ensemble to 77-90% at N >= 2 and 48% at N = 1, and at 60k steps to 4,276-4,369 return
   and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
-  On the 8 episodes, the preset at 120k steps (seeds 0-3 so far) reaches 60.2 / 77.5 / 86.8 / 84.2 /
-  84.8% survival at N = 1..64 (3,562-4,203 return) against the preset's 39.4 / 75.8 / 78.4 / 79.8 /
-  79.0%; 4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help.
+  4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help.
 
 ## What was run, and what was cut
 
