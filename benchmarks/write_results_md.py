@@ -1,6 +1,9 @@
 """Writes docs/results.md from the archived djfm-bench tables (docs/results/<run>/table.md); the prose
-states what this session measured and is rewritten by hand when the numbers change."""
+states what was measured and is rewritten by hand when the numbers change, except where a function
+(steps_findings, preset_summary) reads its numbers from the archives."""
 import csv
+import json
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -482,8 +485,8 @@ ENSEMBLE_60K_FINDINGS = """- **Twice the steps fixes N = 1 and lifts N = 2: 2,83
 - **Seed 2 at N = 2 scores 4,366 return and 92% survival**, the best Walker2d cell of any model
   trained on the goal's 8 episodes, and the first above the goal's 4,340 return; its survival is still short of 98%. Per seed,
   survival at N >= 2 ranges from 64-71% (seed 1) to 87-92% (seed 2).
-- **So the preset trained for 60k steps**, until 120k steps lifted it again (5 seeds, in "More
-  steps or wider members" below); `configs/walker2d_recipe_ensemble.json` now trains for 120k. At
+- **So the preset trained for 60k steps**, until 120k steps lifted it again ("More steps or
+  wider members" below); `configs/walker2d_recipe_ensemble.json` now trains for 120k. At
   60k its best cells are at 91% of the expert's return (4,015 of 4,433) and 80% survival, against
   98% for both in the goal, and below the paper's own FM-DJbeta row (4,410-4,634, 82-90%).
 """
@@ -689,8 +692,6 @@ N_VALUES = (1, 2, 4, 16, 64)
 def bench_cells(run: str, method: str = "FM") -> dict:
     """One archived djfm-bench row as numbers: pooled survival %, its Wilson interval, mean return and its
     sd over seeds per N, plus each seed's survival % per N (from its eval_info.json files)."""
-    import json
-    import re
     root = Path("docs/results") / run
     row = next(line for line in (root / "table.md").read_text().splitlines() if line.startswith(f"| {method} |"))
     cell = re.compile(r"([\d,]+) ± ([\d.,]+) \(([\d.]+)% \[(\d+), (\d+)\]\)")
@@ -742,7 +743,7 @@ def steps_findings() -> str:
 - **Wider members do not help: 42 / 70 / 77 / 84 / 84% (seed 0)** against the 60k preset's 40 / 79 / 82
   / 87 / 86% on that seed, for the same wall time as the 120k-step run. Left out.
 - What it costs: 5 members x 120k steps is about 1.7x the training of one 312k-step network (60k:
-  0.84x). Here seeds 2 and 3, trained side by side on the 2 cores, took about 90 minutes each.
+  0.84x). Here seeds 2 and 3, trained side by side on the 2 cores, took 87 minutes each (a third run beside them for the first 8).
 - **So the preset now trains for 120k steps.** Over the 5 seeds at 30k and 60k and the
   {len(new['seeds'])} at 120k, N = 1 goes 8.0% / {old['surv'][0]:.1f}% / {new['surv'][0]:.1f}%: training length is the lever that
   still moves N = 1 on the 8 episodes. The goal is still not met.
