@@ -696,7 +696,7 @@ def bench_cells(run: str, method: str = "FM") -> dict:
     row = next(line for line in (root / "table.md").read_text().splitlines() if line.startswith(f"| {method} |"))
     cell = re.compile(r"([\d,]+) ± ([\d.,]+) \(([\d.]+)% \[(\d+), (\d+)\]\)")
     parsed = [cell.match(c.strip()).groups() for c in row.strip("|").split("|")[1:]]
-    seeds = json.loads((root / "plan.json").read_text())["seeds"]
+    seeds = sorted(int(d.name.rsplit("_seed", 1)[1]) for d in (root / "eval").glob("uniform_seed*"))
     per_seed = {s: [json.loads((root / f"eval/uniform_seed{s}/euler_N{n}/eval_info.json").read_text())["overall"]["pc_success"]
                     for n in N_VALUES] for s in seeds}
     return {"ret": [int(p[0].replace(",", "")) for p in parsed], "sd": [float(p[1].replace(",", "")) for p in parsed],
