@@ -3,9 +3,11 @@ states what was measured and is rewritten by hand when the numbers change, excep
 (steps_findings, preset_summary) reads its numbers from the archives."""
 import csv
 import json
-import re
 from collections import defaultdict
+from functools import cache
 from pathlib import Path
+
+N_VALUES = (1, 2, 4, 16, 64)
 
 
 def field_table(run: str, t_values=(0.0, 0.25, 0.5, 0.75, 0.9, 1.0)) -> str:
@@ -47,7 +49,7 @@ def ablation_block(task: str, title: str) -> str:
 """
 
 
-def method_rows(first: str, runs, method: str = "FM-DJ", n_values=(1, 2, 4, 16, 64)) -> str:
+def method_rows(first: str, runs, method: str = "FM-DJ", n_values=N_VALUES) -> str:
     """One table of several archived djfm-bench runs' `method` rows, each relabelled: runs are
     (label, run folder, required[, method]); a missing required run is a "(not run)" row, a missing
     optional one no row. `n_values`: the budgets the runs' tables have, in their order."""
@@ -686,21 +688,19 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 ```
 """
 
-N_VALUES = (1, 2, 4, 16, 64)
-
-
+@cache
 def bench_cells(run: str, method: str = "FM") -> dict:
-    """One archived djfm-bench row as numbers: pooled survival %, its Wilson interval, mean return and its
-    sd over seeds per N, plus each seed's survival % per N (from its eval_info.json files)."""
-    root = Path("docs/results") / run
-    row = next(line for line in (root / "table.md").read_text().splitlines() if line.startswith(f"| {method} |"))
-    cell = re.compile(r"([\d,]+) ± ([\d.,]+) \(([\d.]+)% \[(\d+), (\d+)\]\)")
-    parsed = [cell.match(c.strip()).groups() for c in row.strip("|").split("|")[1:]]
-    seeds = sorted(int(d.name.rsplit("_seed", 1)[1]) for d in (root / "eval").glob("uniform_seed*"))
-    per_seed = {s: [json.loads((root / f"eval/uniform_seed{s}/euler_N{n}/eval_info.json").read_text())["overall"]["pc_success"]
-                    for n in N_VALUES] for s in seeds}
-    return {"ret": [int(p[0].replace(",", "")) for p in parsed], "sd": [float(p[1].replace(",", "")) for p in parsed],
-            "surv": [float(p[2]) for p in parsed], "ci": [(int(p[3]), int(p[4])) for p in parsed],
+    """One archived djfm-bench row as numbers, from its results.json (what table.md is rendered from):
+    pooled survival %, its Wilson interval, mean return and its sd over seeds per N, and each seed's
+    survival % per N."""
+    results = json.loads((Path("docs/results") / run / "results.json").read_text())
+    cells = sorted((c for c in results["cells"] if c["variant"] == method), key=lambda c: c["n"])
+    assert [c["n"] for c in cells] == list(N_VALUES), (run, [c["n"] for c in cells])
+    runs = [r for r in results["runs"] if r["variant"] == method]
+    seeds = sorted({r["seed"] for r in runs})
+    per_seed = {s: [next(r["pc_success"] for r in runs if r["seed"] == s and r["n"] == n) for n in N_VALUES] for s in seeds}
+    return {"ret": [round(c["reward_mean"]) for c in cells], "sd": [c["reward_sd"] for c in cells],
+            "surv": [c["success_pc"] for c in cells], "ci": [tuple(round(x) for x in c["success_ci95"]) for c in cells],
             "seeds": seeds, "per_seed": per_seed}
 
 
@@ -718,6 +718,7 @@ def preset_summary(run: str = "ens5_120k_walker2d") -> dict:
 def steps_findings() -> str:
     """The 120k-step preset against the 60k one: the numbers are read from both archives."""
     new, old = bench_cells("ens5_120k_walker2d"), bench_cells("recipe_walker2d_ensemble5_60k")
+    first = bench_cells("recipe_walker2d_ensemble5_30k")
     slash = lambda xs: " / ".join(f"{x:.1f}" for x in xs)
     apart = [i for i in range(5) if new["ci"][i][0] > old["ci"][i][1] or new["ci"][i][1] < old["ci"][i][0]]
     inside = [i for i in range(5) if i not in apart]
@@ -745,7 +746,7 @@ def steps_findings() -> str:
 - What it costs: 5 members x 120k steps is about 1.7x the training of one 312k-step network (60k:
   0.84x). Here seeds 2 and 3, trained side by side on the 2 cores, took 87 minutes each (a third run beside them for the first 8).
 - **So the preset now trains for 120k steps.** Over the 5 seeds at 30k and 60k and the
-  {len(new['seeds'])} at 120k, N = 1 goes 8.0% / {old['surv'][0]:.1f}% / {new['surv'][0]:.1f}%: training length is the lever that
+  {len(new['seeds'])} at 120k, N = 1 goes {first['surv'][0]:.1f}% / {old['surv'][0]:.1f}% / {new['surv'][0]:.1f}%: training length is the lever that
   still moves N = 1 on the 8 episodes. The goal is still not met.
 
 | seed | N=1 | N=2 | N=4 | N=16 | N=64 |
@@ -1067,7 +1068,7 @@ w = Path("docs/results/walker2d_30k/table.md").read_text()
 p = Path("docs/results/pen_30k/table.md").read_text()
 hum_path = Path("docs/results/humanoid_pipeline/table.md")
 hum = hum_path.read_text() if hum_path.is_file() else None
-PRESET = preset_summary()
+PRESET, PRESET_60K = preset_summary(), preset_summary("recipe_walker2d_ensemble5_60k")
 doc = f"""# Reproducing the paper's tables
 
 Everything here was produced by `djfm-bench` through LeRobot's own `lerobot-train` and `lerobot-eval`
@@ -1109,7 +1110,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   `djfm-ensemble` to pack trained models) makes that usable through lerobot-eval: the Walker2d
   ensemble preset (5 networks x 120k steps, 1.7x the training of one 312k-step network) reaches
   {PRESET['ret']} return and {PRESET['surv']}% survival at N >= 2 and {PRESET['n1']}% at N = 1 over {PRESET['seeds']} x 100
-  episodes (at 60k steps: 3,935-4,015, 75.8-79.8% and 39.4%), the best Walker2d recipe here, and
+  episodes (at 60k steps: {PRESET_60K['ret']}, {PRESET_60K['surv']}% and {PRESET_60K['n1']}%), the best Walker2d recipe here, and
   is still short of the goal. Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts
   Walker2d (58-63% survival at N >= 2 against 65-80%, 2 seeds) and is level with the recipe on pen
   (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
