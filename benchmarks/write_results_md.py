@@ -731,6 +731,8 @@ def steps_findings() -> str:
     ci = lambda c: f"[{c[0]}, {c[1]}]"
     lifts = "every N" if min(delta) > 0 else f"{sum(d > 0 for d in delta)} of the 5 budgets"
     ret_ge2 = new["ret"][1:]
+    sizes = [len(first["seeds"]), len(old["seeds"]), len(new["seeds"])]
+    counts = f"{sizes[0]}" if len(set(sizes)) == 1 else " / ".join(map(str, sizes))
     return f"""- **Twice the steps lifts {lifts}, most at N = {N_VALUES[delta.index(max(delta))]}: {slash(new['surv'])}% survival at N = 1 / 2 / 4
   / 16 / 64 ({min(new['ret']):,}-{max(new['ret']):,} return; {seeds_label(new['seeds'])} pooled, 100 episodes per seed and
   cell)**, against {slash(old['surv'])}% for the 60k-step preset ({seeds_label(old['seeds'])}). The intervals do not overlap
@@ -745,8 +747,7 @@ def steps_findings() -> str:
   / 87 / 86% on that seed, for the same wall time as the 120k-step run. Left out.
 - What it costs: 5 members x 120k steps is about 1.7x the training of one 312k-step network (60k:
   0.84x). Here seeds 2 and 3, trained side by side on the 2 cores, took 87 minutes each (a third run beside them for the first 8).
-- **So the preset now trains for 120k steps.** Over the 5 seeds at 30k and 60k and the
-  {len(new['seeds'])} at 120k, N = 1 goes {first['surv'][0]:.1f}% / {old['surv'][0]:.1f}% / {new['surv'][0]:.1f}%: training length is the lever that
+- **So the preset now trains for 120k steps.** Over {counts} seeds, N = 1 goes {first['surv'][0]:.1f}% / {old['surv'][0]:.1f}% / {new['surv'][0]:.1f}% at 30k / 60k / 120k steps: training length is the lever that
   still moves N = 1 on the 8 episodes. The goal is still not met.
 
 | seed | N=1 | N=2 | N=4 | N=16 | N=64 |
