@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from lerobot.configs.policies import PreTrainedConfig
 
+from lerobot_djfm.flow.prediction import PREDICTIONS
 from lerobot_djfm.flow.time_grids import SOLVERS, check_jump_t, check_num_steps
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, check_beta_alpha
 from lerobot_djfm.policy_common import DjfmConfigError, StateOnlyConfig, check_choice, check_positive
@@ -47,10 +48,16 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # of one config can also be packed into one (`djfm-ensemble`).
     ensemble_size: int = 1
 
+    # What the network outputs: "velocity" (the paper) or "action", the clean action a1, from which
+    # the velocity (a1 - a_t) / (1 - t) follows; the loss then regresses it onto a1, a target
+    # without the start noise (flow/prediction.py). A training choice: fixed by the checkpoint.
+    prediction: str = "velocity"
+
     def check_own_fields(self) -> None:
         check_choice("time_sampling", self.time_sampling, TIME_SAMPLERS)
         check_beta_alpha(self.beta_alpha)
         check_choice("solver", self.solver, SOLVERS)
+        check_choice("prediction", self.prediction, PREDICTIONS)
         check_jump_t(self.jump_t)
         check_num_steps(self.num_inference_steps)
         check_positive("noise_scale", self.noise_scale, allow_zero=True)

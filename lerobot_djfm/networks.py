@@ -16,6 +16,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from lerobot_djfm.flow.integrate import check_grid, euler_integrate
+from lerobot_djfm.flow.prediction import action_step_weights, velocity_from_action
 
 _ACTIVATIONS = {"relu": nn.ReLU, "gelu": nn.GELU, "silu": nn.SiLU, "mish": nn.Mish, "tanh": nn.Tanh}
 # The same functions the modules above call in their forward (bit-identical outputs).
@@ -71,7 +72,11 @@ class ScalarTime(nn.Module):
 
 
 class VelocityNetwork(nn.Module):
-    """v_theta(a_t, t, o): `flat_action_dim` = chunk_size x action_dim."""
+    """v_theta(a_t, t, o): `flat_action_dim` = chunk_size x action_dim.
+
+    With `prediction="action"` the MLP outputs the clean action a1 and `velocity` converts it
+    (`flow.prediction`); `forward` always returns the MLP's own output, what the loss regresses.
+    """
 
     def __init__(
         self,
@@ -84,8 +89,10 @@ class VelocityNetwork(nn.Module):
         time_embedding_dim: int = 32,
         dropout: float = 0.0,
         layer_norm: bool = False,
+        prediction: str = "velocity",
     ):
         super().__init__()
+        self.prediction = prediction
         extras = dict(dropout=dropout, layer_norm=layer_norm)
         self.obs_encoder = mlp(state_dim, obs_encoder_dims, None, activation, **extras)
         if time_embedding == "sinusoidal":
@@ -100,11 +107,16 @@ class VelocityNetwork(nn.Module):
     def encode_obs(self, state: Tensor) -> Tensor:
         return self.obs_encoder(state)
 
-    def velocity(self, a_t: Tensor, t: Tensor, obs_feature: Tensor) -> Tensor:
+    def output(self, a_t: Tensor, t: Tensor, obs_feature: Tensor) -> Tensor:
+        """The MLP's output: a velocity, or the clean action with prediction="action"."""
         return self.velocity_mlp(torch.cat([a_t, self.time_embed(t), obs_feature], dim=-1))
 
+    def velocity(self, a_t: Tensor, t: Tensor, obs_feature: Tensor) -> Tensor:
+        out = self.output(a_t, t, obs_feature)
+        return velocity_from_action(out, a_t, t) if self.prediction == "action" else out
+
     def forward(self, a_t: Tensor, t: Tensor, state: Tensor) -> Tensor:
-        return self.velocity(a_t, t, self.encode_obs(state))
+        return self.output(a_t, t, self.encode_obs(state))
 
     # --- inference: the Euler loop with the step-invariant work done once ---------------------------
     def _fused_layers(self) -> list[tuple[Tensor, Tensor, tuple | None, object]] | None:
@@ -176,6 +188,7 @@ class VelocityNetwork(nn.Module):
             "act": first_act,
             "rest": [(w.t(), b, norm, act) for w, b, norm, act in layers[1:]],
             "dts": [float(t_next) - float(t_now) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)],
+            "lerps": action_step_weights(grid) if self.prediction == "action" else None,
         }
         if key is not None:
             self.__dict__["_plan_cache"] = (key, plan)
@@ -185,7 +198,8 @@ class VelocityNetwork(nn.Module):
         """Euler from `noise` over the increasing time `grid`, conditioned on `obs_feature`.
 
         The same result as `flow.euler_integrate(lambda a, t: self.velocity(a, t, obs_feature), noise,
-        grid)` (len(grid) - 1 velocity evaluations) up to float rounding, with what does not change
+        grid)` (len(grid) - 1 velocity evaluations) up to float rounding (with prediction="action",
+        exactly the predicted action at the last step, which the reference reaches up to rounding), with what does not change
         across steps computed once: the first velocity layer acts on [a_t, time(t), obs_feature], so
         its obs term (plus bias) is computed once per call and its time term once per grid (cached);
         each step then costs one (batch x action_dim) matmul for that layer instead of a concat and a
@@ -199,8 +213,9 @@ class VelocityNetwork(nn.Module):
         # (K, B, H): bias + obs term + time term of the first layer, for every step
         step_bias = torch.addmm(plan["bias"], obs_feature, plan["w_obs"]).unsqueeze(0) + plan["time_term"]
         w_action, first_norm, first_act, rest = plan["w_action"], plan["norm"], plan["act"], plan["rest"]
+        lerps = plan["lerps"]
         x = noise
-        for bias, dt in zip(step_bias.unbind(0), plan["dts"], strict=True):
+        for i, (bias, dt) in enumerate(zip(step_bias.unbind(0), plan["dts"], strict=True)):
             h = torch.addmm(bias, x, w_action)
             if first_norm is not None:
                 h = F.layer_norm(h, *first_norm)
@@ -212,7 +227,8 @@ class VelocityNetwork(nn.Module):
                     h = F.layer_norm(h, *norm)
                 if act is not None:
                     h = act(h)
-            x = torch.add(x, h, alpha=dt)  # x + dt * v in one kernel
+            # x + dt * v in one kernel; a predicted action h: x + dt (h - x) / (1 - t) = lerp(x, h, w)
+            x = torch.add(x, h, alpha=dt) if lerps is None else torch.lerp(x, h, lerps[i])
         return x
 
 

@@ -373,7 +373,7 @@ class CosineDecayToRunEndSchedulerConfig(LRSchedulerConfig):
 
 def make_network(config) -> VelocityNetwork | VelocityEnsemble:
     """The paper's MLP on [noisy action chunk, time, obs feature]: djfm reads its output as a
-    velocity, djfm_ddpm as the noise epsilon. With `ensemble_size` K > 1 (djfm), K of them,
+    velocity (or the clean action, with prediction="action"), djfm_ddpm as the noise epsilon. With `ensemble_size` K > 1 (djfm), K of them,
     initialised one after the other (member 0 has the init a single network would have)."""
     members = [
         VelocityNetwork(
@@ -386,6 +386,7 @@ def make_network(config) -> VelocityNetwork | VelocityEnsemble:
             time_embedding_dim=config.time_embedding_dim,
             dropout=config.dropout,
             layer_norm=config.layer_norm,
+            prediction=getattr(config, "prediction", "velocity"),
         )
         for _ in range(getattr(config, "ensemble_size", 1))
     ]

@@ -78,7 +78,9 @@ def analyze_checkpoint(checkpoint: Path, frames, episode_index, train_eps, heldo
     )
     a0 = torch.randn(a1.shape, generator=torch.Generator().manual_seed(seed)).to(a1)
     with torch.no_grad():
-        cosines = field_cosines(policy.model, state, a1, a0, train_actions, t_grid, knn_query)
+        model = policy.model  # its velocity (an action-predicting network's output is not one)
+        cosines = field_cosines(lambda a, t, s: model.velocity(a, t, model.encode_obs(s)), state, a1, a0,
+                                train_actions, t_grid, knn_query)
     # How far the held-out actions are from the training set, against the noise-to-action distance:
     # when the first is small, a_knn - a0 and a1 - a0 are nearly the same direction late in t.
     nn_distance = (a1 - train_actions[nearest_rows(a1, train_actions)]).norm(dim=1)

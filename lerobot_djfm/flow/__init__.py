@@ -4,6 +4,7 @@ Convention (the paper's): noise at t=0, data at t=1, linear path a_t = (1-t) a0 
 """
 
 from lerobot_djfm.flow.integrate import euler_integrate
+from lerobot_djfm.flow.prediction import PREDICTIONS, action_step_weights, training_target, velocity_from_action
 from lerobot_djfm.flow.time_grids import (
     SOLVERS,
     dense_jump_grid,
@@ -13,11 +14,15 @@ from lerobot_djfm.flow.time_grids import (
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, sample_time
 
 __all__ = [
+    "PREDICTIONS",
     "SOLVERS",
     "TIME_SAMPLERS",
+    "action_step_weights",
     "dense_jump_grid",
     "euler_integrate",
     "make_time_grid",
     "sample_time",
+    "training_target",
     "uniform_grid",
+    "velocity_from_action",
 ]

@@ -1,0 +1,44 @@
+"""What the network's output means: a velocity (the paper) or the clean action a1 ("action").
+
+On the linear path a_t = (1-t) a0 + t a1 the velocity is v = a1 - a0 = (a1 - a_t) / (1 - t), so a
+network that predicts a1 from (a_t, t, o) defines a velocity field too. Why predict the action: an
+expert that is deterministic in a state gives the action target a1 a variance of zero, while the
+velocity target a1 - a0 carries the noise a0 (variance 1 per dimension, more than the actions');
+and every Euler grid's last step (the dense-jump's jump included) then lands exactly on the
+network's predicted action, since (t_next - t) / (1 - t) = 1 when t_next = 1. With noise_scale 0
+and N = 1 the policy is plain regression of the action on the state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+
+PREDICTIONS = ("velocity", "action")
+
+# velocity() divides by 1 - t; solver grids never evaluate at t = 1, a query there (e.g. a field
+# plot) gets the velocity at t = 1 - MIN_REMAINING_TIME instead of a division by zero.
+MIN_REMAINING_TIME = 1e-3
+
+
+def training_target(prediction: str, a0: torch.Tensor, a1: torch.Tensor) -> torch.Tensor:
+    """The regression target of the network's output: a1 - a0 (velocity) or a1 (action)."""
+    if prediction == "velocity":
+        return a1 - a0
+    if prediction == "action":
+        return a1
+    raise ValueError(f"unknown prediction {prediction!r}; valid: {', '.join(PREDICTIONS)}")
+
+
+def velocity_from_action(action: torch.Tensor, a_t: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+    """v = (a1_hat - a_t) / (1 - t) for a predicted clean action; `t` broadcasts over the last axis."""
+    remaining = (1.0 - t).clamp_min(MIN_REMAINING_TIME)
+    return (action - a_t) / remaining[..., None]
+
+
+def action_step_weights(grid: Sequence[float]) -> list[float]:
+    """Euler on an action-predicting network, x <- x + dt (a1_hat - x) / (1 - t), is the
+    interpolation x <- lerp(x, a1_hat, w) with w = dt / (1 - t): these w, one per step of `grid`.
+    The last step of a grid that ends at 1 has w = 1 exactly (it returns the prediction)."""
+    return [(float(t_next) - float(t_now)) / (1.0 - float(t_now)) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)]

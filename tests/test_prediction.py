@@ -1,0 +1,153 @@
+"""prediction="action": the network outputs the clean action a1, its velocity is (a1_hat - a_t) / (1 - t)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from lerobot.configs.types import FeatureType, PolicyFeature
+
+from helpers import perturbed
+from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy, make_djfm_pre_post_processors
+from lerobot_djfm.flow.integrate import euler_integrate
+from lerobot_djfm.flow.prediction import (
+    MIN_REMAINING_TIME,
+    action_step_weights,
+    training_target,
+    velocity_from_action,
+)
+from lerobot_djfm.flow.time_grids import make_time_grid
+
+STATE, ACT = 5, 3
+
+
+def make_policy(**kwargs) -> DenseJumpFlowPolicy:
+    cfg = DenseJumpFlowConfig(device="cpu", **kwargs)
+    cfg.input_features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(STATE,))}
+    cfg.output_features = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(ACT,))}
+    return DenseJumpFlowPolicy(cfg)
+
+
+def test_training_targets_exact():
+    a0, a1 = torch.tensor([[1.0, -2.0]]), torch.tensor([[0.5, 3.0]])
+    assert torch.equal(training_target("velocity", a0, a1), torch.tensor([[-0.5, 5.0]]))
+    assert torch.equal(training_target("action", a0, a1), a1)
+    with pytest.raises(ValueError, match="unknown prediction 'epsilon'; valid: velocity, action"):
+        training_target("epsilon", a0, a1)
+
+
+def test_velocity_from_action_exact_and_finite_at_t_one():
+    a_t = torch.tensor([[1.0, 1.0], [0.0, 2.0]])
+    action = torch.tensor([[2.0, 0.0], [1.0, 2.0]])
+    v = velocity_from_action(action, a_t, torch.tensor([0.5, 0.0]))
+    assert torch.equal(v, torch.tensor([[2.0, -2.0], [1.0, 0.0]]))
+    # on the straight path a_t = (1-t) a0 + t a1 the velocity of the true a1 is a1 - a0, at every t < 1
+    a0, a1 = torch.randn(4, 3), torch.randn(4, 3)
+    for t in (0.0, 0.3, 0.9):
+        tt = torch.full((4,), t)
+        torch.testing.assert_close(velocity_from_action(a1, (1 - t) * a0 + t * a1, tt), a1 - a0)
+    at_one = velocity_from_action(torch.ones(1, 2), torch.zeros(1, 2), torch.ones(1))
+    torch.testing.assert_close(at_one, torch.full((1, 2), 1.0 / MIN_REMAINING_TIME))
+
+
+def test_action_step_weights_exact():
+    assert action_step_weights([0.0, 1.0]) == [1.0]
+    assert action_step_weights([0.0, 0.5, 1.0]) == [0.5, 1.0]
+    weights = action_step_weights(make_time_grid("dense_jump", 4, 0.5))  # [0, 1/6, 1/3, 1/2, 1]
+    assert weights[-1] == 1.0
+    assert weights[:3] == pytest.approx([1 / 6, 0.2, 0.25])
+    for solver in ("euler", "dense_jump"):
+        for n in (1, 2, 3, 7, 16, 64):
+            assert action_step_weights(make_time_grid(solver, n, 0.5))[-1] == 1.0  # lands on the prediction
+
+
+def test_config_default_is_the_papers_and_a_bad_value_is_named():
+    assert DenseJumpFlowConfig().prediction == "velocity"
+    with pytest.raises(ValueError, match="unknown prediction 'x0'; valid: velocity, action"):
+        DenseJumpFlowConfig(prediction="x0")
+
+
+@pytest.mark.parametrize("solver", ["euler", "dense_jump"])
+@pytest.mark.parametrize("n", [1, 2, 4, 16])
+def test_fused_loop_matches_the_reference_and_lands_on_the_predicted_action(solver, n):
+    policy = perturbed(make_policy(prediction="action", layer_norm=True))
+    model = policy.model
+    state, noise = torch.randn(6, STATE), torch.randn(6, ACT)
+    grid = make_time_grid(solver, n, 0.5)
+    with torch.no_grad():
+        feature = model.encode_obs(state)
+        fused = model.integrate(noise, feature, grid)
+        reference = euler_integrate(lambda a, t: model.velocity(a, t, feature), noise, grid)
+        torch.testing.assert_close(fused, reference, rtol=1e-5, atol=1e-5)
+        # the last step returns the network's action at the last evaluation point (the fused
+        # layers round differently from the concatenated input: equal to float precision)
+        before_last = model.integrate(noise, feature, grid[:-1]) if n > 1 else noise
+        last_t = torch.full((6,), grid[-2])
+        torch.testing.assert_close(fused, model.output(before_last, last_t, feature), rtol=1e-6, atol=1e-6)
+
+
+def test_one_step_from_zero_noise_is_the_networks_regression_of_the_action():
+    policy = perturbed(make_policy(prediction="action", solver="euler", num_inference_steps=1, noise_scale=0.0))
+    state = torch.randn(4, STATE)
+    actions = policy.predict_action_chunk({"observation.state": state})[:, 0]
+    model = policy.model
+    with torch.no_grad():
+        expected = model.output(torch.zeros(4, ACT), torch.zeros(4), model.encode_obs(state))
+    assert torch.equal(actions, expected)
+
+
+@pytest.mark.parametrize("ensemble_size", [1, 2])
+def test_the_loss_regresses_the_output_onto_the_clean_action(ensemble_size):
+    policy = perturbed(make_policy(prediction="action", time_sampling="uniform", ensemble_size=ensemble_size))
+    policy.train()
+    state, a1 = torch.randn(8, STATE), torch.randn(8, ACT)
+    torch.manual_seed(3)
+    loss, _ = policy.forward({"observation.state": state, "action": a1})
+    torch.manual_seed(3)  # the same draws by hand
+    a0, t, _, _ = policy._training_draws(a1)
+    a_t = (1 - t[..., None]) * a0 + t[..., None] * a1
+    output = policy.model(a_t, t, state)
+    torch.testing.assert_close(loss, ((output - a1) ** 2).mean())
+    velocity_loss = ((output - (a1 - a0)) ** 2).mean()
+    assert not torch.allclose(loss, velocity_loss)
+
+
+def test_learns_a_deterministic_map():
+    torch.manual_seed(0)
+    torch.set_num_threads(1)
+    weights = torch.randn(ACT, STATE) / STATE**0.5
+    policy = make_policy(prediction="action", time_sampling="uniform", velocity_dims=(128, 128))
+    opt = torch.optim.AdamW(policy.get_optim_params(), lr=3e-3)
+
+    def error(**solver):
+        policy.config.__dict__.update(solver)
+        o = {"observation.state": torch.randn(256, STATE, generator=torch.Generator().manual_seed(99))}
+        return float((policy.predict_action_chunk(o)[:, 0] - torch.tanh(o["observation.state"] @ weights.T)).abs().mean())
+
+    before = error()
+    policy.train()
+    for _ in range(400):
+        state = torch.randn(128, STATE)
+        loss, _ = policy.forward({"observation.state": state, "action": torch.tanh(state @ weights.T)})
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    for solver in ({"solver": "dense_jump", "num_inference_steps": 4}, {"solver": "euler", "num_inference_steps": 1}):
+        after = error(**solver)
+        assert after < 0.25 * before and after < 0.15, (solver, before, after)
+
+
+def test_a_saved_action_predicting_policy_loads_and_acts_alike(tmp_path):
+    policy = perturbed(make_policy(prediction="action"))
+    stats = {key: {"mean": torch.zeros(dim), "std": torch.ones(dim)} for key, dim in
+             (("observation.state", STATE), ("action", ACT))}
+    for processor in make_djfm_pre_post_processors(policy.config, stats):
+        processor.save_pretrained(tmp_path)
+    policy.save_pretrained(tmp_path)
+    assert json.loads((tmp_path / "config.json").read_text())["prediction"] == "action"
+    loaded = DenseJumpFlowPolicy.from_pretrained(tmp_path)
+    assert loaded.config.prediction == "action" and loaded.model.prediction == "action"
+    noise = torch.randn(3, 1, ACT)
+    state = {"observation.state": torch.randn(3, STATE)}
+    assert torch.equal(policy.predict_action_chunk(state, noise=noise), loaded.predict_action_chunk(state, noise=noise))
