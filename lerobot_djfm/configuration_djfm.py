@@ -52,12 +52,17 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # the velocity (a1 - a_t) / (1 - t) follows; the loss then regresses it onto a1, a target
     # without the start noise (flow/prediction.py). A training choice: fixed by the checkpoint.
     prediction: str = "velocity"
+    # Where the loss measures the error: "velocity" or "action" space (|a1_hat - a1| = (1 - t)
+    # |v_hat - v|: the action space weighs late t less). None: the prediction's own space.
+    loss_space: str | None = None
 
     def check_own_fields(self) -> None:
         check_choice("time_sampling", self.time_sampling, TIME_SAMPLERS)
         check_beta_alpha(self.beta_alpha)
         check_choice("solver", self.solver, SOLVERS)
         check_choice("prediction", self.prediction, PREDICTIONS)
+        if self.loss_space is not None:
+            check_choice("loss_space", self.loss_space, PREDICTIONS)
         check_jump_t(self.jump_t)
         check_num_steps(self.num_inference_steps)
         check_positive("noise_scale", self.noise_scale, allow_zero=True)

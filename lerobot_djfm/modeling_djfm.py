@@ -23,7 +23,7 @@ from safetensors.torch import load_file, save_file
 from torch import Tensor
 
 from lerobot_djfm.configuration_djfm import DenseJumpFlowConfig
-from lerobot_djfm.flow.prediction import training_target
+from lerobot_djfm.flow.prediction import squared_error
 from lerobot_djfm.flow.time_grids import make_time_grid
 from lerobot_djfm.flow.time_sampling import sample_time
 from lerobot_djfm.hub import make_model_card
@@ -108,7 +108,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
 
     def forward(self, batch: dict[str, Tensor], reduction: str = "mean") -> tuple[Tensor, dict]:
         """Conditional flow-matching loss: regress v(a_t, t, o) onto a1 - a0 along a_t = (1-t) a0 + t a1
-        (with prediction="action", the network's predicted action onto a1)."""
+        (with prediction="action", the network's predicted action onto a1; `loss_space` picks the
+        space the error is measured in)."""
         batch = _checked_batch(self.config, batch, self._dtype(), with_action=True)
         state = self._state(batch)
         a1 = self._flat_actions(batch)
@@ -117,7 +118,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         a_t = (1.0 - t[..., None]) * a0 + t[..., None] * a1  # an ensemble's draws have a leading K axis
         with _seeded_rng(dropout_seed, a1.device):  # dropout masks: step-keyed too (None: torch's RNG)
             output = self._loss_network()(a_t, t, state)
-        error = (output - training_target(self.config.prediction, a0, a1)) ** 2
+        cfg = self.config
+        error = squared_error(cfg.prediction, cfg.loss_space or cfg.prediction, output, a0, a1, t)
         if error.ndim == 3:  # (K, B, A): the ensemble's loss is the mean of its members'
             error = error.mean(0)
         loss, info = self._reduce_loss(error, batch, reduction)

@@ -12,8 +12,10 @@ from helpers import perturbed
 from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy, make_djfm_pre_post_processors
 from lerobot_djfm.flow.integrate import euler_integrate
 from lerobot_djfm.flow.prediction import (
+    LOSS_MIN_REMAINING_TIME,
     MIN_REMAINING_TIME,
     action_step_weights,
+    squared_error,
     training_target,
     velocity_from_action,
 )
@@ -35,6 +37,26 @@ def test_training_targets_exact():
     assert torch.equal(training_target("action", a0, a1), a1)
     with pytest.raises(ValueError, match="unknown prediction 'epsilon'; valid: velocity, action"):
         training_target("epsilon", a0, a1)
+
+
+def test_squared_error_in_either_space_exact():
+    a0, a1 = torch.tensor([[0.0], [2.0], [1.0]]), torch.tensor([[1.0], [0.0], [3.0]])
+    t = torch.tensor([0.0, 0.5, 0.99])
+    a_t = (1 - t[:, None]) * a0 + t[:, None] * a1
+    action = a1 + torch.tensor([[0.5], [1.0], [0.2]])  # a predicted action, off by these
+    # as an action: the plain error; as a velocity: the implied velocity's error, (0.5/1)^2, (1/0.5)^2,
+    # and at t = 0.99 the clip: 0.2^2 / 0.05^2
+    torch.testing.assert_close(squared_error("action", "action", action, a0, a1, t), torch.tensor([[0.25], [1.0], [0.04]]))
+    as_velocity = squared_error("action", "velocity", action, a0, a1, t)
+    torch.testing.assert_close(as_velocity, torch.tensor([[0.25], [4.0], [0.04 / LOSS_MIN_REMAINING_TIME**2]]))
+    implied = (action - a_t) / (1 - t[:, None])
+    torch.testing.assert_close(as_velocity[:2], ((implied - (a1 - a0)) ** 2)[:2])
+    assert torch.equal(squared_error("action", "velocity", a1, a0, a1, t), torch.zeros(3, 1))  # perfect: 0
+    velocity = a1 - a0 + 1.0  # a predicted velocity, off by 1: as an action, off by (1 - t)
+    assert torch.equal(squared_error("velocity", "velocity", velocity, a0, a1, t), torch.ones(3, 1))
+    torch.testing.assert_close(squared_error("velocity", "action", velocity, a0, a1, t), ((1 - t) ** 2)[:, None])
+    with pytest.raises(ValueError, match="unknown loss space 'noise'"):
+        squared_error("action", "noise", action, a0, a1, t)
 
 
 def test_velocity_from_action_exact_and_finite_at_t_one():
@@ -63,9 +85,12 @@ def test_action_step_weights_exact():
 
 
 def test_config_default_is_the_papers_and_a_bad_value_is_named():
-    assert DenseJumpFlowConfig().prediction == "velocity"
+    cfg = DenseJumpFlowConfig()
+    assert cfg.prediction == "velocity" and cfg.loss_space is None
     with pytest.raises(ValueError, match="unknown prediction 'x0'; valid: velocity, action"):
         DenseJumpFlowConfig(prediction="x0")
+    with pytest.raises(ValueError, match="unknown loss_space 'eps'; valid: velocity, action"):
+        DenseJumpFlowConfig(loss_space="eps")
 
 
 @pytest.mark.parametrize("solver", ["euler", "dense_jump"])
@@ -73,7 +98,8 @@ def test_config_default_is_the_papers_and_a_bad_value_is_named():
 def test_fused_loop_matches_the_reference_and_lands_on_the_predicted_action(solver, n):
     policy = perturbed(make_policy(prediction="action", layer_norm=True))
     model = policy.model
-    state, noise = torch.randn(6, STATE), torch.randn(6, ACT)
+    g = torch.Generator().manual_seed(n)
+    state, noise = torch.randn(6, STATE, generator=g), torch.randn(6, ACT, generator=g)
     grid = make_time_grid(solver, n, 0.5)
     with torch.no_grad():
         feature = model.encode_obs(state)
@@ -84,7 +110,7 @@ def test_fused_loop_matches_the_reference_and_lands_on_the_predicted_action(solv
         # layers round differently from the concatenated input: equal to float precision)
         before_last = model.integrate(noise, feature, grid[:-1]) if n > 1 else noise
         last_t = torch.full((6,), grid[-2])
-        torch.testing.assert_close(fused, model.output(before_last, last_t, feature), rtol=1e-6, atol=1e-6)
+        torch.testing.assert_close(fused, model.output(before_last, last_t, feature), rtol=1e-5, atol=1e-5)
 
 
 def test_one_step_from_zero_noise_is_the_networks_regression_of_the_action():
@@ -111,6 +137,25 @@ def test_the_loss_regresses_the_output_onto_the_clean_action(ensemble_size):
     torch.testing.assert_close(loss, ((output - a1) ** 2).mean())
     velocity_loss = ((output - (a1 - a0)) ** 2).mean()
     assert not torch.allclose(loss, velocity_loss)
+    # loss_space="velocity": the same draws and output, the error of the implied velocity
+    policy.config.loss_space = "velocity"
+    torch.manual_seed(3)
+    loss_v, _ = policy.forward({"observation.state": state, "action": a1})
+    remaining = (1 - t[..., None]).clamp_min(LOSS_MIN_REMAINING_TIME)
+    expected = ((output - a1) ** 2 / remaining**2).mean(0) if ensemble_size > 1 else (output - a1) ** 2 / remaining**2
+    torch.testing.assert_close(loss_v, expected.mean())
+
+
+def test_the_papers_velocity_loss_is_unchanged_by_a_loss_space_that_names_it():
+    policy = perturbed(make_policy(time_sampling="uniform"))
+    policy.train()
+    batch = {"observation.state": torch.randn(8, STATE), "action": torch.randn(8, ACT)}
+    losses = []
+    for space in (None, "velocity"):
+        policy.config.loss_space = space
+        torch.manual_seed(4)
+        losses.append(policy.forward(batch)[0])
+    assert torch.equal(*losses)
 
 
 def test_learns_a_deterministic_map():

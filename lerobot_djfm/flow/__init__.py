@@ -4,7 +4,13 @@ Convention (the paper's): noise at t=0, data at t=1, linear path a_t = (1-t) a0 
 """
 
 from lerobot_djfm.flow.integrate import euler_integrate
-from lerobot_djfm.flow.prediction import PREDICTIONS, action_step_weights, training_target, velocity_from_action
+from lerobot_djfm.flow.prediction import (
+    PREDICTIONS,
+    action_step_weights,
+    squared_error,
+    training_target,
+    velocity_from_action,
+)
 from lerobot_djfm.flow.time_grids import (
     SOLVERS,
     dense_jump_grid,
@@ -22,6 +28,7 @@ __all__ = [
     "euler_integrate",
     "make_time_grid",
     "sample_time",
+    "squared_error",
     "training_target",
     "uniform_grid",
     "velocity_from_action",

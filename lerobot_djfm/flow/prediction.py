@@ -22,6 +22,11 @@ PREDICTIONS = ("velocity", "action")
 MIN_REMAINING_TIME = 1e-3
 
 
+# The velocity-space loss of an action-predicting network divides by (1 - t)^2; clipped here, so
+# the last 5% of t weighs at most 1 / 0.05^2 = 400 times the action-space error.
+LOSS_MIN_REMAINING_TIME = 0.05
+
+
 def training_target(prediction: str, a0: torch.Tensor, a1: torch.Tensor) -> torch.Tensor:
     """The regression target of the network's output: a1 - a0 (velocity) or a1 (action)."""
     if prediction == "velocity":
@@ -29,6 +34,27 @@ def training_target(prediction: str, a0: torch.Tensor, a1: torch.Tensor) -> torc
     if prediction == "action":
         return a1
     raise ValueError(f"unknown prediction {prediction!r}; valid: {', '.join(PREDICTIONS)}")
+
+
+def squared_error(
+    prediction: str, loss_space: str, output: torch.Tensor, a0: torch.Tensor, a1: torch.Tensor, t: torch.Tensor
+) -> torch.Tensor:
+    """The per-element squared error of the network's `output`, measured as a velocity (v_hat
+    against a1 - a0) or as an action (a1_hat against a1), whatever the network predicts.
+
+    On the linear path the two differ by a weight in t only, a1_hat - a1 = (1 - t) (v_hat - v), so
+    the action-space loss weighs late times less and the velocity-space one more; the latter's
+    1 / (1 - t)^2 is clipped at LOSS_MIN_REMAINING_TIME (a perfect prediction still scores 0).
+    """
+    error = (output - training_target(prediction, a0, a1)) ** 2
+    if loss_space == prediction:
+        return error
+    if loss_space not in PREDICTIONS:
+        raise ValueError(f"unknown loss space {loss_space!r}; valid: {', '.join(PREDICTIONS)}")
+    remaining = (1.0 - t)[..., None]
+    if loss_space == "velocity":  # a predicted action, scored as the velocity it implies
+        return error / remaining.clamp_min(LOSS_MIN_REMAINING_TIME) ** 2
+    return error * remaining**2  # a predicted velocity, scored as the action it implies
 
 
 def velocity_from_action(action: torch.Tensor, a_t: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
