@@ -35,6 +35,7 @@ def test_paper_presets_hold_the_papers_recipe(path):
         assert getattr(cfg, key) == value, f"{path.name}: {key}"
     if cfg.type == "djfm":  # the flow sampler starts from N(0, I) itself, with one network (djfm_ddpm has neither field)
         assert cfg.noise_scale == 1.0 and cfg.ensemble_size == 1, path.name
+        assert cfg.prediction == "velocity" and cfg.loss_space is None, path.name  # the paper's velocity loss
 
 
 def test_a_misspelt_field_is_refused():
