@@ -822,6 +822,116 @@ for r in preset60k_seed0_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d reci
 ```
 """
 
+PREDICTION_RUNS = (  # (label, run): Walker2d ensemble, seeds 0-1, same test episodes
+    ("velocity (the preset's prediction), 30k steps", "preset_seeds01_walker2d"),
+    ("action, action-space loss, 30k steps", "ens5_action_30k_walker2d"),
+    ("action, velocity-space loss, 30k steps", "ens5_action_vloss_30k_walker2d"),
+    ("velocity, 60k steps", "preset60k_seeds01_walker2d"),
+    ("action, action-space loss, 60k steps", "ens5_action_60k_walker2d"),
+    ("velocity, 120k steps (the preset)", "ens5_120k_walker2d"),
+)
+
+
+def _pooled(run: str, seeds) -> list[float]:
+    """Survival % at each N pooled over `seeds` (100 episodes each) of an archived run."""
+    per_seed = bench_cells(run)["per_seed"]
+    return [sum(per_seed[s][i] for s in seeds) / len(seeds) for i in range(len(N_VALUES))]
+
+
+def v120_n1(pooled: dict) -> str:
+    return f"{pooled['ens5_120k_walker2d'][0]:.1f}%"
+
+
+def prediction_findings() -> str:
+    """The action-predicting ensembles against the velocity ones, read from the archives."""
+    have = [(label, run) for label, run in PREDICTION_RUNS if (Path("docs/results") / run / "results.json").is_file()]
+    pooled = {run: _pooled(run, (0, 1)) for _, run in have}
+    slash = lambda xs: " / ".join(f"{x:.1f}" for x in xs)
+    base, xloss, vloss = pooled["preset_seeds01_walker2d"], pooled["ens5_action_30k_walker2d"], pooled["ens5_action_vloss_30k_walker2d"]
+    change = lambda new, old, idx: f"{min(new[i] - old[i] for i in idx):+.1f} to {max(new[i] - old[i] for i in idx):+.1f}"
+    cx, cb = bench_cells("ens5_action_30k_walker2d")["ci"], bench_cells("preset_seeds01_walker2d")["ci"]
+    apart = [N_VALUES[i] for i in range(len(N_VALUES)) if cx[i][0] > cb[i][1] or cx[i][1] < cb[i][0]]
+    late = range(2, len(N_VALUES))
+    lines = [
+        f"- **Predicting the action (action-space loss) lifts N = 1 and flattens the budgets, at a cost from N = 4:**\n"
+        f"  {slash(xloss)}% survival at N = 1 / 2 / 4 / 16 / 64 (seeds 0-1 pooled), against the velocity\n"
+        f"  ensemble's {slash(base)}% on the same seeds and test episodes. N = 1 gains {xloss[0] - base[0]:+.1f} points,\n"
+        f"  N = 4..64 change by {change(xloss, base, late)}; the pooled intervals are apart at N = {', '.join(map(str, apart)) or 'none'}.\n"
+        f"  The spread over N is {max(xloss) - min(xloss):.1f} points, against {max(base) - min(base):.1f}. Both seeds agree: N = 1 goes\n"
+        f"  from {bench_cells('preset_seeds01_walker2d')['per_seed'][0][0]:.0f}% and {bench_cells('preset_seeds01_walker2d')['per_seed'][1][0]:.0f}% to "
+        f"{bench_cells('ens5_action_30k_walker2d')['per_seed'][0][0]:.0f}% and {bench_cells('ens5_action_30k_walker2d')['per_seed'][1][0]:.0f}%, "
+        f"which is more than the 120k-step preset's {v120_n1(pooled)} on these seeds at a quarter of its training.",
+        f"- **The velocity-space loss on the same network lands in between:** {slash(vloss)}%.\n"
+        f"  N = 1 and 2 change by {vloss[0] - base[0]:+.1f} and {vloss[1] - base[1]:+.1f}, N = 4..64 by {change(vloss, base, late)}. So most of the N = 1\n"
+        "  gain comes from the action-space loss, which weighs late times (1 - t)^2 less, and not from the\n"
+        "  parameterisation alone.",
+    ]
+    if "ens5_action_60k_walker2d" in pooled:
+        x60, v60, v120 = pooled["ens5_action_60k_walker2d"], pooled["preset60k_seeds01_walker2d"], pooled["ens5_120k_walker2d"]
+        lines.append(
+            f"- **At 60k steps** the action-predicting ensemble has {slash(x60)}%, against the velocity ensemble's\n"
+            f"  {slash(v60)}% at 60k and {slash(v120)}% at 120k (the preset; the same two seeds). From 30k to 60k it\n"
+            f"  changes by {change(x60, xloss, range(len(N_VALUES)))} points per N.")
+    return "\n".join(lines) + "\n"
+
+
+def prediction_section() -> str:
+    """prediction="action" (and loss_space) on the Walker2d ensemble, and on pen."""
+    rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1",
+                       tuple((label, run, run != "ens5_action_60k_walker2d", "FM") for label, run in PREDICTION_RUNS[:5]))
+    seeds = "\n".join(
+        f"| {s} | {label} | " + " | ".join(f"{x:.0f}" for x in bench_cells(run)["per_seed"][s]) + " |"
+        for s in (0, 1) for label, run in PREDICTION_RUNS if (Path("docs/results") / run / "results.json").is_file())
+    pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1), 5 seeds", (
+        ("velocity (the recipe)", "recipe_pen_5x100", True),
+        ("action, action-space loss", "pen_action_30k", False),
+    ))
+    return f"""## Predicting the action instead of the velocity (`prediction`, `loss_space`)
+
+N = 1 is the Walker2d preset's weakest budget (58.4% survival at 120k steps, 8.0% at 30k). With
+noise_scale 0 one Euler step from a0 = 0 returns v(0, 0 | o), and the best velocity field there is
+E[a1 | o] - 0: the step is a regression of the action on the state, which a velocity network has to
+learn as the value at one point of a field that is linear in a_t, from targets a1 - a0 that carry
+the start noise. `--policy.prediction=action` makes the network output the clean action a1 instead
+(the velocity is (a1_hat - a_t) / (1 - t); `flow/prediction.py`): then N = 1 with noise 0 is the
+network's own regression of a1, and every solver's last step lands on its predicted action.
+`--policy.loss_space` picks where the error is measured: as an action (the plain regression of a1,
+the default for an action-predicting network) or as a velocity (the paper's loss, the same
+network). A screening on the ensemble preset's flags (5 networks, Euler, noise_scale 0) at 30k
+steps, seeds 0-1, 100 test episodes per seed and cell, on the same test episodes as the velocity
+rows. Cells: return (survival % [95% Wilson interval]).
+
+{rows}
+{prediction_findings()}
+Survival % per seed:
+
+| seed | model | N=1 | N=2 | N=4 | N=16 | N=64 |
+|---|---|---|---|---|---|---|
+{seeds}
+
+**Pen: the recipe with `prediction=action`**, the recipe's 5 seeds and test episodes:
+
+{pen}
+Commands:
+
+```bash
+B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
+  --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
+  --eval-arg=--policy.noise_scale=0.0 --seeds 0 1 --jobs 2 --train-arg=--policy.prediction=action"
+djfm-bench run $B --out runs/ens5_action_30k_walker2d --steps 30000
+djfm-bench run $B --out runs/ens5_action_vloss_30k_walker2d --steps 30000 --train-arg=--policy.loss_space=velocity
+djfm-bench run $B --out runs/ens5_action_60k_walker2d --steps 60000
+djfm-bench run pen --out runs/pen_action_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.prediction=action
+# the 60k velocity preset's seeds 0-1 as one table: their eval folders and plan (seeds [0, 1]) from
+# docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seeds01_walker2d, then
+djfm-bench report runs/preset60k_seeds01_walker2d --task walker2d
+for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k_walker2d pen_action_30k \\
+  preset60k_seeds01_walker2d; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
+
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -1286,6 +1396,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {ensemble_section()}
 {data_section()}
 {scale_section()}
+{prediction_section()}
 ## Commands
 
 ```bash
