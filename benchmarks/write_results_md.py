@@ -871,7 +871,14 @@ def prediction_findings() -> str:
         lines.append(
             f"- **At 60k steps** the action-predicting ensemble has {slash(x60)}%, against the velocity ensemble's\n"
             f"  {slash(v60)}% at 60k and {slash(v120)}% at 120k (the preset; the same two seeds). From 30k to 60k it\n"
-            f"  changes by {change(x60, xloss, range(len(N_VALUES)))} points per N.")
+            f"  changes by {change(x60, xloss, range(len(N_VALUES)))} points per N; against the velocity ensemble at 60k it is\n"
+            f"  {x60[0] - v60[0]:+.1f} at N = 1 and {change(x60, v60, range(1, len(N_VALUES)))} at N >= 2, and the 120k preset is\n"
+            f"  {change(v120, x60, range(1, len(N_VALUES))).replace('+', '')} points above it at N >= 2. It stays flat in N (a spread of {max(x60) - min(x60):.1f} points).")
+        lines.append(
+            "- **So the preset keeps velocity prediction,** which is better from N = 2 on and still rises with\n"
+            "  training. For a budget of one evaluation, the cheapest policy, `--policy.prediction=action` is the\n"
+            f"  better model: {x60[0]:.1f}% survival at N = 1 after 60k steps, against the preset's {v120[0]:.1f}% on these seeds\n"
+            f"  after 120k. Neither reaches the goal's 98%.")
     return "\n".join(lines) + "\n"
 
 
