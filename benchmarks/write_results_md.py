@@ -898,8 +898,8 @@ def prediction_section() -> str:
 N = 1 is the Walker2d preset's weakest budget (58.4% survival at 120k steps, 8.0% at 30k). With
 noise_scale 0 one Euler step from a0 = 0 returns v(0, 0 | o), and the best velocity field there is
 E[a1 | o] - 0: the step is a regression of the action on the state, which a velocity network has to
-learn as the value at one point of a field that is linear in a_t, from targets a1 - a0 that carry
-the start noise. `--policy.prediction=action` makes the network output the clean action a1 instead
+learn as the value at one point of a field that varies with a_t and t (for a deterministic expert,
+(a1(o) - a_t) / (1 - t)), while the best action output is a1(o) at every a_t and t. `--policy.prediction=action` makes the network output the clean action a1 instead
 (the velocity is (a1_hat - a_t) / (1 - t); `flow/prediction.py`): then N = 1 with noise 0 is the
 network's own regression of a1, and every solver's last step lands on its predicted action.
 `--policy.loss_space` picks where the error is measured: as an action (the plain regression of a1,

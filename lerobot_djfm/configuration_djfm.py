@@ -49,8 +49,9 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     ensemble_size: int = 1
 
     # What the network outputs: "velocity" (the paper) or "action", the clean action a1, from which
-    # the velocity (a1 - a_t) / (1 - t) follows; the loss then regresses it onto a1, a target
-    # without the start noise (flow/prediction.py). A training choice: fixed by the checkpoint.
+    # the velocity (a1 - a_t) / (1 - t) follows; the loss then regresses it onto a1, which for a
+    # deterministic expert is the same at every a_t and t (flow/prediction.py). A training choice:
+    # fixed by the checkpoint.
     prediction: str = "velocity"
     # Where the loss measures the error: "velocity" or "action" space (|a1_hat - a1| = (1 - t)
     # |v_hat - v|: the action space weighs late t less). None: the prediction's own space.

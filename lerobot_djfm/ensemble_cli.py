@@ -39,6 +39,7 @@ MAY_DIFFER_FIELDS = frozenset({
     "optimizer_weight_decay", "optimizer_grad_clip_norm", "scheduler", "scheduler_warmup_steps",
     "scheduler_decay_steps", "scheduler_min_lr", "in_memory_dataset", "in_memory_max_gb", "push_to_hub",
     "repo_id", "private", "tags", "license", "pretrained_path", "pretrained_revision", "device", "use_amp",
+    "loss_space",
 })
 MEMBERS_FILE = "ensemble_members.json"
 _MEMBER_KEY = re.compile(r"^(.*)members\.(\d+)\.(.*)$")

@@ -197,13 +197,15 @@ def test_packing_refuses_members_that_do_not_fit(members, packed, tmp_path):
         ([members[0], _checkpoint(tmp_path / "other_data", 4, action_mean=0.3)],
          r"policy_postprocessor_step_0_unnormalizer_processor.safetensors differs between .*trained on different data"),
         ([packed, members[0]], r"is already an ensemble \(ensemble_size 3\)"),
+        ([members[0], _checkpoint(tmp_path / "action", 7, prediction="action")],
+         r'has prediction = "action" but .* has "velocity"'),
     ]
     for paths, message in cases:
         with pytest.raises(ValueError, match=message):
             pack(paths, out)
         assert not out.exists() and not list(tmp_path.glob(".out.tmp-*"))  # nothing half-written
     # training fields may differ (member 1's are kept); inference fields may not
-    pack([members[0], _checkpoint(tmp_path / "lr", 5, optimizer_lr=3e-4, time_sampling="uniform")], out)
+    pack([members[0], _checkpoint(tmp_path / "lr", 5, optimizer_lr=3e-4, time_sampling="uniform", loss_space="action")], out)
     assert DenseJumpFlowPolicy.from_pretrained(out).config.optimizer_lr == 1e-4
     with pytest.raises(FileExistsError, match="already exists; choose another --out"):
         pack(members[:2], out)

@@ -1,12 +1,12 @@
 """What the network's output means: a velocity (the paper) or the clean action a1 ("action").
 
 On the linear path a_t = (1-t) a0 + t a1 the velocity is v = a1 - a0 = (a1 - a_t) / (1 - t), so a
-network that predicts a1 from (a_t, t, o) defines a velocity field too. Why predict the action: an
-expert that is deterministic in a state gives the action target a1 a variance of zero, while the
-velocity target a1 - a0 carries the noise a0 (variance 1 per dimension, more than the actions');
-and every Euler grid's last step (the dense-jump's jump included) then lands exactly on the
-network's predicted action, since (t_next - t) / (1 - t) = 1 when t_next = 1. With noise_scale 0
-and N = 1 the policy is plain regression of the action on the state.
+network that predicts a1 from (a_t, t, o) defines a velocity field too. Why predict the action: for
+an expert that is deterministic in a state, the best action output is a1(o) itself, the same at
+every a_t and t, while the best velocity (a1(o) - a_t) / (1 - t) varies with both and grows without
+bound as t -> 1; and every Euler grid's last step (the dense-jump's jump included) then lands
+exactly on the network's predicted action, since (t_next - t) / (1 - t) = 1 when t_next = 1. With
+noise_scale 0 and N = 1 the policy is plain regression of the action on the state.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ PREDICTIONS = ("velocity", "action")
 # velocity() divides by 1 - t; solver grids never evaluate at t = 1, a query there (e.g. a field
 # plot) gets the velocity at t = 1 - MIN_REMAINING_TIME instead of a division by zero.
 MIN_REMAINING_TIME = 1e-3
-
 
 # The velocity-space loss of an action-predicting network divides by (1 - t)^2; clipped here, so
 # the last 5% of t weighs at most 1 / 0.05^2 = 400 times the action-space error.
