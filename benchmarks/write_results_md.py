@@ -891,8 +891,20 @@ def prediction_section() -> str:
         for s in (0, 1) for label, run in PREDICTION_RUNS if (Path("docs/results") / run / "results.json").is_file())
     pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1), 5 seeds", (
         ("velocity (the recipe)", "recipe_pen_5x100", True),
-        ("action, action-space loss", "pen_action_30k", False),
+        ("action, action-space loss", "pen_action_30k", True),
     ))
+    pen_findings = ""
+    if (Path("docs/results") / "pen_action_30k" / "results.json").is_file():
+        vel, act = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("pen_action_30k", "FM-DJ")
+        d = [a - v for a, v in zip(act["surv"], vel["surv"])]
+        overlap = all(a[0] <= v[1] and v[0] <= a[1] for a, v in zip(act["ci"], vel["ci"]))
+        pen_findings = (
+            f"- **On pen it does not help: {' / '.join(f'{x:.1f}' for x in act['surv'])}% success at N = 1 / 2 / 4 / 16 / 64,**\n"
+            f"  against the recipe's {' / '.join(f'{x:.1f}' for x in vel['surv'])}% (the same seeds and test episodes): "
+            f"{min(d):+.1f} to {max(d):+.1f} points,\n"
+            f"  {'every pooled interval overlapping' if overlap else 'some intervals apart'}. Pen samples from N(0, I) (noise_scale 1), where N = 1 is not the\n"
+            "  regression of the action, and its velocity models were not weak at N = 1 to begin with. The pen\n"
+            "  preset keeps velocity prediction.\n")
     return f"""## Predicting the action instead of the velocity (`prediction`, `loss_space`)
 
 N = 1 is the Walker2d preset's weakest budget (58.4% survival at 120k steps, 8.0% at 30k). With
@@ -919,6 +931,7 @@ Survival % per seed:
 **Pen: the recipe with `prediction=action`**, the recipe's 5 seeds and test episodes:
 
 {pen}
+{pen_findings}
 Commands:
 
 ```bash
@@ -1234,7 +1247,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
   30k-step ensemble to 77-90% at N >= 2 and 48% at N = 1, and at 60k steps to 4,276-4,369 return
   and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
-  4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help.
+  4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help. Predicting the clean
+  action instead of the velocity (`prediction=action`, 2 seeds) makes the Walker2d ensemble flat in
+  N (67.5-72.0% survival at 60k steps) and the best N = 1 policy here (67.5%, the 120k preset 58.4%),
+  but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
+  (77.2-82.6%); the presets keep velocities.
 
 ## What was run, and what was cut
 
