@@ -196,3 +196,15 @@ def test_a_saved_action_predicting_policy_loads_and_acts_alike(tmp_path):
     noise = torch.randn(3, 1, ACT)
     state = {"observation.state": torch.randn(3, STATE)}
     assert torch.equal(policy.predict_action_chunk(state, noise=noise), loaded.predict_action_chunk(state, noise=noise))
+
+
+def test_a_checkpoint_saved_before_these_fields_loads_as_a_velocity_model(tmp_path):
+    policy = perturbed(make_policy())
+    policy.save_pretrained(tmp_path)
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert saved["prediction"] == "velocity" and saved["loss_space"] is None
+    (tmp_path / "config.json").write_text(json.dumps({k: v for k, v in saved.items() if k not in ("prediction", "loss_space")}))
+    loaded = DenseJumpFlowPolicy.from_pretrained(tmp_path, load_processors=False)
+    assert loaded.config.prediction == "velocity" and loaded.model.prediction == "velocity"
+    state, noise = {"observation.state": torch.randn(2, STATE)}, torch.randn(2, 1, ACT)
+    assert torch.equal(loaded.predict_action_chunk(state, noise=noise), policy.predict_action_chunk(state, noise=noise))
