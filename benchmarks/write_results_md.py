@@ -866,6 +866,15 @@ def prediction_findings() -> str:
         "  gain comes from the action-space loss, which weighs late times (1 - t)^2 less, and not from the\n"
         "  parameterisation alone.",
     ]
+    if (Path("docs/results") / "ens5_action_30k_s23_walker2d" / "results.json").is_file():
+        v4, x4 = _pooled("recipe_walker2d_ensemble5_30k", (0, 1, 2, 3)), [
+            (a + b) / 2 for a, b in zip(xloss, _pooled("ens5_action_30k_s23_walker2d", (2, 3)))]
+        new, old = bench_cells("ens5_action_30k_s23_walker2d")["per_seed"], bench_cells("recipe_walker2d_ensemble5_30k")["per_seed"]
+        lines.append(
+            f"- **Seeds 2-3, trained afterwards with the same flags, agree:** N = 1 goes from {old[2][0]:.0f}% and {old[3][0]:.0f}% (velocity,\n"
+            f"  the 30k preset's own seeds 2-3) to {new[2][0]:.0f}% and {new[3][0]:.0f}%. Over seeds 0-3 the action-predicting ensemble has\n"
+            f"  {slash(x4)}%, the velocity one {slash(v4)}% (400 episodes per cell): N = 1 {x4[0] - v4[0]:+.1f},\n"
+            f"  N = 2 {x4[1] - v4[1]:+.1f}, N = 4..64 {change(x4, v4, late)} points.")
     if "ens5_action_60k_walker2d" in pooled:
         x60, v60, v120 = pooled["ens5_action_60k_walker2d"], pooled["preset60k_seeds01_walker2d"], pooled["ens5_120k_walker2d"]
         lines.append(
@@ -886,9 +895,15 @@ def prediction_section() -> str:
     """prediction="action" (and loss_space) on the Walker2d ensemble, and on pen."""
     rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1",
                        tuple((label, run, run != "ens5_action_60k_walker2d", "FM") for label, run in PREDICTION_RUNS[:5]))
+    seed_runs = [(s, label, run) for s in (0, 1) for label, run in PREDICTION_RUNS]
+    confirmed = (Path("docs/results") / "ens5_action_30k_s23_walker2d" / "results.json").is_file()
+    seed_runs += [(s, label, run) for s in ((2, 3) if confirmed else ()) for label, run in (
+        ("velocity, 30k steps (the 30k preset's run)", "recipe_walker2d_ensemble5_30k"),
+        ("action, action-space loss, 30k steps", "ens5_action_30k_s23_walker2d"),
+        ("velocity, 120k steps (the preset)", "ens5_120k_walker2d"))]
     seeds = "\n".join(
         f"| {s} | {label} | " + " | ".join(f"{x:.0f}" for x in bench_cells(run)["per_seed"][s]) + " |"
-        for s in (0, 1) for label, run in PREDICTION_RUNS if (Path("docs/results") / run / "results.json").is_file())
+        for s, label, run in seed_runs if (Path("docs/results") / run / "results.json").is_file())
     pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1), 5 seeds", (
         ("velocity (the recipe)", "recipe_pen_5x100", True),
         ("action, action-space loss", "pen_action_30k", True),
@@ -940,6 +955,7 @@ B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-si
   --eval-arg=--policy.noise_scale=0.0 --seeds 0 1 --jobs 2 --train-arg=--policy.prediction=action"
 djfm-bench run $B --out runs/ens5_action_30k_walker2d --steps 30000
 djfm-bench run $B --out runs/ens5_action_vloss_30k_walker2d --steps 30000 --train-arg=--policy.loss_space=velocity
+djfm-bench run ${{B/--seeds 0 1/--seeds 2 3}} --out runs/ens5_action_30k_s23_walker2d --steps 30000
 djfm-bench run $B --out runs/ens5_action_60k_walker2d --steps 60000
 djfm-bench run pen --out runs/pen_action_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.prediction=action
@@ -947,7 +963,7 @@ djfm-bench run pen --out runs/pen_action_30k --seeds 0 1 2 3 4 --models uniform 
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seeds01_walker2d, then
 djfm-bench report runs/preset60k_seeds01_walker2d --task walker2d
 for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k_walker2d pen_action_30k \\
-  preset60k_seeds01_walker2d; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+  ens5_action_30k_s23_walker2d preset60k_seeds01_walker2d; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -1249,7 +1265,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
   4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help. Predicting the clean
   action instead of the velocity (`prediction=action`, 2 seeds) makes the Walker2d ensemble flat in
-  N (67.5-72.0% survival at 60k steps) and the best N = 1 policy here (67.5%, the 120k preset 58.4%),
+  N (67.5-72.0% survival at 60k steps) and the best N = 1 policy here (67.5%; the 120k preset 59.0% on those seeds),
   but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
   (77.2-82.6%); the presets keep velocities.
 
