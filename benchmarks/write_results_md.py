@@ -704,6 +704,11 @@ def bench_cells(run: str, method: str = "FM") -> dict:
             "seeds": seeds, "per_seed": per_seed}
 
 
+def slash(xs) -> str:
+    """Per-N percentages as the findings quote them: 58.4 / 75.2 / ..."""
+    return " / ".join(f"{x:.1f}" for x in xs)
+
+
 def seeds_label(seeds) -> str:
     return f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
 
@@ -719,7 +724,6 @@ def steps_findings() -> str:
     """The 120k-step preset against the 60k one: the numbers are read from both archives."""
     new, old = bench_cells("ens5_120k_walker2d"), bench_cells("recipe_walker2d_ensemble5_60k")
     first = bench_cells("recipe_walker2d_ensemble5_30k")
-    slash = lambda xs: " / ".join(f"{x:.1f}" for x in xs)
     apart = [i for i in range(5) if new["ci"][i][0] > old["ci"][i][1] or new["ci"][i][1] < old["ci"][i][0]]
     inside = [i for i in range(5) if i not in apart]
     delta = [new["surv"][i] - old["surv"][i] for i in range(5)]
@@ -838,18 +842,13 @@ def _pooled(run: str, seeds) -> list[float]:
     return [sum(per_seed[s][i] for s in seeds) / len(seeds) for i in range(len(N_VALUES))]
 
 
-def v120_n1(pooled: dict) -> str:
-    return f"{pooled['ens5_120k_walker2d'][0]:.1f}%"
-
-
 def prediction_findings() -> str:
     """The action-predicting ensembles against the velocity ones, read from the archives."""
-    have = [(label, run) for label, run in PREDICTION_RUNS if (Path("docs/results") / run / "results.json").is_file()]
-    pooled = {run: _pooled(run, (0, 1)) for _, run in have}
-    slash = lambda xs: " / ".join(f"{x:.1f}" for x in xs)
+    pooled = {run: _pooled(run, (0, 1)) for _, run in PREDICTION_RUNS}
     base, xloss, vloss = pooled["preset_seeds01_walker2d"], pooled["ens5_action_30k_walker2d"], pooled["ens5_action_vloss_30k_walker2d"]
     change = lambda new, old, idx: f"{min(new[i] - old[i] for i in idx):+.1f} to {max(new[i] - old[i] for i in idx):+.1f}"
-    cx, cb = bench_cells("ens5_action_30k_walker2d")["ci"], bench_cells("preset_seeds01_walker2d")["ci"]
+    action30, velocity30 = bench_cells("ens5_action_30k_walker2d"), bench_cells("preset_seeds01_walker2d")
+    cx, cb = action30["ci"], velocity30["ci"]
     apart = [N_VALUES[i] for i in range(len(N_VALUES)) if cx[i][0] > cb[i][1] or cx[i][1] < cb[i][0]]
     late = range(2, len(N_VALUES))
     lines = [
@@ -858,68 +857,63 @@ def prediction_findings() -> str:
         f"  ensemble's {slash(base)}% on the same seeds and test episodes. N = 1 gains {xloss[0] - base[0]:+.1f} points,\n"
         f"  N = 4..64 change by {change(xloss, base, late)}; the pooled intervals are apart at N = {', '.join(map(str, apart)) or 'none'}.\n"
         f"  The spread over N is {max(xloss) - min(xloss):.1f} points, against {max(base) - min(base):.1f}. Both seeds agree: N = 1 goes\n"
-        f"  from {bench_cells('preset_seeds01_walker2d')['per_seed'][0][0]:.0f}% and {bench_cells('preset_seeds01_walker2d')['per_seed'][1][0]:.0f}% to "
-        f"{bench_cells('ens5_action_30k_walker2d')['per_seed'][0][0]:.0f}% and {bench_cells('ens5_action_30k_walker2d')['per_seed'][1][0]:.0f}%, "
-        f"which is more than the 120k-step preset's {v120_n1(pooled)} on these seeds at a quarter of its training.",
+        f"  from {velocity30['per_seed'][0][0]:.0f}% and {velocity30['per_seed'][1][0]:.0f}% to "
+        f"{action30['per_seed'][0][0]:.0f}% and {action30['per_seed'][1][0]:.0f}%, "
+        f"which is more than the 120k-step preset's {pooled['ens5_120k_walker2d'][0]:.1f}% on these seeds at a quarter of its training.",
         f"- **The velocity-space loss on the same network lands in between:** {slash(vloss)}%.\n"
         f"  N = 1 and 2 change by {vloss[0] - base[0]:+.1f} and {vloss[1] - base[1]:+.1f}, N = 4..64 by {change(vloss, base, late)}. So most of the N = 1\n"
         "  gain comes from the action-space loss, which weighs late times (1 - t)^2 less, and not from the\n"
         "  parameterisation alone.",
     ]
-    if (Path("docs/results") / "ens5_action_30k_s23_walker2d" / "results.json").is_file():
-        v4, x4 = _pooled("recipe_walker2d_ensemble5_30k", (0, 1, 2, 3)), [
-            (a + b) / 2 for a, b in zip(xloss, _pooled("ens5_action_30k_s23_walker2d", (2, 3)))]
-        new, old = bench_cells("ens5_action_30k_s23_walker2d")["per_seed"], bench_cells("recipe_walker2d_ensemble5_30k")["per_seed"]
-        lines.append(
-            f"- **Seeds 2-3, trained afterwards with the same flags, agree:** N = 1 goes from {old[2][0]:.0f}% and {old[3][0]:.0f}% (velocity,\n"
-            f"  the 30k preset's own seeds 2-3) to {new[2][0]:.0f}% and {new[3][0]:.0f}%. Over seeds 0-3 the action-predicting ensemble has\n"
-            f"  {slash(x4)}%, the velocity one {slash(v4)}% (400 episodes per cell): N = 1 {x4[0] - v4[0]:+.1f},\n"
-            f"  N = 2 {x4[1] - v4[1]:+.1f}, N = 4..64 {change(x4, v4, late)} points.")
-    if "ens5_action_60k_walker2d" in pooled:
-        x60, v60, v120 = pooled["ens5_action_60k_walker2d"], pooled["preset60k_seeds01_walker2d"], pooled["ens5_120k_walker2d"]
-        lines.append(
-            f"- **At 60k steps** the action-predicting ensemble has {slash(x60)}%, against the velocity ensemble's\n"
-            f"  {slash(v60)}% at 60k and {slash(v120)}% at 120k (the preset; the same two seeds). From 30k to 60k it\n"
-            f"  changes by {change(x60, xloss, range(len(N_VALUES)))} points per N; against the velocity ensemble at 60k it is\n"
-            f"  {x60[0] - v60[0]:+.1f} at N = 1 and {change(x60, v60, range(1, len(N_VALUES)))} at N >= 2, and the 120k preset is\n"
-            f"  {change(v120, x60, range(1, len(N_VALUES))).replace('+', '')} points above it at N >= 2. It stays flat in N (a spread of {max(x60) - min(x60):.1f} points).")
-        lines.append(
-            "- **So the preset keeps velocity prediction,** which is better from N = 2 on and still rises with\n"
-            "  training. For a budget of one evaluation, the cheapest policy, `--policy.prediction=action` is the\n"
-            f"  better model: {x60[0]:.1f}% survival at N = 1 after 60k steps, against the preset's {v120[0]:.1f}% on these seeds\n"
-            f"  after 120k. Neither reaches the goal's 98%.")
+    v4, x4 = _pooled("recipe_walker2d_ensemble5_30k", (0, 1, 2, 3)), [
+        (a + b) / 2 for a, b in zip(xloss, _pooled("ens5_action_30k_s23_walker2d", (2, 3)))]
+    new, old = bench_cells("ens5_action_30k_s23_walker2d")["per_seed"], bench_cells("recipe_walker2d_ensemble5_30k")["per_seed"]
+    lines.append(
+        f"- **Seeds 2-3, trained afterwards with the same flags, agree:** N = 1 goes from {old[2][0]:.0f}% and {old[3][0]:.0f}% (velocity,\n"
+        f"  the 30k preset's own seeds 2-3) to {new[2][0]:.0f}% and {new[3][0]:.0f}%. Over seeds 0-3 the action-predicting ensemble has\n"
+        f"  {slash(x4)}%, the velocity one {slash(v4)}% (400 episodes per cell): N = 1 {x4[0] - v4[0]:+.1f},\n"
+        f"  N = 2 {x4[1] - v4[1]:+.1f}, N = 4..64 {change(x4, v4, late)} points.")
+    x60, v60, v120 = pooled["ens5_action_60k_walker2d"], pooled["preset60k_seeds01_walker2d"], pooled["ens5_120k_walker2d"]
+    lines.append(
+        f"- **At 60k steps** the action-predicting ensemble has {slash(x60)}%, against the velocity ensemble's\n"
+        f"  {slash(v60)}% at 60k and {slash(v120)}% at 120k (the preset; the same two seeds). From 30k to 60k it\n"
+        f"  changes by {change(x60, xloss, range(len(N_VALUES)))} points per N; against the velocity ensemble at 60k it is\n"
+        f"  {x60[0] - v60[0]:+.1f} at N = 1 and {change(x60, v60, range(1, len(N_VALUES)))} at N >= 2, and the 120k preset is\n"
+        f"  {change(v120, x60, range(1, len(N_VALUES))).replace('+', '')} points above it at N >= 2. It stays flat in N (a spread of {max(x60) - min(x60):.1f} points).")
+    lines.append(
+        "- **So the preset keeps velocity prediction,** which is better from N = 2 on and still rises with\n"
+        "  training. For a budget of one evaluation, the cheapest policy, `--policy.prediction=action` is the\n"
+        f"  better model: {x60[0]:.1f}% survival at N = 1 after 60k steps, against the preset's {v120[0]:.1f}% on these seeds\n"
+        f"  after 120k. Neither reaches the goal's 98%.")
     return "\n".join(lines) + "\n"
 
 
 def prediction_section() -> str:
     """prediction="action" (and loss_space) on the Walker2d ensemble, and on pen."""
     rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1",
-                       tuple((label, run, run != "ens5_action_60k_walker2d", "FM") for label, run in PREDICTION_RUNS[:5]))
+                       tuple((label, run, True, "FM") for label, run in PREDICTION_RUNS[:5]))
     seed_runs = [(s, label, run) for s in (0, 1) for label, run in PREDICTION_RUNS]
-    confirmed = (Path("docs/results") / "ens5_action_30k_s23_walker2d" / "results.json").is_file()
-    seed_runs += [(s, label, run) for s in ((2, 3) if confirmed else ()) for label, run in (
+    seed_runs += [(s, label, run) for s in (2, 3) for label, run in (
         ("velocity, 30k steps (the 30k preset's run)", "recipe_walker2d_ensemble5_30k"),
         ("action, action-space loss, 30k steps", "ens5_action_30k_s23_walker2d"),
         ("velocity, 120k steps (the preset)", "ens5_120k_walker2d"))]
     seeds = "\n".join(
         f"| {s} | {label} | " + " | ".join(f"{x:.0f}" for x in bench_cells(run)["per_seed"][s]) + " |"
-        for s, label, run in seed_runs if (Path("docs/results") / run / "results.json").is_file())
+        for s, label, run in seed_runs)
     pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1), 5 seeds", (
         ("velocity (the recipe)", "recipe_pen_5x100", True),
         ("action, action-space loss", "pen_action_30k", True),
     ))
-    pen_findings = ""
-    if (Path("docs/results") / "pen_action_30k" / "results.json").is_file():
-        vel, act = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("pen_action_30k", "FM-DJ")
-        d = [a - v for a, v in zip(act["surv"], vel["surv"])]
-        overlap = all(a[0] <= v[1] and v[0] <= a[1] for a, v in zip(act["ci"], vel["ci"]))
-        pen_findings = (
-            f"- **On pen it does not help: {' / '.join(f'{x:.1f}' for x in act['surv'])}% success at N = 1 / 2 / 4 / 16 / 64,**\n"
-            f"  against the recipe's {' / '.join(f'{x:.1f}' for x in vel['surv'])}% (the same seeds and test episodes): "
-            f"{min(d):+.1f} to {max(d):+.1f} points,\n"
-            f"  {'every pooled interval overlapping' if overlap else 'some intervals apart'}. Pen samples from N(0, I) (noise_scale 1), where N = 1 is not the\n"
-            "  regression of the action, and its velocity models were not weak at N = 1 to begin with. The pen\n"
-            "  preset keeps velocity prediction.\n")
+    vel, act = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("pen_action_30k", "FM-DJ")
+    d = [a - v for a, v in zip(act["surv"], vel["surv"])]
+    overlap = all(a[0] <= v[1] and v[0] <= a[1] for a, v in zip(act["ci"], vel["ci"]))
+    pen_findings = (
+        f"- **On pen it does not help: {slash(act['surv'])}% success at N = 1 / 2 / 4 / 16 / 64,**\n"
+        f"  against the recipe's {slash(vel['surv'])}% (the same seeds and test episodes): "
+        f"{min(d):+.1f} to {max(d):+.1f} points,\n"
+        f"  {'every pooled interval overlapping' if overlap else 'some intervals apart'}. Pen samples from N(0, I) (noise_scale 1), where N = 1 is not the\n"
+        "  regression of the action, and its velocity models were not weak at N = 1 to begin with. The pen\n"
+        "  preset keeps velocity prediction.\n")
     return f"""## Predicting the action instead of the velocity (`prediction`, `loss_space`)
 
 N = 1 is the Walker2d preset's weakest budget (58.4% survival at 120k steps, 8.0% at 30k). With
