@@ -199,8 +199,8 @@ class VelocityNetwork(nn.Module):
 
         The same result as `flow.euler_integrate(lambda a, t: self.velocity(a, t, obs_feature), noise,
         grid)` (len(grid) - 1 velocity evaluations) up to float rounding (with prediction="action",
-        exactly the predicted action at the last step, which the reference reaches up to rounding), with what does not change
-        across steps computed once: the first velocity layer acts on [a_t, time(t), obs_feature], so
+        exactly the predicted action at the last step, which the reference reaches up to rounding),
+        with what does not change across steps computed once: the first velocity layer acts on [a_t, time(t), obs_feature], so
         its obs term (plus bias) is computed once per call and its time term once per grid (cached);
         each step then costs one (batch x action_dim) matmul for that layer instead of a concat and a
         full-width matmul, and no per-step tensor creation. Layers run as the `addmm` nn.Linear uses.

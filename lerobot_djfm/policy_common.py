@@ -373,8 +373,9 @@ class CosineDecayToRunEndSchedulerConfig(LRSchedulerConfig):
 
 def make_network(config) -> VelocityNetwork | VelocityEnsemble:
     """The paper's MLP on [noisy action chunk, time, obs feature]: djfm reads its output as a
-    velocity (or the clean action, with prediction="action"), djfm_ddpm as the noise epsilon. With `ensemble_size` K > 1 (djfm), K of them,
-    initialised one after the other (member 0 has the init a single network would have)."""
+    velocity (or the clean action, with prediction="action"), djfm_ddpm as the noise epsilon.
+    With `ensemble_size` K > 1 (djfm), K of them, initialised one after the other (member 0 has
+    the init a single network would have)."""
     members = [
         VelocityNetwork(
             state_dim=config.state_dim,

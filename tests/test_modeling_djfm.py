@@ -122,21 +122,34 @@ def test_forward_accepts_horizon1_without_delta_timestamps():
     assert per_sample.shape == (8,)
 
 
-@pytest.mark.parametrize("sampling", ["uniform", "beta"])
-def test_learns_a_deterministic_map(sampling):
+DEFAULT_SOLVER = {"solver": "dense_jump", "num_inference_steps": 4}
+
+
+@pytest.mark.parametrize(
+    "kwargs, solvers",
+    [
+        ({"time_sampling": "uniform"}, [DEFAULT_SOLVER]),
+        ({"time_sampling": "beta"}, [DEFAULT_SOLVER]),
+        # an action-predicting network, also with one Euler step (its regression of the action)
+        ({"time_sampling": "uniform", "prediction": "action"}, [DEFAULT_SOLVER, {"solver": "euler", "num_inference_steps": 1}]),
+    ],
+    ids=["uniform", "beta", "action"],
+)
+def test_learns_a_deterministic_map(kwargs, solvers):
     # Actions are a fixed function of the state: after a short training the sampled action must be
     # far closer to it than the untrained policy's (a real optimisation, not a shape check).
     torch.manual_seed(0)
     torch.set_num_threads(1)
     weights = torch.randn(ACT, STATE) / STATE**0.5
-    policy = DenseJumpFlowPolicy(make_config(time_sampling=sampling, velocity_dims=(128, 128)))
+    policy = DenseJumpFlowPolicy(make_config(**kwargs, velocity_dims=(128, 128)))
     opt = torch.optim.AdamW(policy.get_optim_params(), lr=3e-3)
 
-    def error():
+    def error(solver):
+        policy.config.__dict__.update(solver)
         o = obs(batch=256, seed=99)
         return float((policy.predict_action_chunk(o)[:, 0] - torch.tanh(o["observation.state"] @ weights.T)).abs().mean())
 
-    before = error()
+    before = error(DEFAULT_SOLVER)
     policy.train()
     for _ in range(400):
         state = torch.randn(128, STATE)
@@ -144,8 +157,9 @@ def test_learns_a_deterministic_map(sampling):
         opt.zero_grad()
         loss.backward()
         opt.step()
-    after = error()
-    assert after < 0.25 * before and after < 0.15, (before, after)
+    for solver in solvers:
+        after = error(solver)
+        assert after < 0.25 * before and after < 0.15, (solver, before, after)
 
 
 def save_with_processors(policy, directory):

@@ -158,31 +158,6 @@ def test_the_papers_velocity_loss_is_unchanged_by_a_loss_space_that_names_it():
     assert torch.equal(*losses)
 
 
-def test_learns_a_deterministic_map():
-    torch.manual_seed(0)
-    torch.set_num_threads(1)
-    weights = torch.randn(ACT, STATE) / STATE**0.5
-    policy = make_policy(prediction="action", time_sampling="uniform", velocity_dims=(128, 128))
-    opt = torch.optim.AdamW(policy.get_optim_params(), lr=3e-3)
-
-    def error(**solver):
-        policy.config.__dict__.update(solver)
-        o = {"observation.state": torch.randn(256, STATE, generator=torch.Generator().manual_seed(99))}
-        return float((policy.predict_action_chunk(o)[:, 0] - torch.tanh(o["observation.state"] @ weights.T)).abs().mean())
-
-    before = error()
-    policy.train()
-    for _ in range(400):
-        state = torch.randn(128, STATE)
-        loss, _ = policy.forward({"observation.state": state, "action": torch.tanh(state @ weights.T)})
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-    for solver in ({"solver": "dense_jump", "num_inference_steps": 4}, {"solver": "euler", "num_inference_steps": 1}):
-        after = error(**solver)
-        assert after < 0.25 * before and after < 0.15, (solver, before, after)
-
-
 def test_a_saved_action_predicting_policy_loads_and_acts_alike(tmp_path):
     policy = perturbed(make_policy(prediction="action"))
     stats = {key: {"mean": torch.zeros(dim), "std": torch.ones(dim)} for key, dim in

@@ -36,7 +36,12 @@ def training_target(prediction: str, a0: torch.Tensor, a1: torch.Tensor) -> torc
 
 
 def squared_error(
-    prediction: str, loss_space: str, output: torch.Tensor, a0: torch.Tensor, a1: torch.Tensor, t: torch.Tensor
+    prediction: str,
+    loss_space: str,
+    output: torch.Tensor,
+    a0: torch.Tensor,
+    a1: torch.Tensor,
+    t: torch.Tensor,
 ) -> torch.Tensor:
     """The per-element squared error of the network's `output`, measured as a velocity (v_hat
     against a1 - a0) or as an action (a1_hat against a1), whatever the network predicts.
@@ -66,4 +71,5 @@ def action_step_weights(grid: Sequence[float]) -> list[float]:
     """Euler on an action-predicting network, x <- x + dt (a1_hat - x) / (1 - t), is the
     interpolation x <- lerp(x, a1_hat, w) with w = dt / (1 - t): these w, one per step of `grid`.
     The last step of a grid that ends at 1 has w = 1 exactly (it returns the prediction)."""
-    return [(float(t_next) - float(t_now)) / (1.0 - float(t_now)) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)]
+    steps = zip(grid[:-1], grid[1:], strict=True)
+    return [(float(t_next) - float(t_now)) / (1.0 - float(t_now)) for t_now, t_next in steps]
