@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from lerobot.configs.policies import PreTrainedConfig
 
-from lerobot_djfm.flow.prediction import PREDICTIONS
+from lerobot_djfm.flow.prediction import LOSS_SPACES, PREDICTIONS
 from lerobot_djfm.flow.time_grids import SOLVERS, check_jump_t, check_num_steps
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, check_beta_alpha
 from lerobot_djfm.policy_common import DjfmConfigError, StateOnlyConfig, check_choice, check_positive
@@ -48,13 +48,15 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # of one config can also be packed into one (`djfm-ensemble`).
     ensemble_size: int = 1
 
-    # What the network outputs: "velocity" (the paper) or "action", the clean action a1, from which
-    # the velocity (a1 - a_t) / (1 - t) follows; the loss then regresses it onto a1, which for a
-    # deterministic expert is the same at every a_t and t (flow/prediction.py). A training choice:
-    # fixed by the checkpoint.
+    # What the network outputs: "velocity" (the paper); "action", the clean action a1, from which
+    # the velocity (a1 - a_t) / (1 - t) follows (the loss then regresses it onto a1, which for a
+    # deterministic expert is the same at every a_t and t); or "residual", v + a_t, whose target is a1
+    # at t = 0 and whose error is the velocity's (flow/prediction.py). A training choice: fixed by
+    # the checkpoint.
     prediction: str = "velocity"
     # Where the loss measures the error: "velocity" or "action" space (|a1_hat - a1| = (1 - t)
-    # |v_hat - v|: the action space weighs late t less). None: the prediction's own space.
+    # |v_hat - v|: the action space weighs late t less). None: the prediction's own space (a
+    # residual's is the velocity space).
     loss_space: str | None = None
 
     def check_own_fields(self) -> None:
@@ -63,7 +65,7 @@ class DenseJumpFlowConfig(StateOnlyConfig):
         check_choice("solver", self.solver, SOLVERS)
         check_choice("prediction", self.prediction, PREDICTIONS)
         if self.loss_space is not None:
-            check_choice("loss_space", self.loss_space, PREDICTIONS)
+            check_choice("loss_space", self.loss_space, LOSS_SPACES)
         check_jump_t(self.jump_t)
         check_num_steps(self.num_inference_steps)
         check_positive("noise_scale", self.noise_scale, allow_zero=True)

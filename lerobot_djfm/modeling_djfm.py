@@ -108,8 +108,8 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
 
     def forward(self, batch: dict[str, Tensor], reduction: str = "mean") -> tuple[Tensor, dict]:
         """Conditional flow-matching loss: regress v(a_t, t, o) onto a1 - a0 along a_t = (1-t) a0 + t a1
-        (with prediction="action", the network's predicted action onto a1; `loss_space` picks the
-        space the error is measured in)."""
+        (with prediction="action", the network's predicted action onto a1, with "residual" its v + a_t
+        onto a1 - a0 + a_t; `loss_space` picks the space the error is measured in)."""
         batch = _checked_batch(self.config, batch, self._dtype(), with_action=True)
         state = self._state(batch)
         a1 = self._flat_actions(batch)
@@ -119,7 +119,7 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         with _seeded_rng(dropout_seed, a1.device):  # dropout masks: step-keyed too (None: torch's RNG)
             output = self._loss_network()(a_t, t, state)
         cfg = self.config
-        error = squared_error(cfg.prediction, cfg.loss_space or cfg.prediction, output, a0, a1, t)
+        error = squared_error(cfg.prediction, cfg.loss_space, output, a0, a1, t)
         if error.ndim == 3:  # (K, B, A): the ensemble's loss is the mean of its members'
             error = error.mean(0)
         loss, info = self._reduce_loss(error, batch, reduction)

@@ -16,7 +16,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from lerobot_djfm.flow.integrate import check_grid, euler_integrate
-from lerobot_djfm.flow.prediction import action_step_weights, velocity_from_action
+from lerobot_djfm.flow.prediction import lerp_weights, velocity_from_output
 
 _ACTIVATIONS = {"relu": nn.ReLU, "gelu": nn.GELU, "silu": nn.SiLU, "mish": nn.Mish, "tanh": nn.Tanh}
 # The same functions the modules above call in their forward (bit-identical outputs).
@@ -74,8 +74,9 @@ class ScalarTime(nn.Module):
 class VelocityNetwork(nn.Module):
     """v_theta(a_t, t, o): `flat_action_dim` = chunk_size x action_dim.
 
-    With `prediction="action"` the MLP outputs the clean action a1 and `velocity` converts it
-    (`flow.prediction`); `forward` always returns the MLP's own output, what the loss regresses.
+    With `prediction="action"` the MLP outputs the clean action a1 (with "residual", v + a_t) and
+    `velocity` converts it (`flow.prediction`); `forward` always returns the MLP's own output, what
+    the loss regresses.
     """
 
     def __init__(
@@ -108,12 +109,12 @@ class VelocityNetwork(nn.Module):
         return self.obs_encoder(state)
 
     def output(self, a_t: Tensor, t: Tensor, obs_feature: Tensor) -> Tensor:
-        """The MLP's output: a velocity, or the clean action with prediction="action"."""
+        """The MLP's output: a velocity, the clean action (prediction="action") or v + a_t ("residual")."""
         return self.velocity_mlp(torch.cat([a_t, self.time_embed(t), obs_feature], dim=-1))
 
     def velocity(self, a_t: Tensor, t: Tensor, obs_feature: Tensor) -> Tensor:
         out = self.output(a_t, t, obs_feature)
-        return velocity_from_action(out, a_t, t) if self.prediction == "action" else out
+        return velocity_from_output(self.prediction, out, a_t, t)
 
     def forward(self, a_t: Tensor, t: Tensor, state: Tensor) -> Tensor:
         return self.output(a_t, t, self.encode_obs(state))
@@ -188,7 +189,7 @@ class VelocityNetwork(nn.Module):
             "act": first_act,
             "rest": [(w.t(), b, norm, act) for w, b, norm, act in layers[1:]],
             "dts": [float(t_next) - float(t_now) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)],
-            "lerps": action_step_weights(grid) if self.prediction == "action" else None,
+            "lerps": lerp_weights(self.prediction, grid),
         }
         if key is not None:
             self.__dict__["_plan_cache"] = (key, plan)
@@ -227,7 +228,8 @@ class VelocityNetwork(nn.Module):
                     h = F.layer_norm(h, *norm)
                 if act is not None:
                     h = act(h)
-            # x + dt * v in one kernel; a predicted action h: x + dt (h - x) / (1 - t) = lerp(x, h, w)
+            # x + dt * v in one kernel; a predicted action h: x + dt (h - x) / (1 - t) = lerp(x, h, w),
+            # a residual h: x + dt (h - x) = lerp(x, h, dt)
             x = torch.add(x, h, alpha=dt) if lerps is None else torch.lerp(x, h, lerps[i])
         return x
 

@@ -132,8 +132,9 @@ DEFAULT_SOLVER = {"solver": "dense_jump", "num_inference_steps": 4}
         ({"time_sampling": "beta"}, [DEFAULT_SOLVER]),
         # an action-predicting network, also with one Euler step (its regression of the action)
         ({"time_sampling": "uniform", "prediction": "action"}, [DEFAULT_SOLVER, {"solver": "euler", "num_inference_steps": 1}]),
+        ({"time_sampling": "uniform", "prediction": "residual"}, [DEFAULT_SOLVER, {"solver": "euler", "num_inference_steps": 1}]),
     ],
-    ids=["uniform", "beta", "action"],
+    ids=["uniform", "beta", "action", "residual"],
 )
 def test_learns_a_deterministic_map(kwargs, solvers):
     # Actions are a fixed function of the state: after a short training the sampled action must be

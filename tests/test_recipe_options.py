@@ -97,7 +97,7 @@ def test_recipe_defaults_are_the_papers(config_cls):
         (["--policy.chunk_size=4", "--policy.n_action_steps=2", "--policy.temporal_ensemble_coeff=0.01"],
          "temporal_ensemble_coeff needs n_action_steps = 1"),
         (["--policy.scheduler=cosin"], "unknown scheduler 'cosin'; valid: none, cosine, constant_with_warmup"),
-        (["--policy.prediction=noise"], "unknown prediction 'noise'; valid: velocity, action"),
+        (["--policy.prediction=noise"], "unknown prediction 'noise'; valid: velocity, action, residual"),
         (["--policy.prediction=action", "--policy.loss_space=x"], "unknown loss_space 'x'; valid: velocity, action"),
     ],
 )

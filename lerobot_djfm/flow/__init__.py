@@ -5,11 +5,15 @@ Convention (the paper's): noise at t=0, data at t=1, linear path a_t = (1-t) a0 
 
 from lerobot_djfm.flow.integrate import euler_integrate
 from lerobot_djfm.flow.prediction import (
+    LOSS_SPACES,
     PREDICTIONS,
     action_step_weights,
+    lerp_weights,
+    native_loss_space,
     squared_error,
     training_target,
     velocity_from_action,
+    velocity_from_output,
 )
 from lerobot_djfm.flow.time_grids import (
     SOLVERS,
@@ -20,10 +24,13 @@ from lerobot_djfm.flow.time_grids import (
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, sample_time
 
 __all__ = [
+    "LOSS_SPACES",
     "PREDICTIONS",
     "SOLVERS",
     "TIME_SAMPLERS",
     "action_step_weights",
+    "lerp_weights",
+    "native_loss_space",
     "dense_jump_grid",
     "euler_integrate",
     "make_time_grid",
@@ -32,4 +39,5 @@ __all__ = [
     "training_target",
     "uniform_grid",
     "velocity_from_action",
+    "velocity_from_output",
 ]
