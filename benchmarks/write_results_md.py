@@ -830,6 +830,7 @@ PREDICTION_RUNS = (  # (label, run): Walker2d ensemble, seeds 0-1, same test epi
     ("velocity (the preset's prediction), 30k steps", "preset_seeds01_walker2d"),
     ("action, action-space loss, 30k steps", "ens5_action_30k_walker2d"),
     ("action, velocity-space loss, 30k steps", "ens5_action_vloss_30k_walker2d"),
+    ("residual (v + a_t), 30k steps", "ens5_residual_30k_walker2d"),
     ("velocity, 60k steps", "preset60k_seeds01_walker2d"),
     ("action, action-space loss, 60k steps", "ens5_action_60k_walker2d"),
     ("velocity, 120k steps (the preset)", "ens5_120k_walker2d"),
@@ -862,9 +863,19 @@ def prediction_findings() -> str:
         f"which is more than the 120k-step preset's {pooled['ens5_120k_walker2d'][0]:.1f}% on these seeds at a quarter of its training.",
         f"- **The velocity-space loss on the same network lands in between:** {slash(vloss)}%.\n"
         f"  N = 1 and 2 change by {vloss[0] - base[0]:+.1f} and {vloss[1] - base[1]:+.1f}, N = 4..64 by {change(vloss, base, late)}. So most of the N = 1\n"
-        "  gain comes from the action-space loss, which weighs late times (1 - t)^2 less, and not from the\n"
-        "  parameterisation alone.",
+        "  gain of the action-predicting network comes from the action-space loss, which weighs late times\n"
+        "  (1 - t)^2 less, and not from its parameterisation alone.",
     ]
+    res = pooled["ens5_residual_30k_walker2d"]
+    lines.append(
+        f"- **`prediction=residual` (the network outputs v + a_t) keeps most of the N = 1 gain and loses part of\n"
+        f"  the velocity's lead from N = 4:** {slash(res)}%. Against the velocity ensemble: N = 1 {res[0] - base[0]:+.1f},\n"
+        f"  N = 2 {res[1] - base[1]:+.1f}, N = 4..64 {change(res, base, late)} points; against the action predictor: N = 1\n"
+        f"  {res[0] - xloss[0]:+.1f}, N = 4..64 {change(res, xloss, late)}. It is meant as the hybrid: its loss is the velocity\n"
+        "  loss exactly and its t = 0 target is the action's. Velocity, residual and action with the\n"
+        "  velocity-space loss are three outputs of one network trained on (up to the clip) the same loss,\n"
+        f"  and N = 1 comes out at {base[0]:.1f}%, {res[0]:.1f}% and {vloss[0]:.1f}%: what the MLP outputs, not only the\n"
+        "  loss's weighting in t, decides the one-step policy. None of the three is best at every N.")
     v4, x4 = _pooled("recipe_walker2d_ensemble5_30k", (0, 1, 2, 3)), [
         (a + b) / 2 for a, b in zip(xloss, _pooled("ens5_action_30k_s23_walker2d", (2, 3)))]
     new, old = bench_cells("ens5_action_30k_s23_walker2d")["per_seed"], bench_cells("recipe_walker2d_ensemble5_30k")["per_seed"]
@@ -882,7 +893,8 @@ def prediction_findings() -> str:
         f"  {change(v120, x60, range(1, len(N_VALUES))).replace('+', '')} points above it at N >= 2. It stays flat in N (a spread of {max(x60) - min(x60):.1f} points).")
     lines.append(
         "- **So the preset keeps velocity prediction,** which is better from N = 2 on and still rises with\n"
-        "  training. For a budget of one evaluation, the cheapest policy, `--policy.prediction=action` is the\n"
+        "  training (residual prediction lies between the two and is the best of the three at no N).\n"
+        "  For a budget of one evaluation, the cheapest policy, `--policy.prediction=action` is the\n"
         f"  better model: {x60[0]:.1f}% survival at N = 1 after 60k steps, against the preset's {v120[0]:.1f}% on these seeds\n"
         f"  after 120k. Neither reaches the goal's 98%.")
     return "\n".join(lines) + "\n"
@@ -891,7 +903,7 @@ def prediction_findings() -> str:
 def prediction_section() -> str:
     """prediction="action" (and loss_space) on the Walker2d ensemble, and on pen."""
     rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1",
-                       tuple((label, run, True, "FM") for label, run in PREDICTION_RUNS[:5]))
+                       tuple((label, run, True, "FM") for label, run in PREDICTION_RUNS[:-1]))
     seed_runs = [(s, label, run) for s in (0, 1) for label, run in PREDICTION_RUNS]
     seed_runs += [(s, label, run) for s in (2, 3) for label, run in (
         ("velocity, 30k steps (the 30k preset's run)", "recipe_walker2d_ensemble5_30k"),
@@ -925,7 +937,10 @@ learn as the value at one point of a field that varies with a_t and t (for a det
 network's own regression of a1, and every solver's last step lands on its predicted action.
 `--policy.loss_space` picks where the error is measured: as an action (the plain regression of a1,
 the default for an action-predicting network) or as a velocity (the paper's loss, the same
-network). A screening on the ensemble preset's flags (5 networks, Euler, noise_scale 0) at 30k
+network). `--policy.prediction=residual` is in between: the network outputs v + a_t (a skip
+connection, v = output - a_t), whose target (1 + t) a1 - t a0 is a1 at t = 0, as an action
+predictor's, and whose error is the velocity's, so its loss is the paper's. A screening on the
+ensemble preset's flags (5 networks, Euler, noise_scale 0) at 30k
 steps, seeds 0-1, 100 test episodes per seed and cell, on the same test episodes as the velocity
 rows. Cells: return (survival % [95% Wilson interval]).
 
@@ -951,13 +966,14 @@ djfm-bench run $B --out runs/ens5_action_30k_walker2d --steps 30000
 djfm-bench run $B --out runs/ens5_action_vloss_30k_walker2d --steps 30000 --train-arg=--policy.loss_space=velocity
 djfm-bench run ${{B/--seeds 0 1/--seeds 2 3}} --out runs/ens5_action_30k_s23_walker2d --steps 30000
 djfm-bench run $B --out runs/ens5_action_60k_walker2d --steps 60000
+djfm-bench run ${{B/prediction=action/prediction=residual}} --out runs/ens5_residual_30k_walker2d --steps 30000
 djfm-bench run pen --out runs/pen_action_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.prediction=action
 # the 60k velocity preset's seeds 0-1 as one table: their eval folders and plan (seeds [0, 1]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seeds01_walker2d, then
 djfm-bench report runs/preset60k_seeds01_walker2d --task walker2d
 for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k_walker2d pen_action_30k \\
-  ens5_action_30k_s23_walker2d preset60k_seeds01_walker2d; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+  ens5_action_30k_s23_walker2d preset60k_seeds01_walker2d ens5_residual_30k_walker2d; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -1261,7 +1277,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   action instead of the velocity (`prediction=action`, 2 seeds) makes the Walker2d ensemble flat in
   N (67.5-72.0% survival at 60k steps) and the best N = 1 policy here (67.5%; the 120k preset 59.0% on those seeds),
   but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
-  (77.2-82.6%); the presets keep velocities.
+  (77.2-82.6%). A residual output (v + a_t, `prediction=residual`) lies between the two on Walker2d
+  (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2 seeds). The presets keep velocities.
 
 ## What was run, and what was cut
 
