@@ -770,6 +770,38 @@ PEN_BETA_FINDINGS = """- **Level with the recipe, and short of the goal: 80.0 / 
 """
 
 
+MEMBER_RUNS = (  # (label, run): Walker2d ensemble, seeds 0-1, same test episodes
+    ("5 networks x 30k steps (the 30k preset's seeds 0-1)", "preset_seeds01_walker2d"),
+    ("10 networks x 30k steps", "ens10_30k_walker2d"),
+    ("5 networks x 60k steps (the 60k preset's seeds 0-1)", "preset60k_seeds01_walker2d"),
+    ("5 networks x 30k steps, peak learning rate 1e-3", "ens5_lr1e3_30k_walker2d"),
+)
+
+
+def members_findings() -> str:
+    """10 members against 5 at 30k steps and against 5 at 60k (the same training compute)."""
+    five, ten, longer = (_pooled(run, (0, 1)) for _, run in MEMBER_RUNS[:3])
+    d = lambda new, old, i: f"{new[i] - old[i]:+.1f}"
+    per = lambda xs, ys: ", ".join(d(xs, ys, i) for i in range(len(N_VALUES)))
+    ci_ten, ci_longer = bench_cells(MEMBER_RUNS[1][1])["ci"], bench_cells(MEMBER_RUNS[2][1])["ci"]
+    late = range(2, len(N_VALUES))
+    overlap = all(ci_ten[i][0] <= ci_longer[i][1] and ci_longer[i][0] <= ci_ten[i][1] for i in late)
+    lines = [
+        f"- **Twice the members does not do what twice the steps does.** 10 networks x 30k steps have\n"
+        f"  {slash(ten)}% survival at N = 1 / 2 / 4 / 16 / 64 (seeds 0-1 pooled), against {slash(five)}% for 5\n"
+        f"  networks x 30k ({per(ten, five)} points per N) and {slash(longer)}% for 5 networks x 60k steps\n"
+        f"  ({per(ten, longer)}), which took about the same training time (24 and 28 minutes, two runs side by\n"
+        f"  side on the 2 cores). More members do not lift N = 1, more steps do; at N >= 4 the two are\n"
+        f"  {'level, every interval overlapping' if overlap else 'apart in some cells'}. 10 members do twice the work per action. The preset keeps 5 members.",
+    ]
+    if (Path("docs/results") / MEMBER_RUNS[3][1] / "table.md").is_file():
+        fast = _pooled(MEMBER_RUNS[3][1], (0, 1))
+        lines.append(
+            f"- **A peak learning rate of 1e-3 instead of 3e-4** (the same cosine schedule, 30k steps): {slash(fast)}%,\n"
+            f"  {per(fast, five)} points per N against 3e-4 at 30k, and {per(fast, longer)} against 3e-4 at 60k.")
+    return "\n".join(lines) + "\n"
+
+
 def scale_section() -> str:
     """The ensemble preset with twice the steps (now the preset) or 4x wider members, and pen with Beta(0.5, 0.5) times."""
     rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0", (
@@ -782,6 +814,8 @@ def scale_section() -> str:
         ("uniform training times (the recipe)", "recipe_pen_5x100", True),
         ("Beta(0.5, 0.5) training times", "recipe_pen_beta05", True),
     ))
+    members = method_rows("Walker2d ensemble, 8 episodes, Euler, noise_scale 0, seeds 0-1",
+                          tuple((label, run, i < 3, "FM") for i, (label, run) in enumerate(MEMBER_RUNS)))
     return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen
 
 Two levers that had each helped Walker2d before, taken further on the goal's 8 episodes: training
@@ -803,6 +837,13 @@ episodes as the recipe's table:
 
 {pen}
 {PEN_BETA_FINDINGS}
+**More members, or a higher learning rate, at 30k steps** (the ensemble preset's flags otherwise;
+seeds 0-1, 100 test episodes per seed and cell, the same test episodes as the preset's rows).
+Training 10 networks x 30k steps costs what 5 x 60k do; the learning rate asks whether the 30k run
+is short of steps because its steps are small:
+
+{members}
+{members_findings()}
 Commands:
 
 ```bash
@@ -818,10 +859,13 @@ djfm-bench run $B --out runs/ens5_wide_60k_walker2d --steps 60000 --seeds 0 '--t
 djfm-bench run pen --out runs/recipe_pen_beta05 --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg \\
   --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5
+djfm-bench run $B --out runs/ens10_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.ensemble_size=10
+djfm-bench run $B --out runs/ens5_lr1e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
 # the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
 djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
-for r in preset60k_seed0_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05; do
+for r in preset60k_seed0_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05 ens10_30k_walker2d \\
+  ens5_lr1e3_30k_walker2d; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
