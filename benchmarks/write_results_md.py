@@ -775,6 +775,8 @@ MEMBER_RUNS = (  # (label, run): Walker2d ensemble, seeds 0-1, same test episode
     ("10 networks x 30k steps", "ens10_30k_walker2d"),
     ("5 networks x 60k steps (the 60k preset's seeds 0-1)", "preset60k_seeds01_walker2d"),
     ("5 networks x 30k steps, peak learning rate 1e-3", "ens5_lr1e3_30k_walker2d"),
+    ("5 networks x 60k steps, peak learning rate 1e-3", "ens5_lr1e3_60k_walker2d"),
+    ("5 networks x 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d"),
 )
 
 
@@ -794,11 +796,24 @@ def members_findings() -> str:
         f"  side on the 2 cores). More members do not lift N = 1, more steps do; at N >= 4 the two are\n"
         f"  {'level, every interval overlapping' if overlap else 'apart in some cells'}. 10 members do twice the work per action. The preset keeps 5 members.",
     ]
-    if (Path("docs/results") / MEMBER_RUNS[3][1] / "table.md").is_file():
-        fast = _pooled(MEMBER_RUNS[3][1], (0, 1))
+    fast, preset = _pooled(MEMBER_RUNS[3][1], (0, 1)), _pooled(MEMBER_RUNS[5][1], (0, 1))
+    fast_seeds, slow_seeds = bench_cells(MEMBER_RUNS[3][1])["per_seed"], bench_cells(MEMBER_RUNS[0][1])["per_seed"]
+    best = max(range(len(N_VALUES)), key=lambda i: fast[i])
+    fast_cells = bench_cells(MEMBER_RUNS[3][1])
+    lines.append(
+        f"- **A peak learning rate of 1e-3 instead of 3e-4** (the same cosine schedule and warm-up, 30k steps) has\n"
+        f"  {slash(fast)}%: {per(fast, five)} points per N against 3e-4 at 30k, {per(fast, longer)} against\n"
+        f"  3e-4 at 60k, and {per(fast, preset)} against the 120k-step preset on the same seeds ({slash(preset)}%),\n"
+        f"  at a quarter of its training. N = 1 goes from {slow_seeds[0][0]:.0f}% and {slow_seeds[1][0]:.0f}% to "
+        f"{fast_seeds[0][0]:.0f}% and {fast_seeds[1][0]:.0f}% (seeds 0 and 1).\n"
+        f"  N = {N_VALUES[best]}, {fast[best]:.1f}% {list(fast_cells['ci'][best])} and {fast_cells['ret'][best]:,} return, is the best pooled Walker2d cell on the\n"
+        "  8 episodes so far (two seeds; the goal asks for five and 98%). At 3e-4 the 30k-step runs were held\n"
+        "  back by the size of their steps, not only by their number.")
+    if (Path("docs/results") / MEMBER_RUNS[4][1] / "table.md").is_file():
+        fast60 = _pooled(MEMBER_RUNS[4][1], (0, 1))
         lines.append(
-            f"- **A peak learning rate of 1e-3 instead of 3e-4** (the same cosine schedule, 30k steps): {slash(fast)}%,\n"
-            f"  {per(fast, five)} points per N against 3e-4 at 30k, and {per(fast, longer)} against 3e-4 at 60k.")
+            f"- **At 60k steps with 1e-3:** {slash(fast60)}%, {per(fast60, fast)} points per N against 1e-3 at 30k and\n"
+            f"  {per(fast60, preset)} against the 120k-step preset (3e-4) on the same seeds.")
     return "\n".join(lines) + "\n"
 
 
@@ -815,7 +830,7 @@ def scale_section() -> str:
         ("Beta(0.5, 0.5) training times", "recipe_pen_beta05", True),
     ))
     members = method_rows("Walker2d ensemble, 8 episodes, Euler, noise_scale 0, seeds 0-1",
-                          tuple((label, run, i < 3, "FM") for i, (label, run) in enumerate(MEMBER_RUNS)))
+                          tuple((label, run, i != 4, "FM") for i, (label, run) in enumerate(MEMBER_RUNS)))
     return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen
 
 Two levers that had each helped Walker2d before, taken further on the goal's 8 episodes: training
@@ -861,11 +876,14 @@ djfm-bench run pen --out runs/recipe_pen_beta05 --seeds 0 1 2 3 4 --models unifo
   --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5
 djfm-bench run $B --out runs/ens10_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.ensemble_size=10
 djfm-bench run $B --out runs/ens5_lr1e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
+djfm-bench run $B --out runs/ens5_lr1e3_60k_walker2d --steps 60000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
 # the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
 djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
-for r in preset60k_seed0_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05 ens10_30k_walker2d \\
-  ens5_lr1e3_30k_walker2d; do
+# ... and the 120k preset's seeds 0-1 (from docs/results/ens5_120k_walker2d, seeds [0, 1]) likewise:
+djfm-bench report runs/preset120k_seeds01_walker2d --task walker2d
+for r in preset60k_seed0_walker2d preset120k_seeds01_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05 ens10_30k_walker2d \\
+  ens5_lr1e3_30k_walker2d ens5_lr1e3_60k_walker2d; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
