@@ -809,11 +809,17 @@ def members_findings() -> str:
         f"  N = {N_VALUES[best]}, {fast[best]:.1f}% {list(fast_cells['ci'][best])} and {fast_cells['ret'][best]:,} return, is the best pooled Walker2d cell on the\n"
         "  8 episodes so far (two seeds; the goal asks for five and 98%). At 3e-4 the 30k-step runs were held\n"
         "  back by the size of their steps, not only by their number.")
-    if (Path("docs/results") / MEMBER_RUNS[4][1] / "table.md").is_file():
-        fast60 = _pooled(MEMBER_RUNS[4][1], (0, 1))
-        lines.append(
-            f"- **At 60k steps with 1e-3:** {slash(fast60)}%, {per(fast60, fast)} points per N against 1e-3 at 30k and\n"
-            f"  {per(fast60, preset)} against the 120k-step preset (3e-4) on the same seeds.")
+    fast60 = _pooled(MEMBER_RUNS[4][1], (0, 1))
+    plateau = [x[i] for x in (fast, fast60, preset) for i in late]
+    above = max(x[i] - preset[i] for x in (fast, fast60) for i in range(1, len(N_VALUES)))
+    lines.append(
+        f"- **With 1e-3, twice the steps lifts N = 1 and little else:** 60k steps have {slash(fast60)}%, {per(fast60, fast)}\n"
+        f"  points per N against 1e-3 at 30k and {per(fast60, preset)} against the 120k-step preset on the same\n"
+        f"  seeds. From N = 4 on, 30k and 60k steps at 1e-3 and 120k at 3e-4 all sit at {min(plateau):.1f}-{max(plateau):.1f}%: the\n"
+        "  higher learning rate gets there with a quarter of the training, and no run here gets past it.\n"
+        f"  The preset keeps 3e-4 and 120k steps: neither 1e-3 run is more than {above:.1f} points above it in any\n"
+        "  cell, both are below it at N = 1, and it has 5 seeds. For a cheaper run,\n"
+        f"  `--policy.optimizer_lr=0.001 --steps=30000` is within {max(abs(fast[i] - preset[i]) for i in range(1, len(N_VALUES))):.1f} points of it at N >= 2.")
     return "\n".join(lines) + "\n"
 
 
@@ -830,7 +836,7 @@ def scale_section() -> str:
         ("Beta(0.5, 0.5) training times", "recipe_pen_beta05", True),
     ))
     members = method_rows("Walker2d ensemble, 8 episodes, Euler, noise_scale 0, seeds 0-1",
-                          tuple((label, run, i != 4, "FM") for i, (label, run) in enumerate(MEMBER_RUNS)))
+                          tuple((label, run, True, "FM") for label, run in MEMBER_RUNS))
     return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen
 
 Two levers that had each helped Walker2d before, taken further on the goal's 8 episodes: training
@@ -852,7 +858,7 @@ episodes as the recipe's table:
 
 {pen}
 {PEN_BETA_FINDINGS}
-**More members, or a higher learning rate, at 30k steps** (the ensemble preset's flags otherwise;
+**More members, or a higher learning rate** (the ensemble preset's flags otherwise;
 seeds 0-1, 100 test episodes per seed and cell, the same test episodes as the preset's rows).
 Training 10 networks x 30k steps costs what 5 x 60k do; the learning rate asks whether the 30k run
 is short of steps because its steps are small:
