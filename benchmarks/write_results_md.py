@@ -1347,6 +1347,10 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
   (77.2-82.6%). A residual output (v + a_t, `prediction=residual`) lies between the two on Walker2d
   (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2 seeds). The presets keep velocities.
+  A peak learning rate of 1e-3 instead of 3e-4 brings the 30k-step ensemble level with the 120k
+  preset at N >= 2 (73.0-88.0% survival against 75.5-86.0% on the same 2 seeds; N = 1 36.5% against
+  59.0%), and 60k steps at 1e-3 add only N = 1 (51.5%): from N = 4 on every ensemble here stays at
+  82-88%. 10 members instead of 5 do not help (7.0-81.5% at 30k steps). The preset is unchanged.
 
 ## What was run, and what was cut
 
