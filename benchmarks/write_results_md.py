@@ -820,6 +820,13 @@ def members_findings() -> str:
         f"  The preset keeps 3e-4 and 120k steps: neither 1e-3 run is more than {above:.1f} points above it in any\n"
         "  cell, both are below it at N = 1, and it has 5 seeds. For a cheaper run,\n"
         f"  `--policy.optimizer_lr=0.001 --steps=30000` is within {max(abs(fast[i] - preset[i]) for i in range(1, len(N_VALUES))):.1f} points of it at N >= 2.")
+    vel, fast_pen = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("pen_lr1e3_30k", "FM-DJ")
+    diff = [a - b for a, b in zip(fast_pen["surv"], vel["surv"])]
+    overlap = all(a[0] <= b[1] and b[0] <= a[1] for a, b in zip(fast_pen["ci"], vel["ci"]))
+    lines.append(
+        f"- **On pen, 1e-3 does not help:** {slash(fast_pen['surv'])}% success (the pen recipe, 30k steps, dense-jump,\n"
+        f"  5 seeds x 100 episodes) against the recipe's {slash(vel['surv'])}% at 3e-4 on the same seeds and test\n"
+        f"  episodes: {min(diff):+.1f} to {max(diff):+.1f} points, {'every interval overlapping' if overlap else 'some intervals apart'}. The pen preset keeps 3e-4.")
     return "\n".join(lines) + "\n"
 
 
@@ -837,6 +844,10 @@ def scale_section() -> str:
     ))
     members = method_rows("Walker2d ensemble, 8 episodes, Euler, noise_scale 0, seeds 0-1",
                           tuple((label, run, True, "FM") for label, run in MEMBER_RUNS))
+    pen_lr = method_rows("pen recipe (30k steps, dense-jump), 5 seeds", (
+        ("peak learning rate 3e-4 (the recipe)", "recipe_pen_5x100", True),
+        ("peak learning rate 1e-3", "pen_lr1e3_30k", True),
+    ))
     return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen
 
 Two levers that had each helped Walker2d before, taken further on the goal's 8 episodes: training
@@ -864,6 +875,7 @@ Training 10 networks x 30k steps costs what 5 x 60k do; the learning rate asks w
 is short of steps because its steps are small:
 
 {members}
+{pen_lr}
 {members_findings()}
 Commands:
 
@@ -883,13 +895,15 @@ djfm-bench run pen --out runs/recipe_pen_beta05 --seeds 0 1 2 3 4 --models unifo
 djfm-bench run $B --out runs/ens10_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.ensemble_size=10
 djfm-bench run $B --out runs/ens5_lr1e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
 djfm-bench run $B --out runs/ens5_lr1e3_60k_walker2d --steps 60000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
+djfm-bench run pen --out runs/pen_lr1e3_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --train-arg=--policy.optimizer_lr=0.001
 # the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
 djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
 # ... and the 120k preset's seeds 0-1 (from docs/results/ens5_120k_walker2d, seeds [0, 1]) likewise:
 djfm-bench report runs/preset120k_seeds01_walker2d --task walker2d
 for r in preset60k_seed0_walker2d preset120k_seeds01_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05 ens10_30k_walker2d \\
-  ens5_lr1e3_30k_walker2d ens5_lr1e3_60k_walker2d; do
+  ens5_lr1e3_30k_walker2d ens5_lr1e3_60k_walker2d pen_lr1e3_30k; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -1350,7 +1364,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   A peak learning rate of 1e-3 instead of 3e-4 brings the 30k-step ensemble level with the 120k
   preset at N >= 2 (73.0-88.0% survival against 75.5-86.0% on the same 2 seeds; N = 1 36.5% against
   59.0%), and 60k steps at 1e-3 add only N = 1 (51.5%): from N = 4 on every ensemble here stays at
-  82-88%. 10 members instead of 5 do not help (7.0-81.5% at 30k steps). The preset is unchanged.
+  82-88%; on pen 1e-3 is level with the recipe (77.8-83.4%). 10 members instead of 5 do not help
+  (7.0-81.5% at 30k steps). The presets are unchanged.
 
 ## What was run, and what was cut
 
