@@ -206,7 +206,7 @@ def test_the_papers_velocity_loss_is_unchanged_by_a_loss_space_that_names_it():
 
 
 @pytest.mark.parametrize("prediction", ["action", "residual"])
-def test_a_saved_action_predicting_policy_loads_and_acts_alike(tmp_path, prediction):
+def test_a_saved_action_or_residual_predicting_policy_loads_and_acts_alike(tmp_path, prediction):
     policy = perturbed(make_policy(prediction=prediction))
     stats = {key: {"mean": torch.zeros(dim), "std": torch.ones(dim)} for key, dim in
              (("observation.state", STATE), ("action", ACT))}
