@@ -776,6 +776,7 @@ MEMBER_RUNS = (  # (label, run): Walker2d ensemble, seeds 0-1, same test episode
     ("5 networks x 60k steps (the 60k preset's seeds 0-1)", "preset60k_seeds01_walker2d"),
     ("5 networks x 30k steps, peak learning rate 1e-3", "ens5_lr1e3_30k_walker2d"),
     ("5 networks x 60k steps, peak learning rate 1e-3", "ens5_lr1e3_60k_walker2d"),
+    ("5 networks x 30k steps, peak learning rate 2e-3", "ens5_lr2e3_30k_walker2d"),
     ("5 networks x 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d"),
 )
 
@@ -796,7 +797,7 @@ def members_findings() -> str:
         f"  side on the 2 cores). More members do not lift N = 1, more steps do; at N >= 4 the two are\n"
         f"  {'level, every interval overlapping' if overlap else 'apart in some cells'}. 10 members do twice the work per action. The preset keeps 5 members.",
     ]
-    fast, preset = _pooled(MEMBER_RUNS[3][1], (0, 1)), _pooled(MEMBER_RUNS[5][1], (0, 1))
+    fast, preset = _pooled(MEMBER_RUNS[3][1], (0, 1)), _pooled(MEMBER_RUNS[6][1], (0, 1))
     fast_seeds, slow_seeds = bench_cells(MEMBER_RUNS[3][1])["per_seed"], bench_cells(MEMBER_RUNS[0][1])["per_seed"]
     best = max(range(len(N_VALUES)), key=lambda i: fast[i])
     fast_cells = bench_cells(MEMBER_RUNS[3][1])
@@ -820,6 +821,11 @@ def members_findings() -> str:
         f"  The preset keeps 3e-4 and 120k steps: neither 1e-3 run is more than {above:.1f} points above it in any\n"
         "  cell, both are below it at N = 1, and it has 5 seeds. For a cheaper run,\n"
         f"  `--policy.optimizer_lr=0.001 --steps=30000` is within {max(abs(fast[i] - preset[i]) for i in range(1, len(N_VALUES))):.1f} points of it at N >= 2.")
+    faster = _pooled(MEMBER_RUNS[5][1], (0, 1))
+    lines.append(
+        f"- **2e-3 at 30k steps:** {slash(faster)}%, {per(faster, fast)} points per N against 1e-3 at 30k and\n"
+        f"  {per(faster, preset)} against the 120k-step preset: a larger step buys N = 1 and costs a few points at\n"
+        "  N >= 4, so 1e-3 stays the better of the two for N >= 2.")
     vel, fast_pen = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("pen_lr1e3_30k", "FM-DJ")
     diff = [a - b for a, b in zip(fast_pen["surv"], vel["surv"])]
     overlap = all(a[0] <= b[1] and b[0] <= a[1] for a, b in zip(fast_pen["ci"], vel["ci"]))
@@ -895,6 +901,7 @@ djfm-bench run pen --out runs/recipe_pen_beta05 --seeds 0 1 2 3 4 --models unifo
 djfm-bench run $B --out runs/ens10_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.ensemble_size=10
 djfm-bench run $B --out runs/ens5_lr1e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
 djfm-bench run $B --out runs/ens5_lr1e3_60k_walker2d --steps 60000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
+djfm-bench run $B --out runs/ens5_lr2e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.002
 djfm-bench run pen --out runs/pen_lr1e3_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --train-arg=--policy.optimizer_lr=0.001
 # the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
@@ -903,7 +910,7 @@ djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
 # ... and the 120k preset's seeds 0-1 (from docs/results/ens5_120k_walker2d, seeds [0, 1]) likewise:
 djfm-bench report runs/preset120k_seeds01_walker2d --task walker2d
 for r in preset60k_seed0_walker2d preset120k_seeds01_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05 ens10_30k_walker2d \\
-  ens5_lr1e3_30k_walker2d ens5_lr1e3_60k_walker2d pen_lr1e3_30k; do
+  ens5_lr1e3_30k_walker2d ens5_lr1e3_60k_walker2d ens5_lr2e3_30k_walker2d pen_lr1e3_30k; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
