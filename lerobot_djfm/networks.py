@@ -17,6 +17,7 @@ from torch import Tensor, nn
 
 from lerobot_djfm.flow.integrate import check_grid, euler_integrate
 from lerobot_djfm.flow.prediction import lerp_weights, velocity_from_output
+from lerobot_djfm.flow.time_grids import step_sizes
 
 _ACTIVATIONS = {"relu": nn.ReLU, "gelu": nn.GELU, "silu": nn.SiLU, "mish": nn.Mish, "tanh": nn.Tanh}
 # The same functions the modules above call in their forward (bit-identical outputs).
@@ -188,7 +189,7 @@ class VelocityNetwork(nn.Module):
             "norm": first_norm,
             "act": first_act,
             "rest": [(w.t(), b, norm, act) for w, b, norm, act in layers[1:]],
-            "dts": [float(t_next) - float(t_now) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)],
+            "dts": step_sizes(grid),
             "lerps": lerp_weights(self.prediction, grid),
         }
         if key is not None:

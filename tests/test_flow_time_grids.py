@@ -62,3 +62,10 @@ def test_dense_jump_properties(n, jump_t):
         dense = [b - a for a, b in zip(grid[:-2], grid[1:-1])]
         assert all(d == pytest.approx(jump_t / (n - 1)) for d in dense)
         assert grid[-1] - grid[-2] == pytest.approx(1 - jump_t)
+
+
+def test_step_sizes_exact():
+    from lerobot_djfm.flow.time_grids import step_sizes
+
+    assert step_sizes([0.0, 1.0]) == [1.0]
+    assert step_sizes([0.0, 0.25, 0.5, 1.0]) == [0.25, 0.25, 0.5]

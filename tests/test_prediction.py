@@ -155,17 +155,22 @@ def test_one_step_from_zero_noise_is_the_networks_regression_of_the_action(predi
     assert torch.equal(actions, expected)
 
 
+def replayed_draws(policy, state, a1, seed):
+    """The training loss at `seed`, and the same draws (a0, t, a_t) and network output by hand."""
+    torch.manual_seed(seed)
+    loss, _ = policy.forward({"observation.state": state, "action": a1})
+    torch.manual_seed(seed)
+    a0, t, _, _ = policy._training_draws(a1)
+    a_t = (1 - t[..., None]) * a0 + t[..., None] * a1
+    return loss, a0, t, a_t, policy.model(a_t, t, state)
+
+
 @pytest.mark.parametrize("ensemble_size", [1, 2])
 def test_the_loss_regresses_the_output_onto_the_clean_action(ensemble_size):
     policy = perturbed(make_policy(prediction="action", time_sampling="uniform", ensemble_size=ensemble_size))
     policy.train()
     state, a1 = torch.randn(8, STATE), torch.randn(8, ACT)
-    torch.manual_seed(3)
-    loss, _ = policy.forward({"observation.state": state, "action": a1})
-    torch.manual_seed(3)  # the same draws by hand
-    a0, t, _, _ = policy._training_draws(a1)
-    a_t = (1 - t[..., None]) * a0 + t[..., None] * a1
-    output = policy.model(a_t, t, state)
+    loss, a0, t, a_t, output = replayed_draws(policy, state, a1, seed=3)
     torch.testing.assert_close(loss, ((output - a1) ** 2).mean())
     velocity_loss = ((output - (a1 - a0)) ** 2).mean()
     assert not torch.allclose(loss, velocity_loss)
@@ -183,12 +188,7 @@ def test_the_residual_loss_is_the_velocity_loss_of_its_velocity(ensemble_size):
     policy = perturbed(make_policy(prediction="residual", time_sampling="uniform", ensemble_size=ensemble_size))
     policy.train()
     state, a1 = torch.randn(8, STATE), torch.randn(8, ACT)
-    torch.manual_seed(5)
-    loss, _ = policy.forward({"observation.state": state, "action": a1})
-    torch.manual_seed(5)
-    a0, t, _, _ = policy._training_draws(a1)
-    a_t = (1 - t[..., None]) * a0 + t[..., None] * a1
-    output = policy.model(a_t, t, state)
+    loss, a0, t, a_t, output = replayed_draws(policy, state, a1, seed=5)
     torch.testing.assert_close(loss, ((output - a_t - (a1 - a0)) ** 2).mean())
     assert not torch.allclose(loss, ((output - (a1 - a0)) ** 2).mean())  # the output is not the velocity
 

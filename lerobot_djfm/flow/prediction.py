@@ -22,6 +22,8 @@ from collections.abc import Sequence
 
 import torch
 
+from lerobot_djfm.flow.time_grids import step_sizes
+
 PREDICTIONS = ("velocity", "action", "residual")
 # where a loss measures the error (a residual's error is its velocity's)
 LOSS_SPACES = ("velocity", "action")
@@ -107,5 +109,5 @@ def lerp_weights(prediction: str, grid: Sequence[float]) -> list[float] | None:
     if prediction == "action":
         return action_step_weights(grid)
     if prediction == "residual":
-        return [float(t_next) - float(t_now) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)]
+        return step_sizes(grid)
     return None

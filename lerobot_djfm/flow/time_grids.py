@@ -45,6 +45,11 @@ def dense_jump_grid(num_steps: int, jump_t: float = 0.5) -> list[float]:
     return [jump_t * i / dense for i in range(dense)] + [float(jump_t), 1.0]
 
 
+def step_sizes(grid) -> list[float]:
+    """dt of each step of an increasing time grid, as Python floats."""
+    return [float(t_next) - float(t_now) for t_now, t_next in zip(grid[:-1], grid[1:], strict=True)]
+
+
 def make_time_grid(solver: str, num_steps: int, jump_t: float = 0.5) -> list[float]:
     """The grid for a solver name; `jump_t` is ignored by `euler`."""
     if solver == "euler":
