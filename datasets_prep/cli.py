@@ -55,6 +55,13 @@ def _add_common(p: argparse.ArgumentParser, env_required: bool) -> None:
         help="of the selected episodes keep those whose return is >= R (filtered BC: drop the expert's "
         "failures); the dropped ids and returns are recorded in meta/djfm_source.json",
     )
+    p.add_argument(
+        "--trim-failed",
+        type=_positive_int,
+        metavar="K",
+        help="drop the last K steps of each selected episode that ended in a termination (a fall), keeping "
+        "the rest of it; the trimmed ids are recorded in meta/djfm_source.json",
+    )
     p.add_argument("--task", help="task string stored with every frame (default: the env id)")
     p.add_argument(
         "--mirror",
@@ -118,11 +125,18 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         mirror=args.mirror,
         min_return=args.min_return,
+        trim_failed=args.trim_failed,
     )
     if result.dropped:
         print(
             f"--min-return {args.min_return:g} dropped {len(result.dropped)} episode(s): source ids "
             + ", ".join(map(str, result.dropped)),
+            file=sys.stderr,
+        )
+    if result.trimmed:
+        print(
+            f"--trim-failed {args.trim_failed} trimmed {len(result.trimmed)} episode(s) that ended in a termination: "
+            "source ids " + ", ".join(map(str, result.trimmed)),
             file=sys.stderr,
         )
     print(

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -29,12 +29,18 @@ class Episode:
     rewards: np.ndarray  # (T,)
     dones: np.ndarray  # (T,) bool: terminated or truncated after this step
     successes: np.ndarray | None = None  # (T,) bool, only where the source records success
+    # the source flags the last step a termination (the env ended it, e.g. a fall), not a time limit;
+    # None where the source cannot tell the two apart
+    terminated: bool | None = False
 
     def __len__(self) -> int:
         return len(self.actions)
 
     def head(self, n: int) -> Episode:
-        """The first n steps (for `--max-frames`); the cut keeps the source's per-step values as they are."""
+        """The first n steps (for `--max-frames`, `--trim-failed`); the cut keeps the per-step values as they are.
+
+        A cut episode no longer ends where the source's did, so it is not `terminated`.
+        """
         cut = slice(0, n)
         succ = None if self.successes is None else self.successes[cut]
         return Episode(
@@ -44,6 +50,7 @@ class Episode:
             self.rewards[cut],
             self.dones[cut],
             succ,
+            self.terminated if n >= len(self) else False,
         )
 
 
@@ -58,6 +65,8 @@ class Selection:
     last_cut: bool = False  # True when --max-frames cut the last episode short
     min_return: float | None = None  # the user's --min-return, for the record
     dropped: tuple[tuple[int, float], ...] = ()  # (source id, return) of the episodes --min-return dropped
+    trim_failed: int | None = None  # the user's --trim-failed, for the record
+    trimmed: tuple[tuple[int, int], ...] = ()  # (source id, length before the trim) of the trimmed episodes
 
     @property
     def num_frames(self) -> int:
@@ -73,6 +82,8 @@ class Selection:
             "last_episode_cut": self.last_cut,
             "min_return": self.min_return,
             "dropped_by_min_return": [{"source_id": sid, "return": ret} for sid, ret in self.dropped],
+            "trim_failed": self.trim_failed,
+            "trimmed_episodes": [{"source_id": sid, "length": n} for sid, n in self.trimmed],
         }
 
 
@@ -126,11 +137,10 @@ def filter_by_return(selection: Selection, returns: Sequence[float], min_return:
             f"(returns {min(returns):,.1f} to {max(returns):,.1f}); expected at least one to be kept"
         )
     last = len(returns) - 1
-    return Selection(
-        tuple(selection.source_ids[i] for i in keep),
-        tuple(selection.lengths[i] for i in keep),
-        episodes=selection.episodes,
-        max_frames=selection.max_frames,
+    return replace(
+        selection,
+        source_ids=tuple(selection.source_ids[i] for i in keep),
+        lengths=tuple(selection.lengths[i] for i in keep),
         last_cut=selection.last_cut and last in keep,
         min_return=float(min_return),
         dropped=tuple(
@@ -184,7 +194,7 @@ class EpisodeSource(abc.ABC):
 
 
 def iter_selected(source: EpisodeSource, selection: Selection) -> Iterator[Episode]:
-    """The selected episodes, the last one cut to its selected length.
+    """The selected episodes, each cut to its selected length (a `--max-frames` cut, a `--trim-failed` trim).
 
     An episode whose length differs from the source's own index (Minari's `total_steps`) is an
     inconsistent file: refused rather than silently cut or padded.
@@ -197,3 +207,37 @@ def iter_selected(source: EpisodeSource, selection: Selection) -> Iterator[Episo
                 f"{declared[ep.source_id]}; the file is inconsistent"
             )
         yield ep if len(ep) == n else ep.head(n)
+
+
+def trim_failures(selection: Selection, terminated: Sequence[bool | None], steps: int) -> Selection:
+    """Drops the last `steps` steps of each selected episode that ended in a termination (a fall).
+
+    Filtered BC at the step level: the expert's approach to a fall is what not to imitate, while the
+    rest of the failed episode is good data that `--min-return` would throw away (one Walker2d expert
+    episode of the paper's first 8 falls at step 477). Episodes that ran to the time limit are kept
+    whole; an episode that `steps` would empty is refused, not dropped.
+    """
+    if steps < 1:
+        raise DatasetPrepError(f"--trim-failed {steps}: expected a number of steps >= 1")
+    if len(terminated) != len(selection.source_ids):
+        raise DatasetPrepError(
+            f"{len(terminated)} termination flags for {len(selection.source_ids)} selected episodes"
+        )
+    unknown = [sid for sid, term in zip(selection.source_ids, terminated, strict=True) if term is None]
+    if unknown:
+        raise DatasetPrepError(
+            f"--trim-failed: the source does not say whether episode(s) {', '.join(map(str, unknown))} ended in a "
+            "termination or a time limit (no terminals/terminations flag); expected a source that records it"
+        )
+    lengths, trimmed = list(selection.lengths), []
+    for i, (sid, term) in enumerate(zip(selection.source_ids, terminated, strict=True)):
+        if not term:
+            continue
+        if lengths[i] <= steps:
+            raise DatasetPrepError(
+                f"--trim-failed {steps}: episode {sid} ended in a termination after {lengths[i]} steps, and trimming "
+                f"would leave nothing of it; expected fewer than {lengths[i]} steps"
+            )
+        trimmed.append((int(sid), lengths[i]))
+        lengths[i] -= steps
+    return replace(selection, lengths=tuple(lengths), trim_failed=int(steps), trimmed=tuple(trimmed))

@@ -36,6 +36,7 @@ from datasets_prep.episodes import (
     filter_by_return,
     iter_selected,
     select_episodes,
+    trim_failures,
 )
 from datasets_prep.errors import DatasetPrepError
 from datasets_prep.metadata import write_source_metadata
@@ -69,6 +70,7 @@ class ConversionResult:
     num_frames: int
     seconds: float
     dropped: tuple[int, ...] = ()  # source ids --min-return left out
+    trimmed: tuple[int, ...] = ()  # source ids --trim-failed cut short
 
     @property
     def frames_per_second(self) -> float:
@@ -403,13 +405,15 @@ def convert(
     progress: bool = True,
     mirror: bool = False,
     min_return: float | None = None,
+    trim_failed: int | None = None,
 ) -> ConversionResult:
     """Converts the selected episodes of `source` into a LeRobotDataset at `output`, atomically.
 
     Everything that can be checked before writing is checked first (output, env, selection); each
     episode is validated before it is written; on any error or interrupt nothing is left behind.
     `mirror` appends each selected episode's left-right mirror after them (datasets_prep/mirror.py).
-    `min_return` keeps only the selected episodes whose return reaches it (`filter_by_return`).
+    `min_return` keeps only the selected episodes whose return reaches it (`filter_by_return`);
+    `trim_failed` then drops the last steps of those that ended in a termination (`trim_failures`).
     """
     if method not in METHODS:
         raise DatasetPrepError(f"method {method!r}; expected one of {METHODS}")
@@ -426,6 +430,9 @@ def convert(
     if min_return is not None:  # one read of the selected episodes' rewards, before anything is written
         returns = [float(np.sum(ep.rewards, dtype=np.float64)) for ep in iter_selected(source, selection)]
         selection = filter_by_return(selection, returns, min_return)
+    if trim_failed is not None:  # likewise one read, of the kept episodes' termination flags
+        terminated = [ep.terminated for ep in iter_selected(source, selection)]
+        selection = trim_failures(selection, terminated, trim_failed)
     repo_id = repo_id or f"local/{output.name}"
     task = task or env_id
 
@@ -450,7 +457,10 @@ def convert(
         raise
     seconds = time.perf_counter() - start
     dropped = tuple(sid for sid, _ in selection.dropped)
-    return ConversionResult(output, repo_id, n_episodes, copies * selection.num_frames, seconds, dropped)
+    trimmed = tuple(sid for sid, _ in selection.trimmed)
+    return ConversionResult(
+        output, repo_id, n_episodes, copies * selection.num_frames, seconds, dropped, trimmed
+    )
 
 
 def push_to_hub(root: Path, repo_id: str, *, private: bool = False, license: str | None = None) -> None:

@@ -404,6 +404,114 @@ def test_min_return_above_every_episode_is_refused_before_writing(minari_root, t
     _no_leftovers(tmp_path, "out")
 
 
+# ---------------------------------------------------------------------------------------------
+# --trim-failed: drop the approach to a fall, keep the rest (datasets_prep.episodes.trim_failures)
+# ---------------------------------------------------------------------------------------------
+
+
+def test_trim_failures_cuts_only_terminated_episodes_and_records_them():
+    from datasets_prep.episodes import Selection, trim_failures
+
+    sel = Selection((4, 7, 9), (10, 20, 30), episodes=3, min_return=1.0, dropped=((2, 0.5),))
+    trimmed = trim_failures(sel, [False, True, False], 5)
+    assert trimmed.source_ids == (4, 7, 9) and trimmed.lengths == (10, 15, 30) and trimmed.num_frames == 55
+    assert trimmed.trim_failed == 5 and trimmed.trimmed == ((7, 20),)
+    assert trimmed.min_return == 1.0 and trimmed.dropped == ((2, 0.5),)  # what ran before is kept
+    record = trimmed.to_dict()
+    assert record["trim_failed"] == 5 and record["trimmed_episodes"] == [{"source_id": 7, "length": 20}]
+    assert Selection((0,), (8,)).to_dict()["trim_failed"] is None
+    untouched = trim_failures(sel, [False] * 3, 5)  # no fall: nothing trimmed, K still recorded
+    assert untouched.lengths == sel.lengths and untouched.trimmed == () and untouched.trim_failed == 5
+
+
+@pytest.mark.parametrize(
+    "terminated, steps, message",
+    [
+        ([True, False], 0, "--trim-failed 0: expected a number of steps >= 1"),
+        ([True, False], 5, "episode 3 ended in a termination after 5 steps, and trimming would leave"),
+        ([False, None], 1, "does not say whether episode(s) 8 ended in a termination or a time limit"),
+        ([True], 1, "1 termination flags for 2 selected episodes"),
+    ],
+)
+def test_trim_failures_refuses_what_it_cannot_do(terminated, steps, message):
+    from datasets_prep.episodes import Selection, trim_failures
+    from datasets_prep.errors import DatasetPrepError
+
+    with pytest.raises(DatasetPrepError) as err:
+        trim_failures(Selection((3, 8), (5, 9)), terminated, steps)
+    assert message in str(err.value)
+
+
+def test_a_cut_episode_no_longer_ends_in_its_termination():
+    from datasets_prep.episodes import Episode
+
+    def episode(terminated):
+        steps = np.arange(4)
+        return Episode(0, np.zeros((4, 2)), np.zeros((4, 1)), np.zeros(4), steps == 3, terminated=terminated)
+
+    assert episode(True).head(4).terminated is True and episode(True).head(3).terminated is False
+    assert episode(None).head(4).terminated is None  # unknown stays unknown
+
+
+def test_trim_failed_writes_the_head_of_each_fall_and_the_rest_whole(minari_root, tmp_path, capsys):
+    source = _minari_episodes(WALKER_ID)
+    fell = [k for k in range(6) if source[k].terminations[-1]]
+    timed_out = [k for k in range(6) if not source[k].terminations[-1]]
+    assert fell and timed_out  # random-action walkers fall within the 25-step limit, or not
+    steps = 3
+    out = tmp_path / "walker_trim"
+    code, stdout, err = _run(["minari", WALKER_ID, "--episodes", 6, "--trim-failed", steps, "--mirror",
+                              "--output", out], capsys)
+    assert code == 0, err
+    ids = ", ".join(map(str, fell))
+    assert f"trimmed {len(fell)} episode(s) that ended in a termination: source ids {ids}" in err
+    ds, cols = _load(out, "local/walker_trim")
+    kept = [len(source[k].actions) - (steps if k in fell else 0) for k in range(6)]
+    assert ds.meta.episodes["length"] == kept + kept  # the mirrors are of the trimmed episodes
+    for k in range(6):
+        rows = _episode_rows(cols, k)
+        state = source[k].observations[: kept[k]].astype(np.float32)
+        np.testing.assert_array_equal(cols["observation.state"][rows], state)
+        np.testing.assert_array_equal(cols["action"][rows], source[k].actions[: kept[k]])
+    assert f"wrote {2 * sum(kept)} frames in 12 episodes" in stdout
+    sel = read_source_metadata(out)["selection"]
+    assert sel["trim_failed"] == steps and sel["num_frames"] == sum(kept)
+    assert sel["trimmed_episodes"] == [{"source_id": k, "length": len(source[k].actions)} for k in fell]
+
+
+def test_trim_failed_that_would_empty_a_fall_is_refused_before_writing(minari_root, tmp_path, capsys):
+    source = _minari_episodes(WALKER_ID)
+    k, n = next((k, len(ep.actions)) for k, ep in sorted(source.items()) if ep.terminations[-1])
+    argv = ["minari", WALKER_ID, "--episodes", k + 1, "--trim-failed", n, "--output", tmp_path / "out"]
+    code, _, err = _run(argv, capsys)
+    assert code == 2 and f"episode {k} ended in a termination after {n} steps" in err
+    _no_leftovers(tmp_path, "out")
+
+
+def test_d4rl_termination_flags_come_from_terminals_not_timeouts(tmp_path, capsys):
+    from datasets_prep.sources.d4rl_source import D4RLSource
+
+    n = 30
+    obs, act, rew = _flat_walker_arrays(n)
+    term, timeouts = np.zeros(n, bool), np.zeros(n, bool)
+    term[9], timeouts[19], term[24] = True, True, True  # episodes [0,10) [10,20) [20,25) + unfinished [25,30)
+    path = _write_flat_hdf5(tmp_path / "walker2d-expert-v2.hdf5", obs, act, rew, term, timeouts)
+    assert [ep.terminated for ep in D4RLSource(path).read(range(4))] == [True, False, True, False]
+    out = tmp_path / "trim"
+    code, _, err = _run(["d4rl", path, "--env", "Walker2d-v5", "--trim-failed", 2, "--output", out], capsys)
+    assert code == 0, err
+    assert _load(out, "local/trim")[0].meta.episodes["length"] == [8, 10, 3, 5]
+    # a pickle that stores only `dones` cannot tell a fall from a time limit: trimming it is refused
+    episodes = [{"observations": obs[:6], "actions": act[:6], "rewards": rew[:6], "dones": np.arange(6) == 5}]
+    pkl = tmp_path / "walker2d-expert-v2.pkl"
+    pkl.write_bytes(pickle.dumps(episodes))
+    assert [ep.terminated for ep in D4RLSource(pkl).read([0])] == [None]
+    argv = ["d4rl", pkl, "--env", "Walker2d-v5", "--trim-failed", 2, "--output", tmp_path / "p"]
+    code, _, err = _run(argv, capsys)
+    assert code == 2 and "does not say whether episode(s) 0 ended in a termination or a time limit" in err
+    _no_leftovers(tmp_path, "p")
+
+
 def test_minari_pen_success_and_fps_from_the_adroit_env(minari_root, tmp_path, capsys):
     out = tmp_path / "pen"
     code, _, err = _run(["minari", PEN_ID, "--output", out, "--task", "pen"], capsys)

@@ -144,7 +144,21 @@ class _FlatHdf5:
                 if "timeouts" in f:
                     dones |= f["timeouts"][s:e].astype(bool)
                 succ = f[self.success_key][s:e].astype(bool) if self.success_key else None
-                yield Episode(i, f["observations"][s:e], f["actions"][s:e], f["rewards"][s:e], dones, succ)
+                terminated = bool(e > s and f["terminals"][e - 1])
+                yield Episode(
+                    i, f["observations"][s:e], f["actions"][s:e], f["rewards"][s:e], dones, succ, terminated
+                )
+
+
+def _ends_in_termination(ep: dict, flags: np.ndarray) -> bool | None:
+    """Whether a pickled episode's last step is a termination; None when only `dones` (either kind) is stored."""
+    if not len(flags):
+        return False
+    if "terminals" in ep:
+        return bool(flags[-1])
+    if "timeouts" in ep:
+        return bool(flags[-1] and not np.asarray(ep["timeouts"], dtype=bool)[-1])
+    return None
 
 
 class _EpisodePickle:
@@ -186,6 +200,7 @@ class _EpisodePickle:
         for i in source_ids:
             ep = self.episodes[i]
             dones = np.asarray(ep.get("terminals", ep.get("dones")), dtype=bool).copy()
+            terminated = _ends_in_termination(ep, dones)
             if "timeouts" in ep:
                 dones |= np.asarray(ep["timeouts"], dtype=bool)
             if len(dones):
@@ -199,4 +214,5 @@ class _EpisodePickle:
                 np.asarray(ep["rewards"]),
                 dones,
                 succ,
+                terminated,
             )

@@ -91,6 +91,7 @@ class MinariSource(EpisodeSource):
                 rewards=ep.rewards,
                 dones=np.logical_or(ep.terminations, ep.truncations),
                 successes=success_from_infos(ep.infos, n),
+                terminated=bool(n and ep.terminations[-1]),
             )
 
     def describe(self) -> dict:
