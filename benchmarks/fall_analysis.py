@@ -151,7 +151,34 @@ def summarize(name: str, cells: list[Cell], horizon: int) -> dict:
     }
 
 
-def write_outputs(rows: list[dict], out: Path, horizon: int, meta: dict) -> None:
+FORWARD_SPEED = (
+    8  # Walker2d-v5's observation: qpos[1:] (8 values), then qvel, whose first entry is the x speed
+)
+
+
+def expert_profile(dataset_id: str, episodes: int, horizon: int) -> dict:
+    """The expert's mean forward speed per window over its first `episodes` Minari episodes, and its falls."""
+    import minari
+
+    data = sorted(minari.load_dataset(dataset_id).iterate_episodes(), key=lambda e: int(e.id))[:episodes]
+    if len(data) < episodes:
+        raise SystemExit(
+            f"error: {dataset_id} has {len(data)} episodes; --expert-episodes asked for {episodes}"
+        )
+    speeds = []
+    for lo in range(0, horizon, WINDOW):
+        window = [e.observations[lo : lo + WINDOW, FORWARD_SPEED] for e in data if len(e.actions) > lo]
+        speeds.append(float(np.mean(np.concatenate(window))) if window else None)
+    falls = [{"episode": int(e.id), "length": len(e.actions)} for e in data if e.terminations[-1]]
+    return {
+        "dataset_id": dataset_id,
+        "episodes": episodes,
+        "forward_speed_per_window": speeds,
+        "falls": falls,
+    }
+
+
+def write_outputs(rows: list[dict], out: Path, horizon: int, meta: dict, expert: dict | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -186,6 +213,14 @@ def write_outputs(rows: list[dict], out: Path, horizon: int, meta: dict) -> None
             )
             + " |"
         )
+    if expert is not None:
+        speeds = " | ".join("" if v is None else f"{v:.2f}" for v in expert["forward_speed_per_window"])
+        falls = ", ".join(f"episode {f['episode']} at step {f['length']}" for f in expert["falls"]) or "none"
+        lines += [
+            "",
+            f"The expert ({expert['dataset_id']}, first {expert['episodes']} episodes), mean forward speed (m/s) "
+            f"per window {', '.join(windows)}: {speeds}. Its falls: {falls}.",
+        ]
     lines += [
         "",
         "hazard a-b: falls at steps a+1..b / episodes standing after step a. phi: the correlation of two "
@@ -198,7 +233,7 @@ def write_outputs(rows: list[dict], out: Path, horizon: int, meta: dict) -> None
     ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
     (out / "results.json").write_text(
-        json.dumps({"meta": meta, "window": WINDOW, "rows": rows}, indent=1) + "\n"
+        json.dumps({"meta": meta, "window": WINDOW, "rows": rows, "expert": expert}, indent=1) + "\n"
     )
     fig, ax = plt.subplots(figsize=(7, 4))
     mids = np.arange(0, horizon, WINDOW) + WINDOW / 2
@@ -209,6 +244,13 @@ def write_outputs(rows: list[dict], out: Path, horizon: int, meta: dict) -> None
             marker="o",
             label=r["run"],
         )
+    if expert is not None:
+        speed_ax = ax.twinx()
+        speeds = [np.nan if v is None else v for v in expert["forward_speed_per_window"]]
+        speed_ax.plot(mids, speeds, color="grey", linestyle="--", label="expert forward speed")
+        speed_ax.set_ylabel("expert forward speed (m/s), dashed")
+        for f in expert["falls"]:
+            ax.axvline(f["length"], color="grey", linestyle=":", linewidth=1)
     ax.set_xlabel("episode step")
     ax.set_ylabel(f"falls per {WINDOW} steps (% of those standing)")
     ax.set_title("Walker2d: when the policies fall")
@@ -228,6 +270,12 @@ def main(argv: list[str] | None = None) -> None:
         "--horizon", type=int, default=1000, help="the env's episode length (Walker2d: 1,000)"
     )
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument(
+        "--expert-minari-id", help="also profile the expert's first episodes (a Walker2d Minari id)"
+    )
+    parser.add_argument(
+        "--expert-episodes", type=int, default=8, help="how many expert episodes (the goal's 8)"
+    )
     args = parser.parse_args(argv)
     if args.horizon < 1:
         parser.error(f"--horizon must be >= 1, got {args.horizon}")
@@ -247,7 +295,10 @@ def main(argv: list[str] | None = None) -> None:
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "machine": platform.processor() or platform.machine(),
     }
-    write_outputs(rows, args.out, args.horizon, meta)
+    expert = None
+    if args.expert_minari_id:
+        expert = expert_profile(args.expert_minari_id, args.expert_episodes, args.horizon)
+    write_outputs(rows, args.out, args.horizon, meta, expert)
     print((args.out / "table.md").read_text())
 
 

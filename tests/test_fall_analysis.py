@@ -83,3 +83,34 @@ def test_main_writes_the_table_and_refuses_folders_without_episodes(fa, tmp_path
     (bare / "eval_info.json").write_text(json.dumps({"per_task": [{"metrics": {}}]}))
     with pytest.raises(SystemExit, match="no per-episode records"):
         fa.main(["--runs", str(tmp_path / "bare"), "--n", "4", "--out", str(out)])
+
+
+def test_expert_profile_reads_the_first_episodes_speed_per_window_and_their_falls(fa, tmp_path, monkeypatch):
+    import gymnasium as gym
+    import minari
+    import numpy as np
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    collector = minari.DataCollector(gym.make("Walker2d-v5", max_episode_steps=150))
+    collector.action_space.seed(0)
+    policies = [lambda: np.zeros(6), lambda: collector.action_space.sample()]  # standing still, then flailing
+    for seed, act in zip(range(2), policies, strict=True):
+        collector.reset(seed=seed)
+        done = False
+        while not done:
+            _, _, term, trunc, _ = collector.step(act())
+            done = term or trunc
+    collector.create_dataset("test/walker2d/profile-v0", author="djfm tests")
+    collector.close()
+    data = {int(e.id): e for e in minari.load_dataset("test/walker2d/profile-v0").iterate_episodes()}
+    profile = fa.expert_profile("test/walker2d/profile-v0", 2, horizon=200)
+    first = np.concatenate([data[k].observations[:100, 8] for k in (0, 1)])
+    assert profile["forward_speed_per_window"][0] == pytest.approx(float(first.mean()))
+    second = [data[k].observations[100:200, 8] for k in (0, 1) if len(data[k].actions) > 100]
+    assert second and any(data[k].terminations[-1] for k in (0, 1))  # one stands past step 100, one falls
+    assert profile["forward_speed_per_window"][1] == pytest.approx(float(np.concatenate(second).mean()))
+    assert profile["falls"] == [
+        {"episode": k, "length": len(data[k].actions)} for k in (0, 1) if data[k].terminations[-1]
+    ]
+    with pytest.raises(SystemExit, match="has 2 episodes; --expert-episodes asked for 3"):
+        fa.expert_profile("test/walker2d/profile-v0", 3, horizon=200)
