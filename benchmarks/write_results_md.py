@@ -774,7 +774,7 @@ MEMBER_RUNS = (  # (label, run): Walker2d ensemble, seeds 0-1, same test episode
     ("5 networks x 30k steps (the 30k preset's seeds 0-1)", "preset_seeds01_walker2d"),
     ("10 networks x 30k steps", "ens10_30k_walker2d"),
     ("5 networks x 60k steps (the 60k preset's seeds 0-1)", "preset60k_seeds01_walker2d"),
-    ("5 networks x 30k steps, peak learning rate 1e-3", "ens5_lr1e3_30k_walker2d"),
+    ("5 networks x 30k steps, peak learning rate 1e-3", "ens5_lr1e3_30k_seeds01_walker2d"),
     ("5 networks x 60k steps, peak learning rate 1e-3", "ens5_lr1e3_60k_walker2d"),
     ("5 networks x 30k steps, peak learning rate 2e-3", "ens5_lr2e3_30k_walker2d"),
     ("5 networks x 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d"),
@@ -817,10 +817,10 @@ def members_findings() -> str:
         f"- **With 1e-3, twice the steps lifts N = 1 and little else:** 60k steps have {slash(fast60)}%, {per(fast60, fast)}\n"
         f"  points per N against 1e-3 at 30k and {per(fast60, preset)} against the 120k-step preset on the same\n"
         f"  seeds. From N = 4 on, 30k and 60k steps at 1e-3 and 120k at 3e-4 all sit at {min(plateau):.1f}-{max(plateau):.1f}%: the\n"
-        "  higher learning rate gets there with a quarter of the training, and no run here gets past it.\n"
-        f"  The preset keeps 3e-4 and 120k steps: neither 1e-3 run is more than {above:.1f} points above it in any\n"
-        "  cell, both are below it at N = 1, and it has 5 seeds. For a cheaper run,\n"
-        f"  `--policy.optimizer_lr=0.001 --steps=30000` is within {max(abs(fast[i] - preset[i]) for i in range(1, len(N_VALUES))):.1f} points of it at N >= 2.")
+        "  higher learning rate gets there with a quarter of the training on these two seeds, and no run here gets\n"
+        f"  past it. Neither 1e-3 run is more than {above:.1f} points above the preset in any cell, and both are below\n"
+        "  it at N = 1.")
+    lines.append(lr_five_seed_findings())
     faster = _pooled(MEMBER_RUNS[5][1], (0, 1))
     lines.append(
         f"- **2e-3 at 30k steps:** {slash(faster)}%, {per(faster, fast)} points per N against 1e-3 at 30k and\n"
@@ -834,6 +834,35 @@ def members_findings() -> str:
         f"  5 seeds x 100 episodes) against the recipe's {slash(vel['surv'])}% at 3e-4 on the same seeds and test\n"
         f"  episodes: {min(diff):+.1f} to {max(diff):+.1f} points, {'every interval overlapping' if overlap else 'some intervals apart'}. The pen preset keeps 3e-4.")
     return "\n".join(lines) + "\n"
+
+
+LR_FIVE_SEED_RUNS = (  # (label, run): Walker2d ensemble, 5 networks, seeds 0-4, same test episodes
+    ("30k steps, peak learning rate 3e-4 (the 30k preset)", "recipe_walker2d_ensemble5_30k"),
+    ("30k steps, peak learning rate 1e-3", "ens5_lr1e3_30k_walker2d"),
+    ("60k steps, peak learning rate 3e-4 (the 60k preset)", "recipe_walker2d_ensemble5_60k"),
+    ("120k steps, peak learning rate 3e-4 (the preset)", "ens5_120k_walker2d"),
+)
+
+
+def lr_five_seed_findings() -> str:
+    """1e-3 at 30k steps on seeds 0-4 against the 30k, 60k and 120k presets' 5 seeds."""
+    slow, fast, mid, preset = (bench_cells(run) for _, run in LR_FIVE_SEED_RUNS)
+    assert all(c["seeds"] == [0, 1, 2, 3, 4] for c in (slow, fast, mid, preset))
+    per = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a["surv"], b["surv"]))
+    late = range(2, len(N_VALUES))
+    overlap = lambda a, b, idx: all(a["ci"][i][0] <= b["ci"][i][1] and b["ci"][i][0] <= a["ci"][i][1] for i in idx)
+    new_seeds = [fast["per_seed"][s] for s in (2, 3, 4)]
+    return (
+        f"- **Seeds 2-4 take the 1e-3 run back down.** Over 5 seeds it has {slash(fast['surv'])}% survival\n"
+        f"  (seeds 2-4 alone: {slash([sum(x[i] for x in new_seeds) / 3 for i in range(len(N_VALUES))])}%, against seeds 0-1's "
+        f"{slash(_pooled(MEMBER_RUNS[3][1], (0, 1)))}%).\n"
+        f"  Against the 30k preset (3e-4, the same 5 seeds) that is {per(fast, slow)} points per N: N = 1 gains, and\n"
+        f"  N >= 4 is {'level, every interval overlapping' if overlap(fast, slow, late) else 'apart in some cells'}.\n"
+        f"  Against the 60k preset: {per(fast, mid)}; against the 120k preset: {per(fast, preset)}, "
+        f"{'every interval overlapping' if overlap(fast, preset, late) else 'with some intervals apart'} at N >= 4.\n"
+        "  The two-seed reading (level with the 120k preset at a quarter of its training) does not hold over five\n"
+        "  seeds: 1e-3 at 30k steps is about the 60k preset at N >= 4 with half its training, and the preset\n"
+        "  keeps 3e-4 and 120k steps.")
 
 
 def scale_section() -> str:
@@ -881,6 +910,10 @@ Training 10 networks x 30k steps costs what 5 x 60k do; the learning rate asks w
 is short of steps because its steps are small:
 
 {members}
+The same learning rate at 30k steps on all 5 seeds, against the three presets' 5 seeds:
+
+{method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-4",
+             tuple((label, run, True, "FM") for label, run in LR_FIVE_SEED_RUNS))}
 {pen_lr}
 {members_findings()}
 Commands:
@@ -899,7 +932,7 @@ djfm-bench run pen --out runs/recipe_pen_beta05 --seeds 0 1 2 3 4 --models unifo
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg \\
   --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5
 djfm-bench run $B --out runs/ens10_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.ensemble_size=10
-djfm-bench run $B --out runs/ens5_lr1e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
+djfm-bench run $B --out runs/ens5_lr1e3_30k_walker2d --steps 30000 --seeds 0 1 2 3 4 --train-arg=--policy.optimizer_lr=0.001
 djfm-bench run $B --out runs/ens5_lr1e3_60k_walker2d --steps 60000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.001
 djfm-bench run $B --out runs/ens5_lr2e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.002
 djfm-bench run pen --out runs/pen_lr1e3_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
@@ -907,10 +940,12 @@ djfm-bench run pen --out runs/pen_lr1e3_30k --seeds 0 1 2 3 4 --models uniform -
 # the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
 djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
-# ... and the 120k preset's seeds 0-1 (from docs/results/ens5_120k_walker2d, seeds [0, 1]) likewise:
+# ... and the 120k preset's seeds 0-1 (from docs/results/ens5_120k_walker2d, seeds [0, 1]) likewise,
+# and the 1e-3 run's seeds 0-1 (from runs/ens5_lr1e3_30k_walker2d, seeds [0, 1]):
 djfm-bench report runs/preset120k_seeds01_walker2d --task walker2d
+djfm-bench report runs/ens5_lr1e3_30k_seeds01_walker2d --task walker2d
 for r in preset60k_seed0_walker2d preset120k_seeds01_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05 ens10_30k_walker2d \\
-  ens5_lr1e3_30k_walker2d ens5_lr1e3_60k_walker2d ens5_lr2e3_30k_walker2d pen_lr1e3_30k; do
+  ens5_lr1e3_30k_walker2d ens5_lr1e3_30k_seeds01_walker2d ens5_lr1e3_60k_walker2d ens5_lr2e3_30k_walker2d pen_lr1e3_30k; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -1368,11 +1403,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
   (77.2-82.6%). A residual output (v + a_t, `prediction=residual`) lies between the two on Walker2d
   (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2 seeds). The presets keep velocities.
-  A peak learning rate of 1e-3 instead of 3e-4 brings the 30k-step ensemble level with the 120k
-  preset at N >= 2 (73.0-88.0% survival against 75.5-86.0% on the same 2 seeds; N = 1 36.5% against
-  59.0%), and 60k steps at 1e-3 add only N = 1 (51.5%): from N = 4 on every ensemble here stays at
-  82-88%; on pen 1e-3 is level with the recipe (77.8-83.4%). 10 members instead of 5 do not help
-  (7.0-81.5% at 30k steps). The presets are unchanged.
+  A peak learning rate of 1e-3 instead of 3e-4 looked, on 2 seeds, like the 120k preset at a quarter
+  of its training (73.0-88.0% survival at N >= 2); over 5 seeds it is 66.6-78.4% at N >= 2 and 29.2%
+  at N = 1, about the 60k preset (75.8-79.8%, 39.4%) and below the 120k one (75.2-86.4%, 58.4%); on
+  pen it is level with the recipe (77.8-83.4%). 10 members instead of 5 do not help (7.0-81.5% at
+  30k steps). The presets are unchanged.
 
 ## What was run, and what was cut
 
