@@ -135,8 +135,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if result.trimmed:
         print(
-            f"--trim-failed {args.trim_failed} trimmed {len(result.trimmed)} episode(s) that ended in a termination: "
-            "source ids " + ", ".join(map(str, result.trimmed)),
+            f"--trim-failed {args.trim_failed} trimmed {len(result.trimmed)} episode(s) that ended in a "
+            "termination: source ids " + ", ".join(map(str, result.trimmed)),
             file=sys.stderr,
         )
     print(

@@ -37,7 +37,7 @@ class Episode:
         return len(self.actions)
 
     def head(self, n: int) -> Episode:
-        """The first n steps (for `--max-frames`, `--trim-failed`); the cut keeps the per-step values as they are.
+        """The first n steps (`--max-frames`, `--trim-failed`); the cut keeps the per-step values as they are.
 
         A cut episode no longer ends where the source's did, so it is not `terminated`.
         """
@@ -226,8 +226,9 @@ def trim_failures(selection: Selection, terminated: Sequence[bool | None], steps
     unknown = [sid for sid, term in zip(selection.source_ids, terminated, strict=True) if term is None]
     if unknown:
         raise DatasetPrepError(
-            f"--trim-failed: the source does not say whether episode(s) {', '.join(map(str, unknown))} ended in a "
-            "termination or a time limit (no terminals/terminations flag); expected a source that records it"
+            f"--trim-failed: the source does not say whether episode(s) {', '.join(map(str, unknown))} ended "
+            "in a termination or a time limit (no terminals/terminations flag); expected a source that "
+            "records it"
         )
     lengths, trimmed = list(selection.lengths), []
     for i, (sid, term) in enumerate(zip(selection.source_ids, terminated, strict=True)):
@@ -235,8 +236,8 @@ def trim_failures(selection: Selection, terminated: Sequence[bool | None], steps
             continue
         if lengths[i] <= steps:
             raise DatasetPrepError(
-                f"--trim-failed {steps}: episode {sid} ended in a termination after {lengths[i]} steps, and trimming "
-                f"would leave nothing of it; expected fewer than {lengths[i]} steps"
+                f"--trim-failed {steps}: episode {sid} ended in a termination after {lengths[i]} steps, and "
+                f"trimming would leave nothing of it; expected fewer than {lengths[i]} steps"
             )
         trimmed.append((int(sid), lengths[i]))
         lengths[i] -= steps

@@ -151,7 +151,7 @@ class _FlatHdf5:
 
 
 def _ends_in_termination(ep: dict, flags: np.ndarray) -> bool | None:
-    """Whether a pickled episode's last step is a termination; None when only `dones` (either kind) is stored."""
+    """Whether a pickled episode's last step is a termination; None when only `dones` is stored."""
     if not len(flags):
         return False
     if "terminals" in ep:
