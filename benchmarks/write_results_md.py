@@ -1102,6 +1102,124 @@ for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k
 """
 
 
+FALL_RUNS = (  # Walker2d runs whose eval cells have per-episode lengths; the 8-episode ones first
+    "recipe_walker2d_5x100", "recipe_walker2d_ensemble5_30k", "recipe_walker2d_ensemble5_60k", "ens5_120k_walker2d",
+    "ens5_lr1e3_30k_walker2d", "trim100_lr1e3_30k_walker2d", "data50_walker2d_ensemble5_60k",
+)
+TRIM_RUNS = (  # (label, run): the 1e-3 30k ensemble, seeds 0-1, on the 8 episodes as they are and with the fall trimmed
+    ("the first 8 episodes (7,477 frames)", "ens5_lr1e3_30k_seeds01_walker2d"),
+    ("the same, episode 3 (the fall) trimmed by its last 100 steps: 7,377 frames", "trim100_lr1e3_30k_walker2d"),
+    ("the same less episode 3 (`--min-return 3000`, 3e-4 at 30k: the earlier row): 7,000 frames",
+     "kept_walker2d_ensemble5"),
+)
+
+
+def falls_findings() -> str:
+    """When the policies fall and whether the same episodes fall again, from docs/results/fall_analysis."""
+    res = json.loads(Path("docs/results/fall_analysis/results.json").read_text())
+    rows = {r["run"]: r for r in res["rows"]}
+    assert res["window"] == 100 and set(rows) == set(FALL_RUNS), sorted(rows)
+    haz = lambda r, i: 100 * r["hazard_per_window"][i]
+    eight = [rows[run] for run in FALL_RUNS if run != "data50_walker2d_ensemble5_60k"]
+    ens = [rows[run] for run in FALL_RUNS[1:5]]
+    early = max(haz(r, i) for r in eight for i in (0, 1))
+    first = max(r["falls_per_window"][0] for r in rows.values())
+    peaks = [max(haz(r, 3), haz(r, 4)) for r in ens]
+    peak_windows = {max(range(len(r["hazard_per_window"])), key=lambda i: r["hazard_per_window"][i]) for r in eight}
+    share = [100 * sum(r["falls_per_window"][3:5]) / r["falls"] for r in eight]
+    late = [sum(haz(r, i) for i in range(5, 10)) / 5 for r in ens]
+    one = rows["recipe_walker2d_5x100"]
+    phis = [r[k] for r in rows.values() for k in ("same_model_other_n", "other_model_same_n")]
+    speed = res["expert"]["forward_speed_per_window"]
+    falls = ", ".join(f"episode {f['episode']} at step {f['length']}" for f in res["expert"]["falls"])
+    big, small = rows["data50_walker2d_ensemble5_60k"], rows["recipe_walker2d_ensemble5_60k"]
+    return f"""- **No policy falls in its first 100 steps{'' if first == 0 else ' (but for ' + str(first) + ')'}, and almost none in the first 200** (at most {early:.1f}% of those
+  standing per 100 steps, in every run on the 8 episodes): the start from the reset pose, which every
+  expert episode shares, is learnt.
+- **The falls cluster at steps 301-500.** The hazard peaks in {' or '.join(f'{100 * i + 1}-{100 * (i + 1)}' for i in sorted(peak_windows))} in every run on the 8
+  episodes: {min(peaks):.1f}-{max(peaks):.1f}% per 100 steps for the ensembles, {max(haz(one, 3), haz(one, 4)):.1f}% for the one-network recipe. These two
+  windows hold {min(share):.0f}-{max(share):.0f}% of all falls; after step 500 the ensembles' hazard settles at
+  {min(late):.1f}-{max(late):.1f}% per 100 steps. This is where the expert stops accelerating: its mean forward
+  speed over the 8 episodes is {' / '.join(f'{v:.1f}' for v in speed[:6])} m/s in the first six windows, then
+  flat, and its own fall in the 8 episodes ({falls}) is in the same stretch.
+- **The falls do not repeat.** The correlation (phi) of one model's falls at two N, and of two models'
+  falls at the same N, over the test episodes both ran, is {min(phis):.2f} to {max(phis):.2f} (0: independent). No test
+  episode is hard for every model: a fall is a rare event along any trajectory, not a bad initial state,
+  so a different test set would not change the rates; what has to come down is the per-step hazard,
+  most of all at the end of the acceleration.
+- **More data lowers that peak most:** on all 50 episodes (60k steps, seeds 0-1) the hazard at steps
+  301-500 is {haz(big, 3):.1f} / {haz(big, 4):.1f}% per 100 steps, against {haz(small, 3):.1f} / {haz(small, 4):.1f}% on the 8 episodes (the 60k preset,
+  5 seeds). The 8 episodes hold about 100 frames of each 100-step stretch of the acceleration per episode,
+  each at another speed, against about 500 of cruising at one speed.
+"""
+
+
+def trim_findings() -> str:
+    """The fall trimmed against the same seeds on the 8 episodes as they are, read from the archives."""
+    whole, trimmed = bench_cells(TRIM_RUNS[0][1]), bench_cells(TRIM_RUNS[1][1])
+    assert whole["seeds"] == trimmed["seeds"] == [0, 1]
+    five = bench_cells("ens5_lr1e3_30k_walker2d")
+    late_mean = {seed: sum(x[1:]) / (len(N_VALUES) - 1) for seed, x in five["per_seed"].items()}
+    assert sorted(late_mean, key=late_mean.get)[-2:] in ([0, 1], [1, 0]), late_mean
+    d = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a, b))
+    apart = [N_VALUES[i] for i in range(len(N_VALUES))
+             if trimmed["ci"][i][1] < whole["ci"][i][0] or whole["ci"][i][1] < trimmed["ci"][i][0]]
+    rows = {r["run"]: r for r in json.loads(Path("docs/results/fall_analysis/results.json").read_text())["rows"]}
+    haz = lambda run: " / ".join(f"{100 * rows[run]['hazard_per_window'][i]:.1f}" for i in (3, 4))
+    return f"""- **Trimming the fall hurts at every N: {slash(trimmed['surv'])}% survival**, against
+  {slash(whole['surv'])}% on the 8 episodes as they are (the same seeds and test episodes):
+  {d(trimmed['surv'], whole['surv'])} points per N, the intervals apart at N = {', '.join(map(str, apart)) or 'none'}. Seeds 0-1 are
+  the 1e-3 run's two best of five (mean survival over N >= 2); against its 5-seed cells ({slash(five['surv'])}%)
+  the trimmed run is {'lower' if all(x < y for x, y in zip(trimmed['surv'][1:], five['surv'][1:])) else 'not lower'} at every N >= 2 ({d(trimmed['surv'], five['surv'])} per N).
+- **And it hurts where it was cut:** the hazard at steps 301-400 / 401-500 is {haz('trim100_lr1e3_30k_walker2d')}% per 100 steps
+  with the trim, against {haz('ens5_lr1e3_30k_walker2d')}% for the 1e-3 run on all 8 episodes (5 seeds). So the
+  last 100 steps before the expert's fall are not a lesson in falling: they are the only off-balance
+  states in the data with the expert's corrections in them, and the policies need exactly those at the
+  end of the acceleration. Together with `--min-return` (which also drops the good first 377 steps),
+  this says the 8 episodes are short of off-balance states, not burdened with bad ones. `--trim-failed`
+  stays in djfm-prep as a tested option, out of the presets.
+"""
+
+
+def falls_section() -> str:
+    """The plateau's falls in time and across episodes, and the expert's fall trimmed from the data."""
+    trim = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-1; 30k steps, peak lr 1e-3 "
+                       "unless the row says", tuple((label, run, True, "FM") for label, run in TRIM_RUNS))
+    return f"""## When the Walker2d ensembles fall, and the expert's fall trimmed (`djfm-prep --trim-failed`)
+
+From N = 4 on, every Walker2d ensemble above stops at 75-88% survival, whatever changed. The archived
+eval cells keep each test episode's length, so the falls behind that plateau can be placed in time,
+and matched across budgets and models by their reset seed (the same seed, the same initial state),
+without new rollouts: `benchmarks/fall_analysis.py` over the archives (N = 2, 4, 16, 64; N = 1 left
+out, its policies are another matter). Hazard: the falls in a window of 100 steps as a % of the
+episodes still standing at its start.
+
+{archived("fall_analysis/table.md")}
+![Walker2d: when the policies fall](results/fall_analysis/plot.png)
+
+{falls_findings()}
+**The expert's fall, trimmed.** The one fall in the 8 expert episodes is the only off-balance data they
+hold, and it is at the steps where the policies fall. Leaving that episode out (`--min-return`) hurt;
+one reading was that its last steps are the nearest thing to recovery data the set has, the other
+that imitating the expert's own approach to a fall teaches the fall. `djfm-prep --trim-failed 100`
+keeps the episode but its last 100 steps (it keeps steps 1-377 of 477), and so tells the two apart:
+
+{trim}
+{trim_findings()}
+Commands:
+
+```bash
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --trim-failed 100 --output runs/walker2d_8ep_trim100/data \\
+  --repo-id local/walker2d_expert_8ep_trim100
+djfm-bench run walker2d --seeds 0 1 --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 \\
+  --episodes 8 --dataset-root runs/walker2d_8ep_trim100/data --config-dir runs/recipe_cfg --jobs 2 \\
+  --train-arg=--policy.ensemble_size=5 --train-arg=--policy.optimizer_lr=0.001 --eval-arg=--policy.noise_scale=0.0 \\
+  --out runs/trim100_lr1e3_30k_walker2d --steps 30000
+python benchmarks/archive_bench.py runs/trim100_lr1e3_30k_walker2d docs/results/trim100_lr1e3_30k_walker2d --no-models
+MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) {json.loads(Path("docs/results/fall_analysis/results.json").read_text())["meta"]["command"]}
+```
+"""
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -1407,7 +1525,12 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   of its training (73.0-88.0% survival at N >= 2); over 5 seeds it is 66.6-78.4% at N >= 2 and 29.2%
   at N = 1, about the 60k preset (75.8-79.8%, 39.4%) and below the 120k one (75.2-86.4%, 58.4%); on
   pen it is level with the recipe (77.8-83.4%). 10 members instead of 5 do not help (7.0-81.5% at
-  30k steps). The presets are unchanged.
+  30k steps). The presets are unchanged. **Where the Walker2d ensembles fall** (`benchmarks/fall_analysis.py`
+  on the archived episodes): never in the first 100 steps, mostly at steps 301-500, where the expert
+  stops accelerating and where its own fall is, and hardly more often on the same test episodes than
+  chance would have it (phi -0.03 to 0.17 across N and models): a per-step hazard, not hard initial states. Trimming the last 100 steps
+  of the expert's fall from the data (`djfm-prep --trim-failed 100`, 2 seeds) raises the hazard there
+  and costs 6.5-17.5 points of survival: the approach to the fall is data the policies need.
 
 ## What was run, and what was cut
 
@@ -1577,6 +1700,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {data_section()}
 {scale_section()}
 {prediction_section()}
+{falls_section()}
 ## Commands
 
 ```bash
