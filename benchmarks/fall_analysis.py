@@ -10,8 +10,8 @@ the archives two questions about the falls behind that plateau:
 A test episode is identified by its reset seed, TEST_SEED_BASE + training seed + i (the runner's rule), so
 episodes of different seeds are matched where they share a reset seed.
 
-    python benchmarks/fall_analysis.py \
-        --runs docs/results/ens5_120k_walker2d docs/results/ens5_lr1e3_30k_walker2d --n 2 4 16 64 --out docs/results/fall_analysis
+    python benchmarks/fall_analysis.py --runs docs/results/ens5_120k_walker2d \
+        docs/results/ens5_lr1e3_30k_walker2d --n 2 4 16 64 --out docs/results/fall_analysis
 """
 
 from __future__ import annotations
@@ -89,9 +89,9 @@ def load_cells(run_dir: Path, n_values: set[int] | None = None) -> list[Cell]:
 def hazard(
     lengths: list[int], fell: list[bool], horizon: int, window: int = WINDOW
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per window (lo, lo + window] of steps: its falls, and them as a fraction of the episodes standing at lo.
+    """Per window (lo, lo + window] of steps: its falls, and those over the episodes standing at lo.
 
-    An episode of length L that fell fell at its step L; one that did not fall stood for all `horizon` steps.
+    An episode of length L that fell, fell at its step L; one that did not fall stood all `horizon` steps.
     """
     starts = range(0, horizon, window)
     falls = np.array(
@@ -218,7 +218,8 @@ def write_outputs(rows: list[dict], out: Path, horizon: int, meta: dict, expert:
         falls = ", ".join(f"episode {f['episode']} at step {f['length']}" for f in expert["falls"]) or "none"
         lines += [
             "",
-            f"The expert ({expert['dataset_id']}, first {expert['episodes']} episodes), mean forward speed (m/s) "
+            f"The expert ({expert['dataset_id']}, first {expert['episodes']} episodes), mean forward speed "
+            "(m/s) "
             f"per window {', '.join(windows)}: {speeds}. Its falls: {falls}.",
         ]
     lines += [

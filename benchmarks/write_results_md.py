@@ -1142,7 +1142,7 @@ def falls_findings() -> str:
   {min(late):.1f}-{max(late):.1f}% per 100 steps. This is where the expert stops accelerating: its mean forward
   speed over the 8 episodes is {' / '.join(f'{v:.1f}' for v in speed[:6])} m/s in the first six windows, then
   flat, and its own fall in the 8 episodes ({falls}) is in the same stretch.
-- **The falls do not repeat.** The correlation (phi) of one model's falls at two N, and of two models'
+- **The falls hardly repeat.** The correlation (phi) of one model's falls at two N, and of two models'
   falls at the same N, over the test episodes both ran, is {min(phis):.2f} to {max(phis):.2f} (0: independent). No test
   episode is hard for every model: a fall is a rare event along any trajectory, not a bad initial state,
   so a different test set would not change the rates; what has to come down is the per-step hazard,
