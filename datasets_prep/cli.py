@@ -62,6 +62,15 @@ def _add_common(p: argparse.ArgumentParser, env_required: bool) -> None:
         help="drop the last K steps of each selected episode that ended in a termination (a fall), keeping "
         "the rest of it; the trimmed ids are recorded in meta/djfm_source.json",
     )
+    p.add_argument(
+        "--repeat-failed",
+        type=_positive_int,
+        nargs=2,
+        metavar=("K", "C"),
+        help="append C copies of the last K steps of each selected episode that ended in a termination, "
+        "each as an episode after the others (oversampling the approach to a fall); recorded in "
+        "meta/djfm_source.json",
+    )
     p.add_argument("--task", help="task string stored with every frame (default: the env id)")
     p.add_argument(
         "--mirror",
@@ -126,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
         mirror=args.mirror,
         min_return=args.min_return,
         trim_failed=args.trim_failed,
+        repeat_failed=tuple(args.repeat_failed) if args.repeat_failed else None,
     )
     if result.dropped:
         print(
@@ -137,6 +147,13 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"--trim-failed {args.trim_failed} trimmed {len(result.trimmed)} episode(s) that ended in a "
             "termination: source ids " + ", ".join(map(str, result.trimmed)),
+            file=sys.stderr,
+        )
+    if result.repeated:
+        k, c = args.repeat_failed
+        print(
+            f"--repeat-failed {k} {c} appended {c} copies of the last {k} steps of {len(result.repeated)} "
+            "episode(s) that ended in a termination: source ids " + ", ".join(map(str, result.repeated)),
             file=sys.stderr,
         )
     print(

@@ -53,6 +53,13 @@ class Episode:
             self.terminated if n >= len(self) else False,
         )
 
+    def tail(self, n: int) -> Episode:
+        """The last n steps (`--repeat-failed`): they end where the episode does, termination included."""
+        cut = slice(len(self) - n, len(self))
+        succ = None if self.successes is None else self.successes[cut]
+        obs, act, rew, done = self.observations[cut], self.actions[cut], self.rewards[cut], self.dones[cut]
+        return Episode(self.source_id, obs, act, rew, done, succ, self.terminated)
+
 
 @dataclass(frozen=True)
 class Selection:
@@ -67,6 +74,8 @@ class Selection:
     dropped: tuple[tuple[int, float], ...] = ()  # (source id, return) of the episodes --min-return dropped
     trim_failed: int | None = None  # the user's --trim-failed, for the record
     trimmed: tuple[tuple[int, int], ...] = ()  # (source id, length before the trim) of the trimmed episodes
+    repeat_failed: tuple[int, int] | None = None  # the user's --repeat-failed K C, for the record
+    repeated: tuple[int, ...] = ()  # source ids whose last K steps are appended C times
 
     @property
     def num_frames(self) -> int:
@@ -84,7 +93,23 @@ class Selection:
             "dropped_by_min_return": [{"source_id": sid, "return": ret} for sid, ret in self.dropped],
             "trim_failed": self.trim_failed,
             "trimmed_episodes": [{"source_id": sid, "length": n} for sid, n in self.trimmed],
+            "repeat_failed": None
+            if self.repeat_failed is None
+            else {
+                "steps": self.repeat_failed[0],
+                "copies": self.repeat_failed[1],
+                "source_ids": list(self.repeated),
+            },
         }
+
+    @property
+    def repeated_frames(self) -> int:
+        """Frames `--repeat-failed` appends after the selected episodes (and their mirrors)."""
+        return (
+            0
+            if self.repeat_failed is None
+            else self.repeat_failed[0] * self.repeat_failed[1] * len(self.repeated)
+        )
 
 
 def select_episodes(
@@ -219,17 +244,7 @@ def trim_failures(selection: Selection, terminated: Sequence[bool | None], steps
     """
     if steps < 1:
         raise DatasetPrepError(f"--trim-failed {steps}: expected a number of steps >= 1")
-    if len(terminated) != len(selection.source_ids):
-        raise DatasetPrepError(
-            f"{len(terminated)} termination flags for {len(selection.source_ids)} selected episodes"
-        )
-    unknown = [sid for sid, term in zip(selection.source_ids, terminated, strict=True) if term is None]
-    if unknown:
-        raise DatasetPrepError(
-            f"--trim-failed: the source does not say whether episode(s) {', '.join(map(str, unknown))} ended "
-            "in a termination or a time limit (no terminals/terminations flag); expected a source that "
-            "records it"
-        )
+    _check_terminations(selection, terminated, "--trim-failed")
     lengths, trimmed = list(selection.lengths), []
     for i, (sid, term) in enumerate(zip(selection.source_ids, terminated, strict=True)):
         if not term:
@@ -242,3 +257,43 @@ def trim_failures(selection: Selection, terminated: Sequence[bool | None], steps
         trimmed.append((int(sid), lengths[i]))
         lengths[i] -= steps
     return replace(selection, lengths=tuple(lengths), trim_failed=int(steps), trimmed=tuple(trimmed))
+
+
+def repeat_failures(
+    selection: Selection, terminated: Sequence[bool | None], steps: int, copies: int
+) -> Selection:
+    """Marks the last `steps` steps of each selected failed episode (a termination) for `copies` repeats.
+
+    Oversampling the approach to a fall: those are the only off-balance states in expert data, and
+    trimming them from the Walker2d set hurt (docs/results.md), so this asks whether more weight on them
+    helps. The originals stay as they are; each copy is an episode of its own, after them.
+    """
+    if steps < 1 or copies < 1:
+        raise DatasetPrepError(f"--repeat-failed {steps} {copies}: expected K >= 1 steps and C >= 1 copies")
+    _check_terminations(selection, terminated, "--repeat-failed")
+    repeated = []
+    for sid, n, term in zip(selection.source_ids, selection.lengths, terminated, strict=True):
+        if not term:
+            continue
+        if n < steps:
+            raise DatasetPrepError(
+                f"--repeat-failed {steps} {copies}: episode {sid} ended in a termination after {n} steps; "
+                f"expected K <= {n}"
+            )
+        repeated.append(int(sid))
+    return replace(selection, repeat_failed=(int(steps), int(copies)), repeated=tuple(repeated))
+
+
+def _check_terminations(selection: Selection, terminated: Sequence[bool | None], option: str) -> None:
+    """One flag per selected episode, and none unknown: a fall cannot be told from a time limit otherwise."""
+    if len(terminated) != len(selection.source_ids):
+        raise DatasetPrepError(
+            f"{len(terminated)} termination flags for {len(selection.source_ids)} selected episodes"
+        )
+    unknown = [sid for sid, term in zip(selection.source_ids, terminated, strict=True) if term is None]
+    if unknown:
+        raise DatasetPrepError(
+            f"{option}: the source does not say whether episode(s) {', '.join(map(str, unknown))} ended "
+            "in a termination or a time limit (no terminals/terminations flag); expected a source that "
+            "records it"
+        )

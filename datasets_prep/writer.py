@@ -21,7 +21,7 @@ import sys
 import time
 import uuid
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import chain
 from pathlib import Path
 
@@ -35,6 +35,7 @@ from datasets_prep.episodes import (
     Selection,
     filter_by_return,
     iter_selected,
+    repeat_failures,
     select_episodes,
     trim_failures,
 )
@@ -71,6 +72,7 @@ class ConversionResult:
     seconds: float
     dropped: tuple[int, ...] = ()  # source ids --min-return left out
     trimmed: tuple[int, ...] = ()  # source ids --trim-failed cut short
+    repeated: tuple[int, ...] = ()  # source ids whose last steps --repeat-failed appended
 
     @property
     def frames_per_second(self) -> float:
@@ -406,6 +408,7 @@ def convert(
     mirror: bool = False,
     min_return: float | None = None,
     trim_failed: int | None = None,
+    repeat_failed: tuple[int, int] | None = None,
 ) -> ConversionResult:
     """Converts the selected episodes of `source` into a LeRobotDataset at `output`, atomically.
 
@@ -413,7 +416,8 @@ def convert(
     episode is validated before it is written; on any error or interrupt nothing is left behind.
     `mirror` appends each selected episode's left-right mirror after them (datasets_prep/mirror.py).
     `min_return` keeps only the selected episodes whose return reaches it (`filter_by_return`);
-    `trim_failed` then drops the last steps of those that ended in a termination (`trim_failures`).
+    `trim_failed` then drops the last steps of those that ended in a termination (`trim_failures`);
+    `repeat_failed` (K, C) instead appends C copies of those last K steps, after everything else.
     """
     if method not in METHODS:
         raise DatasetPrepError(f"method {method!r}; expected one of {METHODS}")
@@ -430,9 +434,16 @@ def convert(
     if min_return is not None:  # one read of the selected episodes' rewards, before anything is written
         returns = [float(np.sum(ep.rewards, dtype=np.float64)) for ep in iter_selected(source, selection)]
         selection = filter_by_return(selection, returns, min_return)
-    if trim_failed is not None:  # likewise one read, of the kept episodes' termination flags
+    if trim_failed is not None and repeat_failed is not None:
+        raise DatasetPrepError("give either --trim-failed or --repeat-failed, not both")
+    if (
+        trim_failed is not None or repeat_failed is not None
+    ):  # one read of the kept episodes' termination flags
         terminated = [ep.terminated for ep in iter_selected(source, selection)]
-        selection = trim_failures(selection, terminated, trim_failed)
+        if trim_failed is not None:
+            selection = trim_failures(selection, terminated, trim_failed)
+        else:
+            selection = repeat_failures(selection, terminated, *repeat_failed)
     repo_id = repo_id or f"local/{output.name}"
     task = task or env_id
 
@@ -446,7 +457,10 @@ def convert(
         if mirror_map is not None:  # a second pass over the source, so the originals keep indices 0..K-1
             again = (validate_episode(ep, env) for ep in iter_selected(source, selection))
             frames_iter, copies = chain(frames_iter, (mirror_frames(f, mirror_map) for f in again)), 2
-        with _progress(copies * selection.num_frames, progress) as bar:
+        if selection.repeated:  # after the originals and mirrors, so those keep their indices
+            frames_iter = chain(frames_iter, _repeated_tails(source, selection, env))
+        total = copies * selection.num_frames + selection.repeated_frames
+        with _progress(total, progress) as bar:
             n_episodes = _write_all(frames_iter, staging, repo_id, env, task, method, bar, opened)
         with_success = "next.success" in opened[0].meta.features
         record = _record(source, env, selection, repo_id, task, method, with_success, mirror_map)
@@ -458,9 +472,20 @@ def convert(
     seconds = time.perf_counter() - start
     dropped = tuple(sid for sid, _ in selection.dropped)
     trimmed = tuple(sid for sid, _ in selection.trimmed)
-    return ConversionResult(
-        output, repo_id, n_episodes, copies * selection.num_frames, seconds, dropped, trimmed
+    return ConversionResult(output, repo_id, n_episodes, total, seconds, dropped, trimmed, selection.repeated)
+
+
+def _repeated_tails(source: EpisodeSource, selection: Selection, env: EnvInfo) -> Iterator[Frames]:
+    """`--repeat-failed K C`: the last K steps of each failed episode, C times over, each as an episode."""
+    steps, copies = selection.repeat_failed
+    failed = dict(zip(selection.source_ids, selection.lengths, strict=True))
+    only = replace(
+        selection, source_ids=selection.repeated, lengths=tuple(failed[s] for s in selection.repeated)
     )
+    for ep in iter_selected(source, only):
+        frames = validate_episode(ep.tail(steps), env)
+        for _ in range(copies):
+            yield frames
 
 
 def push_to_hub(root: Path, repo_id: str, *, private: bool = False, license: str | None = None) -> None:

@@ -488,6 +488,84 @@ def test_trim_failed_that_would_empty_a_fall_is_refused_before_writing(minari_ro
     _no_leftovers(tmp_path, "out")
 
 
+def test_repeat_failures_marks_only_terminated_episodes_and_records_them():
+    from datasets_prep.episodes import Selection, repeat_failures
+
+    sel = Selection((4, 7, 9), (10, 20, 30), episodes=3)
+    marked = repeat_failures(sel, [True, False, True], 10, 3)
+    assert marked.lengths == sel.lengths and marked.num_frames == 60  # the originals are untouched
+    assert marked.repeat_failed == (10, 3) and marked.repeated == (4, 9) and marked.repeated_frames == 60
+    assert marked.to_dict()["repeat_failed"] == {"steps": 10, "copies": 3, "source_ids": [4, 9]}
+    assert sel.to_dict()["repeat_failed"] is None and sel.repeated_frames == 0
+
+
+@pytest.mark.parametrize(
+    "terminated, steps, copies, message",
+    [
+        ([True, False], 0, 1, "--repeat-failed 0 1: expected K >= 1 steps and C >= 1 copies"),
+        ([True, False], 2, 0, "--repeat-failed 2 0: expected K >= 1 steps and C >= 1 copies"),
+        ([True, False], 6, 1, "episode 3 ended in a termination after 5 steps; expected K <= 5"),
+        ([None, False], 1, 1, "--repeat-failed: the source does not say whether episode(s) 3 ended"),
+    ],
+)
+def test_repeat_failures_refuses_what_it_cannot_do(terminated, steps, copies, message):
+    from datasets_prep.episodes import Selection, repeat_failures
+    from datasets_prep.errors import DatasetPrepError
+
+    with pytest.raises(DatasetPrepError) as err:
+        repeat_failures(Selection((3, 8), (5, 9)), terminated, steps, copies)
+    assert message in str(err.value)
+
+
+def test_an_episodes_tail_ends_where_it_does():
+    from datasets_prep.episodes import Episode
+
+    steps = np.arange(5)
+    obs, act = steps[:, None] * np.ones((1, 3)), steps[:, None] * 1.0
+    ep = Episode(2, obs, act, steps * 2.0, steps == 4, steps > 2, True)
+    tail = ep.tail(2)
+    assert tail.source_id == 2 and tail.terminated is True and len(tail) == 2
+    np.testing.assert_array_equal(tail.actions[:, 0], [3.0, 4.0])
+    np.testing.assert_array_equal(tail.observations[:, 0], [3.0, 4.0])
+    np.testing.assert_array_equal(tail.rewards, [6.0, 8.0])
+    np.testing.assert_array_equal(tail.dones, [False, True])
+    np.testing.assert_array_equal(tail.successes, [True, True])
+
+
+def test_repeat_failed_appends_copies_of_each_falls_tail_after_the_mirrors(minari_root, tmp_path, capsys):
+    source = _minari_episodes(WALKER_ID)
+    fell = [k for k in range(6) if source[k].terminations[-1]]
+    assert fell
+    steps, copies = 3, 2
+    out = tmp_path / "walker_repeat"
+    argv = ["--episodes", 6, "--repeat-failed", steps, copies, "--mirror", "--output", out]
+    code, stdout, err = _run(["minari", WALKER_ID, *argv], capsys)
+    assert code == 0, err
+    ids = ", ".join(map(str, fell))
+    assert f"appended {copies} copies of the last {steps} steps of {len(fell)} episode(s)" in err
+    assert f"source ids {ids}" in err
+    ds, cols = _load(out, "local/walker_repeat")
+    whole = [len(source[k].actions) for k in range(6)]
+    assert ds.meta.episodes["length"] == whole + whole + [steps] * (copies * len(fell))
+    index = 12
+    for k in fell:  # after the 6 originals and their 6 mirrors: each fall's tail, `copies` times
+        for _ in range(copies):
+            rows = _episode_rows(cols, index)
+            state = source[k].observations[-1 - steps : -1].astype(np.float32)  # the last obs is no frame
+            np.testing.assert_array_equal(cols["observation.state"][rows], state)
+            np.testing.assert_array_equal(cols["action"][rows], source[k].actions[-steps:])
+            index += 1
+    total = 2 * sum(whole) + steps * copies * len(fell)
+    assert f"wrote {total} frames in {12 + copies * len(fell)} episodes" in stdout
+    sel = read_source_metadata(out)["selection"]
+    assert sel["repeat_failed"] == {"steps": steps, "copies": copies, "source_ids": fell}
+    assert sel["num_frames"] == sum(whole)
+    both = ["--repeat-failed", 1, 1, "--trim-failed", 1, "--output", tmp_path / "x"]
+    code, _, err = _run(["minari", WALKER_ID, "--episodes", 6, *both], capsys)
+    assert code == 2 and "give either --trim-failed or --repeat-failed, not both" in err
+    _no_leftovers(tmp_path, "x")
+
+
 def test_d4rl_termination_flags_come_from_terminals_not_timeouts(tmp_path, capsys):
     from datasets_prep.sources.d4rl_source import D4RLSource
 
