@@ -1039,17 +1039,22 @@ def prediction_section() -> str:
     pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1), 5 seeds", (
         ("velocity (the recipe)", "recipe_pen_5x100", True),
         ("action, action-space loss", "pen_action_30k", True),
+        ("residual (v + a_t)", "pen_residual_30k", True),
     ))
-    vel, act = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("pen_action_30k", "FM-DJ")
-    d = [a - v for a, v in zip(act["surv"], vel["surv"])]
-    overlap = all(a[0] <= v[1] and v[0] <= a[1] for a, v in zip(act["ci"], vel["ci"]))
-    pen_findings = (
-        f"- **On pen it does not help: {slash(act['surv'])}% success at N = 1 / 2 / 4 / 16 / 64,**\n"
-        f"  against the recipe's {slash(vel['surv'])}% (the same seeds and test episodes): "
-        f"{min(d):+.1f} to {max(d):+.1f} points,\n"
-        f"  {'every pooled interval overlapping' if overlap else 'some intervals apart'}. Pen samples from N(0, I) (noise_scale 1), where N = 1 is not the\n"
-        "  regression of the action, and its velocity models were not weak at N = 1 to begin with. The pen\n"
-        "  preset keeps velocity prediction.\n")
+    vel = bench_cells("recipe_pen_5x100", "FM-DJ")
+    pen_lines = []
+    for name, run in (("action", "pen_action_30k"), ("residual", "pen_residual_30k")):
+        other = bench_cells(run, "FM-DJ")
+        d = [a - v for a, v in zip(other["surv"], vel["surv"])]
+        overlap = all(a[0] <= v[1] and v[0] <= a[1] for a, v in zip(other["ci"], vel["ci"]))
+        pen_lines.append(
+            f"- **`prediction={name}` on pen: {slash(other['surv'])}% success at N = 1 / 2 / 4 / 16 / 64,**\n"
+            f"  against the recipe's {slash(vel['surv'])}% (the same seeds and test episodes): "
+            f"{min(d):+.1f} to {max(d):+.1f} points,\n"
+            f"  {'every pooled interval overlapping' if overlap else 'some intervals apart'}.")
+    pen_findings = "\n".join(pen_lines) + (
+        "\n- Pen samples from N(0, I) (noise_scale 1), where N = 1 is not the regression of the action, and\n"
+        "  its velocity models were not weak at N = 1 to begin with. The pen preset keeps velocity prediction.\n")
     return f"""## Predicting the action instead of the velocity (`prediction`, `loss_space`)
 
 N = 1 is the Walker2d preset's weakest budget (58.4% survival at 120k steps, 8.0% at 30k). With
@@ -1076,7 +1081,7 @@ Survival % per seed:
 |---|---|---|---|---|---|---|
 {seeds}
 
-**Pen: the recipe with `prediction=action`**, the recipe's 5 seeds and test episodes:
+**Pen: the recipe with `prediction=action` or `residual`**, the recipe's 5 seeds and test episodes:
 
 {pen}
 {pen_findings}
@@ -1093,11 +1098,13 @@ djfm-bench run $B --out runs/ens5_action_60k_walker2d --steps 60000
 djfm-bench run ${{B/prediction=action/prediction=residual}} --out runs/ens5_residual_30k_walker2d --steps 30000
 djfm-bench run pen --out runs/pen_action_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.prediction=action
+djfm-bench run pen --out runs/pen_residual_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.prediction=residual
 # the 60k velocity preset's seeds 0-1 as one table: their eval folders and plan (seeds [0, 1]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seeds01_walker2d, then
 djfm-bench report runs/preset60k_seeds01_walker2d --task walker2d
 for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k_walker2d pen_action_30k \\
-  ens5_action_30k_s23_walker2d preset60k_seeds01_walker2d ens5_residual_30k_walker2d; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+  ens5_action_30k_s23_walker2d preset60k_seeds01_walker2d ens5_residual_30k_walker2d pen_residual_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -1520,7 +1527,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   N (67.5-72.0% survival at 60k steps) and the best N = 1 policy here (67.5%; the 120k preset 59.0% on those seeds),
   but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
   (77.2-82.6%). A residual output (v + a_t, `prediction=residual`) lies between the two on Walker2d
-  (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2 seeds). The presets keep velocities.
+  (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2 seeds) and is level with the recipe on pen
+  (77.8-86.4%, 5 seeds). The presets keep velocities.
   A peak learning rate of 1e-3 instead of 3e-4 looked, on 2 seeds, like the 120k preset at a quarter
   of its training (73.0-88.0% survival at N >= 2); over 5 seeds it is 66.6-78.4% at N >= 2 and 29.2%
   at N = 1, about the 60k preset (75.8-79.8%, 39.4%) and below the 120k one (75.2-86.4%, 58.4%); on
