@@ -1111,11 +1111,14 @@ for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k
 
 FALL_RUNS = (  # Walker2d runs whose eval cells have per-episode lengths; the 8-episode ones first
     "recipe_walker2d_5x100", "recipe_walker2d_ensemble5_30k", "recipe_walker2d_ensemble5_60k", "ens5_120k_walker2d",
-    "ens5_lr1e3_30k_walker2d", "trim100_lr1e3_30k_walker2d", "data50_walker2d_ensemble5_60k",
+    "ens5_lr1e3_30k_walker2d", "ens5_lr1e3_30k_seeds01_walker2d", "trim100_lr1e3_30k_walker2d",
+    "rep100x4_lr1e3_30k_walker2d", "data50_walker2d_ensemble5_60k",
 )
 TRIM_RUNS = (  # (label, run): the 1e-3 30k ensemble, seeds 0-1, on the 8 episodes as they are and with the fall trimmed
     ("the first 8 episodes (7,477 frames)", "ens5_lr1e3_30k_seeds01_walker2d"),
     ("the same, episode 3 (the fall) trimmed by its last 100 steps: 7,377 frames", "trim100_lr1e3_30k_walker2d"),
+    ("the same, episode 3's last 100 steps appended 4 more times (`--repeat-failed 100 4`): 7,877 frames",
+     "rep100x4_lr1e3_30k_walker2d"),
     ("the same less episode 3 (`--min-return 3000`, 3e-4 at 30k: the earlier row): 7,000 frames",
      "kept_walker2d_ensemble5"),
 )
@@ -1163,8 +1166,8 @@ def falls_findings() -> str:
 
 def trim_findings() -> str:
     """The fall trimmed against the same seeds on the 8 episodes as they are, read from the archives."""
-    whole, trimmed = bench_cells(TRIM_RUNS[0][1]), bench_cells(TRIM_RUNS[1][1])
-    assert whole["seeds"] == trimmed["seeds"] == [0, 1]
+    whole, trimmed, repeated = (bench_cells(run) for _, run in TRIM_RUNS[:3])
+    assert whole["seeds"] == trimmed["seeds"] == repeated["seeds"] == [0, 1]
     five = bench_cells("ens5_lr1e3_30k_walker2d")
     late_mean = {seed: sum(x[1:]) / (len(N_VALUES) - 1) for seed, x in five["per_seed"].items()}
     assert sorted(late_mean, key=late_mean.get)[-2:] in ([0, 1], [1, 0]), late_mean
@@ -1172,19 +1175,28 @@ def trim_findings() -> str:
     apart = [N_VALUES[i] for i in range(len(N_VALUES))
              if trimmed["ci"][i][1] < whole["ci"][i][0] or whole["ci"][i][1] < trimmed["ci"][i][0]]
     rows = {r["run"]: r for r in json.loads(Path("docs/results/fall_analysis/results.json").read_text())["rows"]}
-    haz = lambda run: " / ".join(f"{100 * rows[run]['hazard_per_window'][i]:.1f}" for i in (3, 4))
+    haz = lambda run, idx=(3, 4): " / ".join(f"{100 * rows[run]['hazard_per_window'][i]:.1f}" for i in idx)
+    base, rep = TRIM_RUNS[0][1], TRIM_RUNS[2][1]
+    rep_apart = [N_VALUES[i] for i in range(len(N_VALUES))
+                 if repeated["ci"][i][1] < whole["ci"][i][0] or whole["ci"][i][1] < repeated["ci"][i][0]]
     return f"""- **Trimming the fall hurts at every N: {slash(trimmed['surv'])}% survival**, against
   {slash(whole['surv'])}% on the 8 episodes as they are (the same seeds and test episodes):
   {d(trimmed['surv'], whole['surv'])} points per N, the intervals apart at N = {', '.join(map(str, apart)) or 'none'}. Seeds 0-1 are
   the 1e-3 run's two best of five (mean survival over N >= 2); against its 5-seed cells ({slash(five['surv'])}%)
   the trimmed run is {'lower' if all(x < y for x, y in zip(trimmed['surv'][1:], five['surv'][1:])) else 'not lower'} at every N >= 2 ({d(trimmed['surv'], five['surv'])} per N).
 - **And it hurts where it was cut:** the hazard at steps 301-400 / 401-500 is {haz('trim100_lr1e3_30k_walker2d')}% per 100 steps
-  with the trim, against {haz('ens5_lr1e3_30k_walker2d')}% for the 1e-3 run on all 8 episodes (5 seeds). So the
+  with the trim, against {haz(base)}% on all 8 episodes (the same seeds). So the
   last 100 steps before the expert's fall are not a lesson in falling: they are the only off-balance
   states in the data with the expert's corrections in them, and the policies need exactly those at the
   end of the acceleration. Together with `--min-return` (which also drops the good first 377 steps),
-  this says the 8 episodes are short of off-balance states, not burdened with bad ones. `--trim-failed`
-  stays in djfm-prep as a tested option, out of the presets.
+  this says the 8 episodes are short of off-balance states, not burdened with bad ones.
+- **More weight on those steps does not help either: {slash(repeated['surv'])}%** with the last 100 steps
+  appended 4 more times (`--repeat-failed 100 4`, 5x their weight), {d(repeated['surv'], whole['surv'])} points per N
+  against the 8 episodes as they are, {'the intervals apart at N = ' + ', '.join(map(str, rep_apart)) if rep_apart else 'every interval overlapping'}. The hazard at steps 301-400 / 401-500
+  is {haz(rep)}% (against {haz(base)}%), but the falls come later instead: {haz(rep, (5, 6))}% at steps 501-700
+  against {haz(base, (5, 6))}% (median fall step {rows[rep]['median_fall_step']:.0f} against {rows[base]['median_fall_step']:.0f}). The states are what is short,
+  not their weight: copies of one expert's approach to one fall do not cover the states a policy
+  drifts into. Both options stay in djfm-prep, tested, out of the presets.
 """
 
 
@@ -1192,7 +1204,7 @@ def falls_section() -> str:
     """The plateau's falls in time and across episodes, and the expert's fall trimmed from the data."""
     trim = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-1; 30k steps, peak lr 1e-3 "
                        "unless the row says", tuple((label, run, True, "FM") for label, run in TRIM_RUNS))
-    return f"""## When the Walker2d ensembles fall, and the expert's fall trimmed (`djfm-prep --trim-failed`)
+    return f"""## When the Walker2d ensembles fall, and the expert's fall trimmed or repeated (`djfm-prep --trim-failed`, `--repeat-failed`)
 
 From N = 4 on, every Walker2d ensemble above stops at 75-88% survival, whatever changed. The archived
 eval cells keep each test episode's length, so the falls behind that plateau can be placed in time,
@@ -1209,7 +1221,8 @@ episodes still standing at its start.
 hold, and it is at the steps where the policies fall. Leaving that episode out (`--min-return`) hurt;
 one reading was that its last steps are the nearest thing to recovery data the set has, the other
 that imitating the expert's own approach to a fall teaches the fall. `djfm-prep --trim-failed 100`
-keeps the episode but its last 100 steps (it keeps steps 1-377 of 477), and so tells the two apart:
+keeps the episode but its last 100 steps (it keeps steps 1-377 of 477), and so tells the two apart;
+`--repeat-failed 100 4` asks the converse, whether more weight on those 100 steps helps:
 
 {trim}
 {trim_findings()}
@@ -1222,7 +1235,11 @@ djfm-bench run walker2d --seeds 0 1 --models uniform --solvers euler --eval-epis
   --episodes 8 --dataset-root runs/walker2d_8ep_trim100/data --config-dir runs/recipe_cfg --jobs 2 \\
   --train-arg=--policy.ensemble_size=5 --train-arg=--policy.optimizer_lr=0.001 --eval-arg=--policy.noise_scale=0.0 \\
   --out runs/trim100_lr1e3_30k_walker2d --steps 30000
-python benchmarks/archive_bench.py runs/trim100_lr1e3_30k_walker2d docs/results/trim100_lr1e3_30k_walker2d --no-models
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --repeat-failed 100 4 --output runs/walker2d_8ep_rep100x4/data \\
+  --repo-id local/walker2d_expert_8ep_rep100x4
+# ... the same djfm-bench command with --dataset-root runs/walker2d_8ep_rep100x4/data --out runs/rep100x4_lr1e3_30k_walker2d
+for r in trim100_lr1e3_30k_walker2d rep100x4_lr1e3_30k_walker2d; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) {json.loads(Path("docs/results/fall_analysis/results.json").read_text())["meta"]["command"]}
 ```
 """
@@ -1538,7 +1555,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   stops accelerating and where its own fall is, and hardly more often on the same test episodes than
   chance would have it (phi -0.03 to 0.17 across N and models): a per-step hazard, not hard initial states. Trimming the last 100 steps
   of the expert's fall from the data (`djfm-prep --trim-failed 100`, 2 seeds) raises the hazard there
-  and costs 6.5-17.5 points of survival: the approach to the fall is data the policies need.
+  and costs 6.5-17.5 points of survival: the approach to the fall is data the policies need; appending
+  4 copies of it (`--repeat-failed 100 4`) moves the falls later and does not help (-9.0 to +0.5).
 
 ## What was run, and what was cut
 
