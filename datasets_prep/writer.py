@@ -436,9 +436,8 @@ def convert(
         selection = filter_by_return(selection, returns, min_return)
     if trim_failed is not None and repeat_failed is not None:
         raise DatasetPrepError("give either --trim-failed or --repeat-failed, not both")
-    if (
-        trim_failed is not None or repeat_failed is not None
-    ):  # one read of the kept episodes' termination flags
+    # one read of the kept episodes' termination flags, before anything is written
+    if trim_failed is not None or repeat_failed is not None:
         terminated = [ep.terminated for ep in iter_selected(source, selection)]
         if trim_failed is not None:
             selection = trim_failures(selection, terminated, trim_failed)
