@@ -6,6 +6,8 @@ from collections.abc import Callable, Sequence
 
 import torch
 
+from lerobot_djfm.flow.time_grids import step_sizes
+
 VelocityFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 
 
@@ -27,7 +29,7 @@ def euler_integrate(velocity_fn: VelocityFn, x0: torch.Tensor, grid: Sequence[fl
     check_grid(grid)
     x = x0
     batch = x0.shape[0]
-    for t_now, t_next in zip(grid[:-1], grid[1:], strict=True):
+    for t_now, dt in zip(grid[:-1], step_sizes(grid), strict=True):
         t = torch.full((batch,), float(t_now), dtype=x0.dtype, device=x0.device)
-        x = x + (float(t_next) - float(t_now)) * velocity_fn(x, t)
+        x = x + dt * velocity_fn(x, t)
     return x

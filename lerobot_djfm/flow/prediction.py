@@ -99,8 +99,7 @@ def action_step_weights(grid: Sequence[float]) -> list[float]:
     """Euler on an action-predicting network, x <- x + dt (a1_hat - x) / (1 - t), is the
     interpolation x <- lerp(x, a1_hat, w) with w = dt / (1 - t): these w, one per step of `grid`.
     The last step of a grid that ends at 1 has w = 1 exactly (it returns the prediction)."""
-    steps = zip(grid[:-1], grid[1:], strict=True)
-    return [(float(t_next) - float(t_now)) / (1.0 - float(t_now)) for t_now, t_next in steps]
+    return [dt / (1.0 - float(t_now)) for t_now, dt in zip(grid[:-1], step_sizes(grid), strict=True)]
 
 
 def lerp_weights(prediction: str, grid: Sequence[float]) -> list[float] | None:
