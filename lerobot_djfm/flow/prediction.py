@@ -88,7 +88,9 @@ def velocity_from_action(action: torch.Tensor, a_t: torch.Tensor, t: torch.Tenso
     return (action - a_t) / remaining[..., None]
 
 
-def velocity_from_output(prediction: str, output: torch.Tensor, a_t: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+def velocity_from_output(
+    prediction: str, output: torch.Tensor, a_t: torch.Tensor, t: torch.Tensor
+) -> torch.Tensor:
     """The velocity the network's `output` stands for, under `prediction`."""
     if prediction == "action":
         return velocity_from_action(output, a_t, t)
