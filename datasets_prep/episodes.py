@@ -41,24 +41,17 @@ class Episode:
 
         A cut episode no longer ends where the source's did, so it is not `terminated`.
         """
-        cut = slice(0, n)
-        succ = None if self.successes is None else self.successes[cut]
-        return Episode(
-            self.source_id,
-            self.observations[cut],
-            self.actions[cut],
-            self.rewards[cut],
-            self.dones[cut],
-            succ,
-            self.terminated if n >= len(self) else False,
-        )
+        return self._steps(slice(0, n), self.terminated if n >= len(self) else False)
 
     def tail(self, n: int) -> Episode:
         """The last n steps (`--repeat-failed`): they end where the episode does, termination included."""
-        cut = slice(len(self) - n, len(self))
+        return self._steps(slice(len(self) - n, len(self)), self.terminated)
+
+    def _steps(self, cut: slice, terminated: bool | None) -> Episode:
+        """The steps in `cut`, every per-step array sliced alike."""
         succ = None if self.successes is None else self.successes[cut]
         obs, act, rew, done = self.observations[cut], self.actions[cut], self.rewards[cut], self.dones[cut]
-        return Episode(self.source_id, obs, act, rew, done, succ, self.terminated)
+        return Episode(self.source_id, obs, act, rew, done, succ, terminated)
 
 
 @dataclass(frozen=True)
@@ -237,10 +230,11 @@ def iter_selected(source: EpisodeSource, selection: Selection) -> Iterator[Episo
 def trim_failures(selection: Selection, terminated: Sequence[bool | None], steps: int) -> Selection:
     """Drops the last `steps` steps of each selected episode that ended in a termination (a fall).
 
-    Filtered BC at the step level: the expert's approach to a fall is what not to imitate, while the
-    rest of the failed episode is good data that `--min-return` would throw away (one Walker2d expert
-    episode of the paper's first 8 falls at step 477). Episodes that ran to the time limit are kept
-    whole; an episode that `steps` would empty is refused, not dropped.
+    Filtered BC at the step level: leaves out the expert's approach to a fall but keeps the rest of the
+    failed episode, which `--min-return` would throw away (one Walker2d expert episode of the paper's
+    first 8 falls at step 477). Measured, it hurt Walker2d: those steps are recovery data the policies
+    need (docs/results.md). Episodes that ran to the time limit are kept whole; an episode that `steps`
+    would empty is refused, not dropped.
     """
     if steps < 1:
         raise DatasetPrepError(f"--trim-failed {steps}: expected a number of steps >= 1")
