@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import platform
 import re
 import shlex
 import sys
@@ -29,7 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lerobot_djfm.bench.runner import TEST_SEED_BASE
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import git_rev, machine, table  # noqa: E402
+
+from lerobot_djfm.bench.runner import TEST_SEED_BASE  # noqa: E402
 
 WINDOW = 100
 CELL_DIR = re.compile(r"^(?P<solver>[a-z_]+)_N(?P<n>\d+)$")
@@ -195,42 +198,35 @@ def write_outputs(rows: list[dict], out: Path, horizon: int, meta: dict, expert:
         "phi, one model at two N",
         "phi, two models at one N",
     ]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        haz = ["" if h is None else f"{100 * h:.1f}" for h in r["hazard_per_window"]]
-        lines.append(
-            "| "
-            + " | ".join(
-                [
-                    r["run"],
-                    str(r["episodes"]),
-                    str(r["falls"]),
-                    "" if r["median_fall_step"] is None else f"{r['median_fall_step']:.0f}",
-                    *haz,
-                    f"{r['same_model_other_n']:.2f} ({r['same_model_pairs']})",
-                    f"{r['other_model_same_n']:.2f} ({r['other_model_pairs']})",
-                ]
-            )
-            + " |"
-        )
+    cells = [
+        [
+            r["run"],
+            r["episodes"],
+            r["falls"],
+            "" if r["median_fall_step"] is None else f"{r['median_fall_step']:.0f}",
+            *("" if h is None else f"{100 * h:.1f}" for h in r["hazard_per_window"]),
+            f"{r['same_model_other_n']:.2f} ({r['same_model_pairs']})",
+            f"{r['other_model_same_n']:.2f} ({r['other_model_pairs']})",
+        ]
+        for r in rows
+    ]
+    lines = [table(head, cells)]
     if expert is not None:
         speeds = " | ".join("" if v is None else f"{v:.2f}" for v in expert["forward_speed_per_window"])
         falls = ", ".join(f"episode {f['episode']} at step {f['length']}" for f in expert["falls"]) or "none"
         lines += [
             "",
             f"The expert ({expert['dataset_id']}, first {expert['episodes']} episodes), mean forward speed "
-            "(m/s) "
-            f"per window {', '.join(windows)}: {speeds}. Its falls: {falls}.",
+            f"(m/s) per window {', '.join(windows)}: {speeds}. Its falls: {falls}.",
         ]
     lines += [
         "",
         "hazard a-b: falls at steps a+1..b / episodes standing after step a. phi: the correlation of two "
         "cells' falls over the test episodes (reset seeds) both ran, averaged over pairs (their number in "
-        "brackets); "
-        "0 is independence, 1 the same episodes falling.",
+        "brackets); 0 is independence, 1 the same episodes falling.",
         "",
         f"Command: `{meta['command']}`",
-        f"Date: {meta['date']}; machine: {meta['machine']}",
+        f"Date: {meta['date']}; machine: {meta['machine']}; git {meta['git']}",
     ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
     (out / "results.json").write_text(
@@ -294,7 +290,8 @@ def main(argv: list[str] | None = None) -> None:
             ["python", "benchmarks/fall_analysis.py", *(argv if argv is not None else sys.argv[1:])]
         ),
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "machine": platform.processor() or platform.machine(),
+        "machine": machine(),
+        "git": git_rev(),
     }
     expert = None
     if args.expert_minari_id:
