@@ -704,6 +704,17 @@ def bench_cells(run: str, method: str = "FM") -> dict:
             "seeds": seeds, "per_seed": per_seed}
 
 
+def apart_at(a: dict, b: dict, idx=range(len(N_VALUES))) -> list[int]:
+    """The N (of the indices `idx`) at which two bench_cells rows' 95% intervals do not overlap."""
+    return [N_VALUES[i] for i in idx if a["ci"][i][1] < b["ci"][i][0] or b["ci"][i][1] < a["ci"][i][0]]
+
+
+@cache
+def fall_results() -> dict:
+    """docs/results/fall_analysis/results.json (benchmarks/fall_analysis.py's output), read once."""
+    return json.loads(Path("docs/results/fall_analysis/results.json").read_text())
+
+
 def slash(xs) -> str:
     """Per-N percentages as the findings quote them: 58.4 / 75.2 / ..."""
     return " / ".join(f"{x:.1f}" for x in xs)
@@ -786,9 +797,8 @@ def members_findings() -> str:
     five, ten, longer = (_pooled(run, (0, 1)) for _, run in MEMBER_RUNS[:3])
     d = lambda new, old, i: f"{new[i] - old[i]:+.1f}"
     per = lambda xs, ys: ", ".join(d(xs, ys, i) for i in range(len(N_VALUES)))
-    ci_ten, ci_longer = bench_cells(MEMBER_RUNS[1][1])["ci"], bench_cells(MEMBER_RUNS[2][1])["ci"]
     late = range(2, len(N_VALUES))
-    overlap = all(ci_ten[i][0] <= ci_longer[i][1] and ci_longer[i][0] <= ci_ten[i][1] for i in late)
+    overlap = not apart_at(bench_cells(MEMBER_RUNS[1][1]), bench_cells(MEMBER_RUNS[2][1]), late)
     lines = [
         f"- **Twice the members does not do what twice the steps does.** 10 networks x 30k steps have\n"
         f"  {slash(ten)}% survival at N = 1 / 2 / 4 / 16 / 64 (seeds 0-1 pooled), against {slash(five)}% for 5\n"
@@ -828,7 +838,7 @@ def members_findings() -> str:
         "  N >= 4, so 1e-3 stays the better of the two for N >= 2.")
     vel, fast_pen = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("pen_lr1e3_30k", "FM-DJ")
     diff = [a - b for a, b in zip(fast_pen["surv"], vel["surv"])]
-    overlap = all(a[0] <= b[1] and b[0] <= a[1] for a, b in zip(fast_pen["ci"], vel["ci"]))
+    overlap = not apart_at(fast_pen, vel)
     lines.append(
         f"- **On pen, 1e-3 does not help:** {slash(fast_pen['surv'])}% success (the pen recipe, 30k steps, dense-jump,\n"
         f"  5 seeds x 100 episodes) against the recipe's {slash(vel['surv'])}% at 3e-4 on the same seeds and test\n"
@@ -850,16 +860,15 @@ def lr_five_seed_findings() -> str:
     assert all(c["seeds"] == [0, 1, 2, 3, 4] for c in (slow, fast, mid, preset))
     per = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a["surv"], b["surv"]))
     late = range(2, len(N_VALUES))
-    overlap = lambda a, b, idx: all(a["ci"][i][0] <= b["ci"][i][1] and b["ci"][i][0] <= a["ci"][i][1] for i in idx)
     new_seeds = [fast["per_seed"][s] for s in (2, 3, 4)]
     return (
         f"- **Seeds 2-4 take the 1e-3 run back down.** Over 5 seeds it has {slash(fast['surv'])}% survival\n"
         f"  (seeds 2-4 alone: {slash([sum(x[i] for x in new_seeds) / 3 for i in range(len(N_VALUES))])}%, against seeds 0-1's "
         f"{slash(_pooled(MEMBER_RUNS[3][1], (0, 1)))}%).\n"
         f"  Against the 30k preset (3e-4, the same 5 seeds) that is {per(fast, slow)} points per N: N = 1 gains, and\n"
-        f"  N >= 4 is {'level, every interval overlapping' if overlap(fast, slow, late) else 'apart in some cells'}.\n"
+        f"  N >= 4 is {'apart in some cells' if apart_at(fast, slow, late) else 'level, every interval overlapping'}.\n"
         f"  Against the 60k preset: {per(fast, mid)}; against the 120k preset: {per(fast, preset)}, "
-        f"{'every interval overlapping' if overlap(fast, preset, late) else 'with some intervals apart'} at N >= 4.\n"
+        f"{'with some intervals apart' if apart_at(fast, preset, late) else 'every interval overlapping'} at N >= 4.\n"
         "  The two-seed reading (level with the 120k preset at a quarter of its training) does not hold over five\n"
         "  seeds: 1e-3 at 30k steps is about the 60k preset at N >= 4 with half its training, and the preset\n"
         "  keeps 3e-4 and 120k steps.")
@@ -1046,7 +1055,7 @@ def prediction_section() -> str:
     for name, run in (("action", "pen_action_30k"), ("residual", "pen_residual_30k")):
         other = bench_cells(run, "FM-DJ")
         d = [a - v for a, v in zip(other["surv"], vel["surv"])]
-        overlap = all(a[0] <= v[1] and v[0] <= a[1] for a, v in zip(other["ci"], vel["ci"]))
+        overlap = not apart_at(other, vel)
         pen_lines.append(
             f"- **`prediction={name}` on pen: {slash(other['surv'])}% success at N = 1 / 2 / 4 / 16 / 64,**\n"
             f"  against the recipe's {slash(vel['surv'])}% (the same seeds and test episodes): "
@@ -1126,7 +1135,7 @@ TRIM_RUNS = (  # (label, run): the 1e-3 30k ensemble, seeds 0-1, on the 8 episod
 
 def falls_findings() -> str:
     """When the policies fall and whether the same episodes fall again, from docs/results/fall_analysis."""
-    res = json.loads(Path("docs/results/fall_analysis/results.json").read_text())
+    res = fall_results()
     rows = {r["run"]: r for r in res["rows"]}
     assert res["window"] == 100 and set(rows) == set(FALL_RUNS), sorted(rows)
     haz = lambda r, i: 100 * r["hazard_per_window"][i]
@@ -1172,13 +1181,11 @@ def trim_findings() -> str:
     late_mean = {seed: sum(x[1:]) / (len(N_VALUES) - 1) for seed, x in five["per_seed"].items()}
     assert sorted(late_mean, key=late_mean.get)[-2:] in ([0, 1], [1, 0]), late_mean
     d = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a, b))
-    apart = [N_VALUES[i] for i in range(len(N_VALUES))
-             if trimmed["ci"][i][1] < whole["ci"][i][0] or whole["ci"][i][1] < trimmed["ci"][i][0]]
-    rows = {r["run"]: r for r in json.loads(Path("docs/results/fall_analysis/results.json").read_text())["rows"]}
+    apart = apart_at(trimmed, whole)
+    rows = {r["run"]: r for r in fall_results()["rows"]}
     haz = lambda run, idx=(3, 4): " / ".join(f"{100 * rows[run]['hazard_per_window'][i]:.1f}" for i in idx)
     base, rep = TRIM_RUNS[0][1], TRIM_RUNS[2][1]
-    rep_apart = [N_VALUES[i] for i in range(len(N_VALUES))
-                 if repeated["ci"][i][1] < whole["ci"][i][0] or whole["ci"][i][1] < repeated["ci"][i][0]]
+    rep_apart = apart_at(repeated, whole)
     return f"""- **Trimming the fall hurts at every N: {slash(trimmed['surv'])}% survival**, against
   {slash(whole['surv'])}% on the 8 episodes as they are (the same seeds and test episodes):
   {d(trimmed['surv'], whole['surv'])} points per N, the intervals apart at N = {', '.join(map(str, apart)) or 'none'}. Seeds 0-1 are
@@ -1240,7 +1247,7 @@ djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --repeat-failed 100 4 --ou
 # ... the same djfm-bench command with --dataset-root runs/walker2d_8ep_rep100x4/data --out runs/rep100x4_lr1e3_30k_walker2d
 for r in trim100_lr1e3_30k_walker2d rep100x4_lr1e3_30k_walker2d; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
-MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) {json.loads(Path("docs/results/fall_analysis/results.json").read_text())["meta"]["command"]}
+MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) {fall_results()["meta"]["command"]}
 ```
 """
 
