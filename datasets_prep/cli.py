@@ -71,6 +71,23 @@ def _add_common(p: argparse.ArgumentParser, env_required: bool) -> None:
         "each as an episode after the others (oversampling the approach to a fall); recorded in "
         "meta/djfm_source.json",
     )
+    p.add_argument(
+        "--corrective",
+        nargs=2,
+        metavar=("C", "NOISE"),
+        help="append C copies of the kept episodes whose states are perturbed by NOISE x each observation "
+        "dim's std and labelled through the simulator with the correction that returns to the expert's "
+        "state --corrective-horizon steps later (Walker2d-v5; for horizon-1 policies); recorded in "
+        "meta/djfm_source.json",
+    )
+    p.add_argument(
+        "--corrective-horizon",
+        type=_positive_int,
+        default=8,
+        metavar="H",
+        help="with --corrective: steps ahead of the expert state the correction aims at (default 8)",
+    )
+    p.add_argument("--corrective-seed", type=int, default=0, help="with --corrective: perturbation seed")
     p.add_argument("--task", help="task string stored with every frame (default: the env id)")
     p.add_argument(
         "--mirror",
@@ -110,12 +127,33 @@ def _open_source(args: argparse.Namespace):
     return D4RLSource(args.file)
 
 
+def _corrective(args: argparse.Namespace):
+    """The --corrective settings, checked before any source is opened; None without --corrective."""
+    from datasets_prep.corrective import Corrective
+
+    if args.corrective is None:
+        if args.corrective_horizon != 8 or args.corrective_seed != 0:
+            raise DatasetPrepError(
+                "--corrective-horizon and --corrective-seed only make sense with --corrective"
+            )
+        return None
+    copies, noise = args.corrective
+    try:
+        copies, noise = int(copies), float(noise)
+    except ValueError as exc:
+        raise DatasetPrepError(
+            f"--corrective {args.corrective[0]} {args.corrective[1]}; expected an integer count and a number"
+        ) from exc
+    return Corrective(copies, noise, args.corrective_horizon, args.corrective_seed)
+
+
 def run(args: argparse.Namespace) -> int:
     """Converts, prints a one-line summary, and pushes when asked."""
     from datasets_prep.writer import convert, push_to_hub
 
     if args.private and not args.push_to_hub:
         raise DatasetPrepError("--private only makes sense with --push-to-hub")
+    corrective = _corrective(args)
     source = _open_source(args)
     if args.env and source.env_id and args.env != source.env_id:
         print(
@@ -136,6 +174,7 @@ def run(args: argparse.Namespace) -> int:
         min_return=args.min_return,
         trim_failed=args.trim_failed,
         repeat_failed=tuple(args.repeat_failed) if args.repeat_failed else None,
+        corrective=corrective,
     )
     if result.dropped:
         print(
@@ -154,6 +193,14 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"--repeat-failed {k} {c} appended {c} copies of the last {k} steps of {len(result.repeated)} "
             "episode(s) that ended in a termination: source ids " + ", ".join(map(str, result.repeated)),
+            file=sys.stderr,
+        )
+    if result.corrective:
+        c = result.corrective
+        print(
+            f"--corrective {c['copies']} {c['noise']:g}: {c['labels']} labels in {c['num_episodes']} episode(s) "
+            f"({c['recovered']} of {c['steps']} steps recovered; mean |correction| {c['mean_abs_change']:.3f}, "
+            f"error left {c['mean_error_ratio']:.0%})",
             file=sys.stderr,
         )
     print(

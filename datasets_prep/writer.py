@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from datasets_prep import __version__
+from datasets_prep.corrective import Corrective, corrective_episodes, layout_for
 from datasets_prep.envs import EnvInfo, env_info
 from datasets_prep.episodes import (
     Episode,
@@ -73,6 +74,7 @@ class ConversionResult:
     dropped: tuple[int, ...] = ()  # source ids --min-return left out
     trimmed: tuple[int, ...] = ()  # source ids --trim-failed cut short
     repeated: tuple[int, ...] = ()  # source ids whose last steps --repeat-failed appended
+    corrective: dict | None = None  # --corrective: its settings and what the labelling did
 
     @property
     def frames_per_second(self) -> float:
@@ -372,6 +374,7 @@ def _record(
     method: str,
     with_success: bool,
     mirror: Mirror | None = None,
+    corrective: dict | None = None,
 ) -> dict:
     """The provenance record written to meta/djfm_source.json."""
     k = len(selection.source_ids)
@@ -390,6 +393,7 @@ def _record(
         "selection": selection.to_dict(),
         "features": sorted(lerobot_features(env, with_success)),
         "mirrored": mirrored,
+        "corrective": corrective,
     }
 
 
@@ -409,6 +413,7 @@ def convert(
     min_return: float | None = None,
     trim_failed: int | None = None,
     repeat_failed: tuple[int, int] | None = None,
+    corrective: Corrective | None = None,
 ) -> ConversionResult:
     """Converts the selected episodes of `source` into a LeRobotDataset at `output`, atomically.
 
@@ -417,7 +422,8 @@ def convert(
     `mirror` appends each selected episode's left-right mirror after them (datasets_prep/mirror.py).
     `min_return` keeps only the selected episodes whose return reaches it (`filter_by_return`);
     `trim_failed` then drops the last steps of those that ended in a termination (`trim_failures`);
-    `repeat_failed` (K, C) instead appends C copies of those last K steps, after everything else.
+    `repeat_failed` (K, C) instead appends C copies of those last K steps, after the mirrors;
+    `corrective` appends simulator-labelled copies of the kept episodes last (datasets_prep/corrective.py).
     """
     if method not in METHODS:
         raise DatasetPrepError(f"method {method!r}; expected one of {METHODS}")
@@ -428,6 +434,8 @@ def convert(
         raise DatasetPrepError("the source does not name its env; pass --env ENV_ID (e.g. Walker2d-v5)")
     env = env_info(env_id)
     mirror_map = mirror_for(env.env_id) if mirror else None
+    if corrective is not None:
+        layout_for(env.env_id)  # refuse an env without a known state layout before reading anything
     selection = select_episodes(
         source.episode_ids, source.episode_lengths, episodes=episodes, max_frames=max_frames
     )
@@ -443,6 +451,9 @@ def convert(
             selection = trim_failures(selection, terminated, trim_failed)
         else:
             selection = repeat_failures(selection, terminated, *repeat_failed)
+    corrective_frames, corrective_record = [], None
+    if corrective is not None:  # labelled in memory first: every refusal comes before anything is written
+        corrective_frames, corrective_record = _corrective_copies(source, selection, env, corrective, progress)
     repo_id = repo_id or f"local/{output.name}"
     task = task or env_id
 
@@ -458,11 +469,19 @@ def convert(
             frames_iter, copies = chain(frames_iter, (mirror_frames(f, mirror_map) for f in again)), 2
         if selection.repeated:  # after the originals and mirrors, so those keep their indices
             frames_iter = chain(frames_iter, _repeated_tails(source, selection, env))
+        if corrective_frames:  # last, so every other episode keeps its index
+            repeats = selection.repeat_failed[1] * len(selection.repeated) if selection.repeated else 0
+            first = len(selection.source_ids) * copies + repeats
+            corrective_record["episodes"] = f"episodes {first}..{first + len(corrective_frames) - 1}"
+            frames_iter = chain(frames_iter, corrective_frames)
         total = copies * selection.num_frames + selection.repeated_frames
+        total += sum(len(f) for f in corrective_frames)
         with _progress(total, progress) as bar:
             n_episodes = _write_all(frames_iter, staging, repo_id, env, task, method, bar, opened)
         with_success = "next.success" in opened[0].meta.features
-        record = _record(source, env, selection, repo_id, task, method, with_success, mirror_map)
+        record = _record(
+            source, env, selection, repo_id, task, method, with_success, mirror_map, corrective_record
+        )
         write_source_metadata(staging, record)
         _publish(staging, output, overwrite)
     except BaseException:
@@ -471,7 +490,23 @@ def convert(
     seconds = time.perf_counter() - start
     dropped = tuple(sid for sid, _ in selection.dropped)
     trimmed = tuple(sid for sid, _ in selection.trimmed)
-    return ConversionResult(output, repo_id, n_episodes, total, seconds, dropped, trimmed, selection.repeated)
+    return ConversionResult(
+        output, repo_id, n_episodes, total, seconds, dropped, trimmed, selection.repeated, corrective_record
+    )
+
+
+def _corrective_copies(
+    source: EpisodeSource, selection: Selection, env: EnvInfo, config: Corrective, progress: bool
+) -> tuple[list[Frames], dict]:
+    """`--corrective`: the labelled copies of the kept episodes, validated, and their record."""
+    from tqdm import tqdm
+
+    episodes = list(iter_selected(source, selection))
+    steps = sum(max(len(ep) - config.horizon, 0) for ep in episodes)
+    with tqdm(total=steps, unit="step", desc="corrective labels", file=sys.stderr, disable=not progress) as bar:
+        labelled, stats = corrective_episodes(episodes, env.env_id, config, bar)
+    frames = [validate_episode(ep, env) for ep in labelled]
+    return frames, {**config.to_dict(), **stats.to_dict(), "num_episodes": len(frames)}
 
 
 def _repeated_tails(source: EpisodeSource, selection: Selection, env: EnvInfo) -> Iterator[Frames]:

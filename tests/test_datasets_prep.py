@@ -566,6 +566,47 @@ def test_repeat_failed_appends_copies_of_each_falls_tail_after_the_mirrors(minar
     _no_leftovers(tmp_path, "x")
 
 
+def test_corrective_appends_labelled_copies_last_and_records_them(minari_root, tmp_path, capsys):
+    from datasets_prep.corrective import Simulator
+
+    source = _minari_episodes(WALKER_ID)
+    lengths = [len(source[k].actions) for k in range(3)]
+    out = tmp_path / "walker_corrective"
+    argv = ["--episodes", 3, "--corrective", 2, 0.05, "--corrective-horizon", 2, "--mirror", "--output", out]
+    code, stdout, err = _run(["minari", WALKER_ID, *argv], capsys)
+    assert code == 0, err
+    record = read_source_metadata(out)["corrective"]
+    assert {k: record[k] for k in ("copies", "noise", "horizon", "seed")} == {
+        "copies": 2, "noise": 0.05, "horizon": 2, "seed": 0
+    }
+    assert record["steps"] == sum(n - 2 for n in lengths) and record["labels"] == 2 * record["recovered"]
+    assert record["num_episodes"] == 6 and record["episodes"] == "episodes 6..11"
+    assert f"--corrective 2 0.05: {record['labels']} labels in 6 episode(s)" in err
+    ds, cols = _load(out, "local/walker_corrective")
+    assert ds.meta.episodes["length"][:6] == lengths + lengths  # the originals and mirrors keep 0..5
+    sim = Simulator("Walker2d-v5")
+    for index in range(6, 12):  # copy 0 of episodes 0-2, then copy 1: perturbed states, bounded labels
+        k = (index - 6) % 3
+        rows = _episode_rows(cols, index)
+        state = cols["observation.state"][rows]
+        assert len(rows) <= lengths[k] - 2
+        assert not np.allclose(state, source[k].observations[: len(rows)])
+        assert np.abs(cols["action"][rows]).max() <= 1.0
+        if len(rows) == lengths[k] - 2:  # every step recovered: the copy's steps are the episode's
+            np.testing.assert_allclose(state, source[k].observations[: len(rows)], atol=2.0)
+        assert np.allclose(sim.observe(*sim.split(state[0])), state[0], atol=1e-6)
+    assert f"wrote {2 * sum(lengths) + record['labels']} frames in 12 episodes" in stdout
+    bad = ["--corrective", 2, 0.05, "--env", "AdroitHandPen-v1", "--output", tmp_path / "pen"]
+    code, _, err = _run(["minari", PEN_ID, "--episodes", 1, *bad], capsys)
+    assert code == 2 and "is not known to hold its full simulator state" in err
+    _no_leftovers(tmp_path, "pen")
+    code, _, err = _run(["minari", WALKER_ID, "--corrective", 2, "x", "--output", tmp_path / "x"], capsys)
+    assert code == 2 and "--corrective 2 x; expected an integer count and a number" in err
+    code, _, err = _run(["minari", WALKER_ID, "--corrective-horizon", 3, "--output", tmp_path / "x"], capsys)
+    assert code == 2 and "--corrective-horizon and --corrective-seed only make sense with --corrective" in err
+    _no_leftovers(tmp_path, "x")
+
+
 def test_d4rl_termination_flags_come_from_terminals_not_timeouts(tmp_path, capsys):
     from datasets_prep.sources.d4rl_source import D4RLSource
 
