@@ -17,7 +17,7 @@ import argparse
 import json
 import shlex
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +36,8 @@ def label_quality(obs, actions, expert, sim: Simulator, noise: float, horizon: i
     `obs` (n, horizon + 1, obs_dim) and `actions` (n, horizon, act_dim) are windows of expert data.
     """
     weights = 1.0 / np.maximum(std, 1e-6)
-    to_label, to_recorded, cosines, sizes, saturated, ratios = [], [], [], [], [], []
+    to_label, to_recorded, cosines, sizes, saturated, expert_saturated, ratios = [], [], [], [], [], [], []
+    near_bound = lambda a: np.mean(np.abs(a) >= 0.99 * np.maximum(np.abs(sim.low), np.abs(sim.high)))
     for o, a in zip(obs, actions, strict=True):
         state = recover_state(sim, o[0], a[0], o[1])
         if state is None:
@@ -52,7 +53,8 @@ def label_quality(obs, actions, expert, sim: Simulator, noise: float, horizon: i
         to_recorded.append(np.sum(response**2))
         cosines.append(change @ response / max(np.linalg.norm(change) * np.linalg.norm(response), 1e-12))
         sizes.append(np.linalg.norm(change) / max(np.linalg.norm(response), 1e-12))
-        saturated.append(np.mean(np.isclose(label, sim.low) | np.isclose(label, sim.high)))
+        saturated.append(near_bound(label))
+        expert_saturated.append(near_bound(a[0]))
         ratios.append(np.linalg.norm(r) / max(np.linalg.norm(r0), 1e-12))
     return {
         "noise": noise,
@@ -65,6 +67,7 @@ def label_quality(obs, actions, expert, sim: Simulator, noise: float, horizon: i
         "cosine": float(np.mean(cosines)),
         "size_ratio": float(np.median(sizes)),
         "saturated": float(np.mean(saturated)),
+        "expert_saturated": float(np.mean(expert_saturated)),
         "error_ratio": float(np.mean(ratios)),
     }
 
@@ -95,7 +98,7 @@ def write_outputs(rows: list[dict], out: Path, meta: dict) -> None:
         "rms a_t - expert",
         "cosine",
         "size ratio",
-        "saturated",
+        "saturated (a_t)",
         "error left",
     ]
     cells = [
@@ -108,7 +111,7 @@ def write_outputs(rows: list[dict], out: Path, meta: dict) -> None:
             f"{r['rms_recorded_to_expert']:.3f}",
             f"{r['cosine']:.2f}",
             f"{r['size_ratio']:.2f}",
-            f"{100 * r['saturated']:.0f}%",
+            f"{100 * r['saturated']:.0f}% ({100 * r['expert_saturated']:.0f}%)",
             f"{100 * r['error_ratio']:.0f}%",
         ]
         for r in rows
@@ -116,12 +119,15 @@ def write_outputs(rows: list[dict], out: Path, meta: dict) -> None:
     lines = [
         table(head, cells),
         "",
-        "At a perturbed expert state s' (noise x each observation dim's std): a_E(s') is the expert actor's "
-        "action there, a_t the recorded action at the unperturbed state, the label djfm-prep --corrective's. "
-        "explained: 1 - E|label - a_E|^2 / E|a_t - a_E|^2 (above 0: the label is nearer the expert than a_t; "
-        "below 0: further). cosine: mean cosine of (label - a_t) with (a_E - a_t). size ratio: median "
-        "|label - a_t| / |a_E - a_t|. saturated: label dims at an action bound. error left: the weighted "
-        "state error at the target after the label, over that after a_t.",
+        (
+            "At a perturbed expert state s' (noise x each observation dim's std): a_E(s') is the expert actor's "
+            "action there, a_t the recorded action at the unperturbed state, the label djfm-prep --corrective's. "
+            "explained: 1 - E|label - a_E|^2 / E|a_t - a_E|^2 (above 0: the label is nearer the expert than a_t; "
+            "below 0: further). cosine: mean cosine of (label - a_t) with (a_E - a_t). size ratio: median "
+            "|label - a_t| / |a_E - a_t|. saturated: label dims within 1% of an action bound (in brackets: "
+            "a_t's). error left: the weighted "
+            "state error at the target after the label, over that after a_t."
+        ),
         "",
         f"Command: `{meta['command']}`",
         f"Date: {meta['date']}; machine: {meta['machine']}; git {meta['git']}",
@@ -174,7 +180,7 @@ def main(argv: list[str] | None = None) -> None:
         rows.append(label_quality(obs, act, expert, sim, noise, horizon, std, rng))
     meta = {
         "command": "python benchmarks/corrective_labels.py " + shlex.join(argv or sys.argv[1:]),
-        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": machine(),
         "git": git_rev(),
         "minari_id": args.minari_id,
