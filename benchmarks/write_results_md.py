@@ -1251,6 +1251,88 @@ MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) {fall_results()["meta
 ```
 """
 
+CORRECTIVE_RUNS = (  # (label, run): the 1e-3 30k ensemble, seeds 0-1, with and without simulator-labelled copies
+    ("the first 8 episodes (7,477 frames)", "ens5_lr1e3_30k_seeds01_walker2d"),
+    ("the same + 4 corrective copies (`--corrective 4 0.05`, horizon 8): 35,345 frames", "corr4x005_lr1e3_30k_walker2d"),
+)
+
+
+@cache
+def corrective_labels() -> dict:
+    """docs/results/corrective_labels/results.json (benchmarks/corrective_labels.py's output), read once."""
+    return json.loads(Path("docs/results/corrective_labels/results.json").read_text())
+
+
+def corrective_findings() -> str:
+    """What the label scores and the closed-loop run say, read from the archives."""
+    rows = corrective_labels()["rows"]
+    best = max(rows, key=lambda r: r["explained"])
+    used = next(r for r in rows if r["noise"] == 0.05 and r["horizon"] == 8)
+    cos = [r["cosine"] for r in rows]
+    whole, corr = (bench_cells(run) for _, run in CORRECTIVE_RUNS)
+    assert whole["seeds"] == corr["seeds"] == [0, 1]
+    d = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a, b))
+    apart = apart_at(corr, whole)
+    lower = sum(x < y for s in (0, 1) for x, y in zip(corr["per_seed"][s], whole["per_seed"][s]))
+    return f"""- **The simulator's corrections are not the expert's.** At every noise level and horizon the label is
+  further from the expert's own action at the perturbed state than the recorded action a_t is
+  ("explained" {min(r['explained'] for r in rows):.2f} to {best['explained']:.2f}, all below 0; the best, {best['explained']:.2f}, at noise {best['noise']:g} and horizon
+  {best['horizon']}, where the correction is smallest). The correction's direction is nearly unrelated to the
+  expert's response: the mean cosine is {min(cos):.2f} to {max(cos):.2f}. With a cosine that small no size of
+  correction could get nearer the expert than a_t, so the labels carry almost none of the expert's
+  feedback. Short horizons saturate the actions ({100 * max(r['saturated'] for r in rows):.0f}% of label dims within 1% of a bound at worst,
+  against {100 * max(r['expert_saturated'] for r in rows):.0f}% of the recorded actions), which is why the correction is held over the horizon rather than
+  put on the first action alone.
+- **In closed loop the copies hurt: {slash(corr['surv'])}% survival**, against {slash(whole['surv'])}% on the
+  8 episodes alone (the same seeds, test episodes and training), {d(corr['surv'], whole['surv'])} points per N,
+  the intervals apart at N = {', '.join(map(str, apart)) or 'none'}; {lower} of the 10 seed cells are lower. The setting run (noise 0.05, horizon 8)
+  has labels {used['size_ratio']:.2f}x the size of the expert's response (median) at a cosine of {used['cosine']:.2f}, and
+  leaves {100 * used['error_ratio']:.0f}% of the state error at the target. A tracking controller's one-shot
+  correction is a different policy from the expert's feedback, and mixing its labels into the data
+  (four copies to one) teaches the mixture. `--corrective` stays in djfm-prep as a tested option, out
+  of the presets, and the goal's data stay the only supervision.
+"""
+
+
+def corrective_section() -> str:
+    """Simulator-labelled corrective copies: the labels scored against the expert, and the closed loop."""
+    runs = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-1; 30k steps, peak lr 1e-3",
+                       tuple((label, run, True, "FM") for label, run in CORRECTIVE_RUNS))
+    return f"""## Corrective labels from the simulator (`djfm-prep --corrective`)
+
+The falls above say the 8 episodes are short of off-balance states with the expert's answer in them.
+Without the expert, an answer for such a state can be computed from the dynamics, as CCIL (Ke et al.,
+2023) does with a learned model; here the env's own MuJoCo model plays that part. `djfm-prep
+--corrective C NOISE` perturbs each recorded state s_t by NOISE x each observation dim's std and labels
+it a_t + d, with d the bounded correction that, added to the expert's next H recorded actions
+(`--corrective-horizon`, default 8), brings the simulator closest to the recorded s_{{t+H}}. It uses the
+simulator as a dynamics oracle (a real robot has none) and no expert data beyond the 8 episodes.
+
+Before training on them, `benchmarks/corrective_labels.py` scores the labels against the expert actor
+itself (../shared/experts, TQC), which only the diagnosis uses: at each perturbed state, how close is
+the label to the expert's own action there, against the recorded action a_t (the label that
+observation noise trains with)? One step in 20 of the 8 episodes, each noise level and horizon:
+
+{archived("corrective_labels/table.md")}
+![Walker2d: simulator labels against the expert's own action](results/corrective_labels/plot.png)
+
+And in closed loop, the 1e-3 30k-step ensemble on the 8 episodes plus 4 corrective copies:
+
+{runs}
+{corrective_findings()}
+Commands:
+
+```bash
+MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) {corrective_labels()["meta"]["command"]}
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --corrective 4 0.05 --output runs/walker2d_8ep_corr4x005/data \
+  --repo-id local/walker2d_8ep_corr4x005
+# ... the djfm-bench command of the trimmed run above with --dataset-root runs/walker2d_8ep_corr4x005/data
+#     --out runs/corr4x005_lr1e3_30k_walker2d
+python benchmarks/archive_bench.py runs/corr4x005_lr1e3_30k_walker2d docs/results/corr4x005_lr1e3_30k_walker2d --no-models
+```
+"""
+
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -1734,6 +1816,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {scale_section()}
 {prediction_section()}
 {falls_section()}
+{corrective_section()}
 ## Commands
 
 ```bash
