@@ -1278,16 +1278,15 @@ def corrective_findings() -> str:
   further from the expert's own action at the perturbed state than the recorded action a_t is
   ("explained" {min(r['explained'] for r in rows):.2f} to {best['explained']:.2f}, all below 0; the best, {best['explained']:.2f}, at noise {best['noise']:g} and horizon
   {best['horizon']}, where the correction is smallest). The correction's direction is nearly unrelated to the
-  expert's response: the mean cosine is {min(cos):.2f} to {max(cos):.2f}. With a cosine that small no size of
-  correction could get nearer the expert than a_t, so the labels carry almost none of the expert's
-  feedback. Short horizons saturate the actions ({100 * max(r['saturated'] for r in rows):.0f}% of label dims within 1% of a bound at worst,
-  against {100 * max(r['expert_saturated'] for r in rows):.0f}% of the recorded actions), which is why the correction is held over the horizon rather than
-  put on the first action alone.
+  expert's response: the mean cosine is {min(cos):.2f} to {max(cos):.2f}. Rescaled to their best size, corrections
+  that far from the expert's direction would explain at most about cos^2 of its response
+  ({100 * min(cos) ** 2:.1f}-{100 * max(cos) ** 2:.1f}%): the labels carry almost none of the expert's feedback. Short horizons saturate the actions ({100 * max(r['saturated'] for r in rows):.0f}% of label dims within 1% of a bound at worst,
+  against {100 * max(r['expert_saturated'] for r in rows):.0f}% of the recorded actions); so the correction is held over several steps.
 - **In closed loop the copies hurt: {slash(corr['surv'])}% survival**, against {slash(whole['surv'])}% on the
   8 episodes alone (the same seeds, test episodes and training), {d(corr['surv'], whole['surv'])} points per N,
   the intervals apart at N = {', '.join(map(str, apart)) or 'none'}; {lower} of the 10 seed cells are lower. The setting run (noise 0.05, horizon 8)
   has labels {used['size_ratio']:.2f}x the size of the expert's response (median) at a cosine of {used['cosine']:.2f}, and
-  leaves {100 * used['error_ratio']:.0f}% of the state error at the target. A tracking controller's one-shot
+  leaves {100 * used['error_ratio']:.0f}% of the state error at the target. A tracking controller's
   correction is a different policy from the expert's feedback, and mixing its labels into the data
   (four copies to one) teaches the mixture. `--corrective` stays in djfm-prep as a tested option, out
   of the presets, and the goal's data stay the only supervision.
@@ -1324,7 +1323,7 @@ Commands:
 
 ```bash
 MINARI_DATASETS_PATH=$(realpath ../shared/datasets/minari) {corrective_labels()["meta"]["command"]}
-djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --corrective 4 0.05 --output runs/walker2d_8ep_corr4x005/data \
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --corrective 4 0.05 --output runs/walker2d_8ep_corr4x005/data \\
   --repo-id local/walker2d_8ep_corr4x005
 # ... the djfm-bench command of the trimmed run above with --dataset-root runs/walker2d_8ep_corr4x005/data
 #     --out runs/corr4x005_lr1e3_30k_walker2d
@@ -1646,6 +1645,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   of the expert's fall from the data (`djfm-prep --trim-failed 100`, 2 seeds) raises the hazard there
   and costs 6.5-17.5 points of survival: the approach to the fall is data the policies need; appending
   4 copies of it (`--repeat-failed 100 4`) moves the falls later and does not help (-9.0 to +0.5).
+  **Corrective labels from the simulator** (`djfm-prep --corrective`: perturbed expert states labelled
+  with the correction that returns the MuJoCo model to the expert's path, CCIL-style) are further from
+  the expert actor's own action than the unperturbed label is, at every noise level and horizon (their
+  direction has a cosine of 0.04-0.07 with the expert's response), and 4 copies of them cost 10.5-23.0
+  points of survival at every N (2 seeds).
 
 ## What was run, and what was cut
 
