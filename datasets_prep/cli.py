@@ -83,11 +83,10 @@ def _add_common(p: argparse.ArgumentParser, env_required: bool) -> None:
     p.add_argument(
         "--corrective-horizon",
         type=_positive_int,
-        default=8,
         metavar="H",
         help="with --corrective: steps ahead of the expert state the correction aims at (default 8)",
     )
-    p.add_argument("--corrective-seed", type=int, default=0, help="with --corrective: perturbation seed")
+    p.add_argument("--corrective-seed", type=int, help="with --corrective: perturbation seed (default 0)")
     p.add_argument("--task", help="task string stored with every frame (default: the env id)")
     p.add_argument(
         "--mirror",
@@ -131,8 +130,10 @@ def _corrective(args: argparse.Namespace):
     """The --corrective settings, checked before any source is opened; None without --corrective."""
     from datasets_prep.corrective import Corrective
 
+    given = {"horizon": args.corrective_horizon, "seed": args.corrective_seed}
+    given = {k: v for k, v in given.items() if v is not None}
     if args.corrective is None:
-        if args.corrective_horizon != 8 or args.corrective_seed != 0:
+        if given:
             raise DatasetPrepError(
                 "--corrective-horizon and --corrective-seed only make sense with --corrective"
             )
@@ -144,7 +145,7 @@ def _corrective(args: argparse.Namespace):
         raise DatasetPrepError(
             f"--corrective {args.corrective[0]} {args.corrective[1]}; expected an integer count and a number"
         ) from exc
-    return Corrective(copies, noise, args.corrective_horizon, args.corrective_seed)
+    return Corrective(copies, noise, **given)
 
 
 def run(args: argparse.Namespace) -> int:
