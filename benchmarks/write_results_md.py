@@ -843,6 +843,13 @@ def members_findings() -> str:
         f"- **On pen, 1e-3 does not help:** {slash(fast_pen['surv'])}% success (the pen recipe, 30k steps, dense-jump,\n"
         f"  5 seeds x 100 episodes) against the recipe's {slash(vel['surv'])}% at 3e-4 on the same seeds and test\n"
         f"  episodes: {min(diff):+.1f} to {max(diff):+.1f} points, {'every interval overlapping' if overlap else 'some intervals apart'}. The pen preset keeps 3e-4.")
+    half = bench_cells("pen_15k", "FM-DJ")
+    diff = [a - b for a, b in zip(half["surv"], vel["surv"])]
+    lines.append(
+        f"- **Nor do half the steps:** at 15k steps the pen recipe has {slash(half['surv'])}% success, {min(diff):+.1f} to\n"
+        f"  {max(diff):+.1f} points against 30k, {'every interval overlapping' if not apart_at(half, vel) else 'some intervals apart'}. Between 15k and 30k steps the pen\n"
+        "  recipe is on a plateau at 75-85%, short of the expert's 87%; 100k steps was lower (3 seeds x 20\n"
+        "  episodes, the ablation's table), so the pen preset keeps 30k.")
     return "\n".join(lines) + "\n"
 
 
@@ -888,9 +895,10 @@ def scale_section() -> str:
     ))
     members = method_rows("Walker2d ensemble, 8 episodes, Euler, noise_scale 0, seeds 0-1",
                           tuple((label, run, True, "FM") for label, run in MEMBER_RUNS))
-    pen_lr = method_rows("pen recipe (30k steps, dense-jump), 5 seeds", (
-        ("peak learning rate 3e-4 (the recipe)", "recipe_pen_5x100", True),
-        ("peak learning rate 1e-3", "pen_lr1e3_30k", True),
+    pen_lr = method_rows("pen recipe (dense-jump), 5 seeds", (
+        ("30k steps, peak learning rate 3e-4 (the recipe)", "recipe_pen_5x100", True),
+        ("30k steps, peak learning rate 1e-3", "pen_lr1e3_30k", True),
+        ("15k steps (the cosine over 15k), peak learning rate 3e-4", "pen_15k", True),
     ))
     return f"""## More steps or wider members for the ensemble preset, and Beta(0.5, 0.5) times on pen
 
@@ -946,6 +954,8 @@ djfm-bench run $B --out runs/ens5_lr1e3_60k_walker2d --steps 60000 --seeds 0 1 -
 djfm-bench run $B --out runs/ens5_lr2e3_30k_walker2d --steps 30000 --seeds 0 1 --train-arg=--policy.optimizer_lr=0.002
 djfm-bench run pen --out runs/pen_lr1e3_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --train-arg=--policy.optimizer_lr=0.001
+djfm-bench run pen --out runs/pen_15k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 15000 --episodes 30 --config-dir runs/pen_cfg --jobs 2
 # the preset's seed 0 as a table: its eval/uniform_seed0 and plan (seeds [0]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seed0_walker2d, then
 djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
@@ -954,7 +964,7 @@ djfm-bench report runs/preset60k_seed0_walker2d --task walker2d
 djfm-bench report runs/preset120k_seeds01_walker2d --task walker2d
 djfm-bench report runs/ens5_lr1e3_30k_seeds01_walker2d --task walker2d
 for r in preset60k_seed0_walker2d preset120k_seeds01_walker2d ens5_120k_walker2d ens5_wide_60k_walker2d recipe_pen_beta05 ens10_30k_walker2d \\
-  ens5_lr1e3_30k_walker2d ens5_lr1e3_30k_seeds01_walker2d ens5_lr1e3_60k_walker2d ens5_lr2e3_30k_walker2d pen_lr1e3_30k; do
+  ens5_lr1e3_30k_walker2d ens5_lr1e3_30k_seeds01_walker2d ens5_lr1e3_60k_walker2d ens5_lr2e3_30k_walker2d pen_lr1e3_30k pen_15k; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -1637,7 +1647,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   A peak learning rate of 1e-3 instead of 3e-4 looked, on 2 seeds, like the 120k preset at a quarter
   of its training (73.0-88.0% survival at N >= 2); over 5 seeds it is 66.6-78.4% at N >= 2 and 29.2%
   at N = 1, about the 60k preset (75.8-79.8%, 39.4%) and below the 120k one (75.2-86.4%, 58.4%); on
-  pen it is level with the recipe (77.8-83.4%). 10 members instead of 5 do not help (7.0-81.5% at
+  pen it is level with the recipe (77.8-83.4%), and so is half the training (15k steps: 75.4-84.2%). 10 members instead of 5 do not help (7.0-81.5% at
   30k steps). The presets are unchanged. **Where the Walker2d ensembles fall** (`benchmarks/fall_analysis.py`
   on the archived episodes): never in the first 100 steps, mostly at steps 301-500, where the expert
   stops accelerating and where its own fall is, and hardly more often on the same test episodes than
