@@ -6,8 +6,10 @@ computed for such a state (as CCIL does with a learned model): perturb a recorde
 the correction d that, added to the expert's next `horizon` recorded actions, brings the simulator
 closest to the recorded s_{t+horizon} (Gauss-Newton on finite-difference Jacobians, each step a bounded
 linear least-squares problem); the label is a_t + d. The pairs (perturbed s_t, a_t + d) are labels the
-expert never gave: a tracking controller's, not the expert's. This uses the simulator as a dynamics oracle, which a
-real robot does not have; the expert data are still only the selected episodes.
+expert never gave: a tracking controller's, not the expert's. This uses the simulator as a dynamics
+oracle, which a real robot does not have; the expert data are still only the selected episodes.
+Measured on Walker2d (docs/results.md): the corrections point almost orthogonally to the expert
+actor's own response at the perturbed states, and 4 copies cost the ensemble 10-23 points of survival.
 
 Only envs whose observation is the full simulator state are supported (`LAYOUTS`). Walker2d-v5 clips the
 velocities it observes to +/-10; those are solved for from the next observation (`recover_state`), and a
