@@ -976,6 +976,7 @@ PREDICTION_RUNS = (  # (label, run): Walker2d ensemble, seeds 0-1, same test epi
     ("residual (v + a_t), 30k steps", "ens5_residual_30k_walker2d"),
     ("velocity, 60k steps", "preset60k_seeds01_walker2d"),
     ("action, action-space loss, 60k steps", "ens5_action_60k_walker2d"),
+    ("action, action-space loss, 120k steps", "ens5_action_120k_walker2d"),
     ("velocity, 120k steps (the preset)", "ens5_120k_walker2d"),
 )
 
@@ -1034,11 +1035,19 @@ def prediction_findings() -> str:
         f"  changes by {change(x60, xloss, range(len(N_VALUES)))} points per N; against the velocity ensemble at 60k it is\n"
         f"  {x60[0] - v60[0]:+.1f} at N = 1 and {change(x60, v60, range(1, len(N_VALUES)))} at N >= 2, and the 120k preset is\n"
         f"  {change(v120, x60, range(1, len(N_VALUES))).replace('+', '')} points above it at N >= 2. It stays flat in N (a spread of {max(x60) - min(x60):.1f} points).")
+    x120 = pooled["ens5_action_120k_walker2d"]
+    a120 = apart_at(bench_cells("ens5_action_120k_walker2d"), bench_cells("preset120k_seeds01_walker2d"))
+    lines.append(
+        f"- **At 120k steps** (the preset's training, the last open question here) it has {slash(x120)}%:\n"
+        f"  {change(x120, x60, range(len(N_VALUES)))} points per N against 60k, and against the velocity preset at 120k on the same\n"
+        f"  seeds {x120[0] - v120[0]:+.1f} at N = 1 and {change(x120, v120, range(1, len(N_VALUES)))} at N >= 2, the intervals apart at\n"
+        f"  N = {', '.join(map(str, a120)) or 'none'}. The spread over N is {max(x120) - min(x120):.1f} points. It has stopped rising, while the\n"
+        f"  velocity ensemble gains {change(v120, v60, range(len(N_VALUES)))} points per N from 60k to 120k steps on these seeds.")
     lines.append(
         "- **So the preset keeps velocity prediction,** which is better from N = 2 on and still rises with\n"
         "  training (residual prediction lies between the two and is the best of the three at no N).\n"
         "  For a budget of one evaluation, the cheapest policy, `--policy.prediction=action` is the\n"
-        f"  better model: {x60[0]:.1f}% survival at N = 1 after 60k steps, against the preset's {v120[0]:.1f}% on these seeds\n"
+        f"  better model: {max(x60[0], x120[0]):.1f}% survival at N = 1 after {60 if x60[0] >= x120[0] else 120}k steps, against the preset's {v120[0]:.1f}% on these seeds\n"
         f"  after 120k. Neither reaches the goal's 98%.")
     return "\n".join(lines) + "\n"
 
@@ -1114,6 +1123,7 @@ djfm-bench run $B --out runs/ens5_action_30k_walker2d --steps 30000
 djfm-bench run $B --out runs/ens5_action_vloss_30k_walker2d --steps 30000 --train-arg=--policy.loss_space=velocity
 djfm-bench run ${{B/--seeds 0 1/--seeds 2 3}} --out runs/ens5_action_30k_s23_walker2d --steps 30000
 djfm-bench run $B --out runs/ens5_action_60k_walker2d --steps 60000
+djfm-bench run $B --out runs/ens5_action_120k_walker2d --steps 120000
 djfm-bench run ${{B/prediction=action/prediction=residual}} --out runs/ens5_residual_30k_walker2d --steps 30000
 djfm-bench run pen --out runs/pen_action_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.prediction=action
@@ -1122,7 +1132,7 @@ djfm-bench run pen --out runs/pen_residual_30k --seeds 0 1 2 3 4 --models unifor
 # the 60k velocity preset's seeds 0-1 as one table: their eval folders and plan (seeds [0, 1]) from
 # docs/results/recipe_walker2d_ensemble5_60k copied to runs/preset60k_seeds01_walker2d, then
 djfm-bench report runs/preset60k_seeds01_walker2d --task walker2d
-for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k_walker2d pen_action_30k \\
+for r in ens5_action_30k_walker2d ens5_action_vloss_30k_walker2d ens5_action_60k_walker2d ens5_action_120k_walker2d pen_action_30k \\
   ens5_action_30k_s23_walker2d preset60k_seeds01_walker2d ens5_residual_30k_walker2d pen_residual_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -1639,7 +1649,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
   4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help. Predicting the clean
   action instead of the velocity (`prediction=action`, 2 seeds) makes the Walker2d ensemble flat in
-  N (67.5-72.0% survival at 60k steps) and the best N = 1 policy here (67.5%; the 120k preset 59.0% on those seeds),
+  N (67.5-72.0% survival at 60k steps, 64.5-69.5% at 120k) and the best N = 1 policy here (67.5-69.5%; the 120k preset 59.0% on those seeds),
   but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
   (77.2-82.6%). A residual output (v + a_t, `prediction=residual`) lies between the two on Walker2d
   (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2 seeds) and is level with the recipe on pen
