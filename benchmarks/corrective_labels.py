@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import git_rev, machine, table  # noqa: E402
 from check_experts import walker_tqc  # noqa: E402
 
-from datasets_prep.corrective import Simulator, corrective_action, recover_state  # noqa: E402
+from datasets_prep.corrective import Simulator, corrective_action, error_weights, recover_state  # noqa: E402
 
 
 def label_quality(obs, actions, expert, sim: Simulator, noise: float, horizon: int, std, rng) -> dict:
@@ -35,18 +35,15 @@ def label_quality(obs, actions, expert, sim: Simulator, noise: float, horizon: i
 
     `obs` (n, horizon + 1, obs_dim) and `actions` (n, horizon, act_dim) are windows of expert data.
     """
-    weights = 1.0 / np.maximum(std, 1e-6)
+    weights = error_weights(std)
     to_label, to_recorded, cosines, sizes, saturated, expert_saturated, ratios = [], [], [], [], [], [], []
     near_bound = lambda a: np.mean(np.abs(a) >= 0.99 * np.maximum(np.abs(sim.low), np.abs(sim.high)))
     for o, a in zip(obs, actions, strict=True):
         state = recover_state(sim, o[0], a[0], o[1])
         if state is None:
             continue
-        dz = noise * std * rng.standard_normal(len(std))
-        qpos, qvel = state[0].copy(), state[1] + dz[sim.n_pos :]
-        qpos[sim.layout.skip_qpos :] += dz[: sim.n_pos]
-        label, r = corrective_action(sim, qpos, qvel, a, o[horizon], weights)
-        r0 = weights * (sim.rollout(qpos, qvel, a) - o[horizon])
+        qpos, qvel = sim.perturb(*state, noise * std * rng.standard_normal(len(std)))
+        label, r, r0 = corrective_action(sim, qpos, qvel, a, o[horizon], weights)
         a_e = np.clip(expert(sim.observe(qpos, qvel), 0), sim.low, sim.high)
         change, response = label - a[0], a_e - a[0]
         to_label.append(np.sum((label - a_e) ** 2))

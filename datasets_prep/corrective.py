@@ -95,6 +95,12 @@ class Simulator:
         c = self.layout.vel_clip
         return np.concatenate([qpos[self.layout.skip_qpos :], np.clip(qvel, -c, c)])
 
+    def perturb(self, qpos: np.ndarray, qvel: np.ndarray, dz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state moved by `dz`, one entry per observation dim (the left-out qpos entries stay)."""
+        moved = qpos.copy()
+        moved[self.layout.skip_qpos :] += dz[: self.n_pos]
+        return moved, qvel + dz[self.n_pos :]
+
     def rollout(self, qpos: np.ndarray, qvel: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """The observation after taking `actions` (n, act_dim) in turn from (qpos, qvel)."""
         m, d, mj = self.model, self.data, self._mujoco
@@ -106,15 +112,16 @@ class Simulator:
         return self.observe(d.qpos, d.qvel)
 
 
-def gauss_newton(residual, x0: np.ndarray, low: np.ndarray, high: np.ndarray, iters: int, eps: float):
+def gauss_newton(residual, x0: np.ndarray, low, high, iters: int, eps: float, r0: np.ndarray | None = None):
     """Bounded Gauss-Newton: argmin ||residual(x)||^2 over low <= x <= high, from x0.
 
     Each step linearises by forward differences and solves the bounded linear least-squares problem;
-    a step that does not lower the true residual is not taken. Returns (x, residual(x)).
+    a step that does not lower the true residual is not taken. `r0` is residual(x0) where the caller
+    has it already. Returns (x, residual(x)).
     """
     from scipy.optimize import lsq_linear
 
-    x, r = x0.copy(), residual(x0)
+    x, r = x0.copy(), residual(x0) if r0 is None else r0
     for _ in range(iters):
         jac = np.empty((len(r), len(x)))
         for i in range(len(x)):
@@ -159,9 +166,15 @@ def recover_state(sim: Simulator, obs, action, next_obs, tol: float = 1e-6):
     return qpos, qvel
 
 
+def error_weights(std: np.ndarray) -> np.ndarray:
+    """Per observation dim, 1 / its std over the data: the state error in units of the data's spread."""
+    return 1.0 / np.maximum(std, 1e-6)
+
+
 def corrective_action(sim: Simulator, qpos, qvel, actions, target, weights, iters: int = 2):
     """The expert's actions[0] plus the bounded correction d that, added to every one of `actions`
-    (clipped to the bounds), best reaches `target`; and the weighted residual there.
+    (clipped to the bounds), best reaches `target`; the weighted residual there, and the residual of
+    the expert's own actions (d = 0).
 
     One correction held over the horizon, rather than the first action alone: a single step has too
     little authority over the state, so its least-squares answer saturates (measured on Walker2d).
@@ -173,8 +186,10 @@ def corrective_action(sim: Simulator, qpos, qvel, actions, target, weights, iter
         return weights * (sim.rollout(qpos, qvel, np.clip(actions + d, sim.low, sim.high)) - target)
 
     zero = np.zeros(actions.shape[1])
-    d, r = gauss_newton(residual, zero, sim.low - actions[0], sim.high - actions[0], iters=iters, eps=1e-4)
-    return np.clip(actions[0] + d, sim.low, sim.high), r
+    r0 = residual(zero)
+    low, high = sim.low - actions[0], sim.high - actions[0]
+    d, r = gauss_newton(residual, zero, low, high, iters=iters, eps=1e-4, r0=r0)
+    return np.clip(actions[0] + d, sim.low, sim.high), r, r0
 
 
 @dataclass(frozen=True)
@@ -210,7 +225,7 @@ def corrective_episodes(
     rng = np.random.default_rng(config.seed)
     all_obs = np.concatenate([np.asarray(ep.observations, dtype=np.float64) for ep in episodes])
     std = all_obs.std(axis=0)
-    weights = 1.0 / np.maximum(std, 1e-6)
+    weights = error_weights(std)
     per_copy: list[list[Episode]] = [[] for _ in range(config.copies)]
     steps = recovered = 0
     changes, ratios = [], []
@@ -228,12 +243,8 @@ def corrective_episodes(
             recovered += 1
             qpos, qvel = state
             for c in range(config.copies):
-                dz = config.noise * std * rng.standard_normal(len(std))
-                q = qpos.copy()
-                q[sim.layout.skip_qpos :] += dz[: sim.n_pos]
-                v = qvel + dz[sim.n_pos :]
-                a, r = corrective_action(sim, q, v, act[t : t + h], obs[t + h], weights)
-                r0 = weights * (sim.rollout(q, v, act[t : t + h]) - obs[t + h])
+                q, v = sim.perturb(qpos, qvel, config.noise * std * rng.standard_normal(len(std)))
+                a, r, r0 = corrective_action(sim, q, v, act[t : t + h], obs[t + h], weights)
                 changes.append(np.abs(a - act[t]).mean())
                 ratios.append(np.linalg.norm(r) / max(np.linalg.norm(r0), 1e-12))
                 rows[c].append((t, sim.observe(q, v), a))

@@ -105,7 +105,7 @@ def test_the_expert_state_is_labelled_with_the_experts_action(sim):
     obs, actions = _walk(sim, 8)
     qpos, qvel = sim.split(obs[0])
     weights = np.ones(17)
-    label, r = corrective_action(sim, qpos, qvel, actions, obs[8], weights)
+    label, r, _ = corrective_action(sim, qpos, qvel, actions, obs[8], weights)
     np.testing.assert_allclose(label, actions[0], atol=1e-7)
     assert np.abs(r).max() < 1e-9
 
@@ -118,10 +118,11 @@ def test_a_perturbed_state_gets_a_bounded_label_that_lowers_the_error(sim):
         v = qvel + 0.3 * rng.standard_normal(9)
         weights = np.ones(17)
         before = weights * (sim.rollout(qpos, v, actions) - obs[8])
-        label, r = corrective_action(sim, qpos, v, actions, obs[8], weights)
+        label, r, r0 = corrective_action(sim, qpos, v, actions, obs[8], weights)
         assert np.all(label >= sim.low) and np.all(label <= sim.high)
         assert np.linalg.norm(r) < np.linalg.norm(before)
         assert not np.allclose(label, actions[0])
+        np.testing.assert_array_equal(r0, before)  # the expert's own actions, as the solve started
 
 
 def _episode(sim, steps: int, seed: int, source_id: int) -> Episode:
