@@ -720,6 +720,11 @@ def slash(xs) -> str:
     return " / ".join(f"{x:.1f}" for x in xs)
 
 
+def per_n_change(new, old) -> str:
+    """Per-N differences in points as the findings quote them: +1.5 / -3.0 / ..."""
+    return " / ".join(f"{x - y:+.1f}" for x, y in zip(new, old))
+
+
 def seeds_label(seeds) -> str:
     return f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
 
@@ -865,7 +870,7 @@ def lr_five_seed_findings() -> str:
     """1e-3 at 30k steps on seeds 0-4 against the 30k, 60k and 120k presets' 5 seeds."""
     slow, fast, mid, preset = (bench_cells(run) for _, run in LR_FIVE_SEED_RUNS)
     assert all(c["seeds"] == [0, 1, 2, 3, 4] for c in (slow, fast, mid, preset))
-    per = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a["surv"], b["surv"]))
+    per = lambda a, b: per_n_change(a["surv"], b["surv"])
     late = range(2, len(N_VALUES))
     new_seeds = [fast["per_seed"][s] for s in (2, 3, 4)]
     return (
@@ -1200,7 +1205,6 @@ def trim_findings() -> str:
     five = bench_cells("ens5_lr1e3_30k_walker2d")
     late_mean = {seed: sum(x[1:]) / (len(N_VALUES) - 1) for seed, x in five["per_seed"].items()}
     assert sorted(late_mean, key=late_mean.get)[-2:] in ([0, 1], [1, 0]), late_mean
-    d = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a, b))
     apart = apart_at(trimmed, whole)
     rows = {r["run"]: r for r in fall_results()["rows"]}
     haz = lambda run, idx=(3, 4): " / ".join(f"{100 * rows[run]['hazard_per_window'][i]:.1f}" for i in idx)
@@ -1208,9 +1212,9 @@ def trim_findings() -> str:
     rep_apart = apart_at(repeated, whole)
     return f"""- **Trimming the fall hurts at every N: {slash(trimmed['surv'])}% survival**, against
   {slash(whole['surv'])}% on the 8 episodes as they are (the same seeds and test episodes):
-  {d(trimmed['surv'], whole['surv'])} points per N, the intervals apart at N = {', '.join(map(str, apart)) or 'none'}. Seeds 0-1 are
+  {per_n_change(trimmed['surv'], whole['surv'])} points per N, the intervals apart at N = {', '.join(map(str, apart)) or 'none'}. Seeds 0-1 are
   the 1e-3 run's two best of five (mean survival over N >= 2); against its 5-seed cells ({slash(five['surv'])}%)
-  the trimmed run is {'lower' if all(x < y for x, y in zip(trimmed['surv'][1:], five['surv'][1:])) else 'not lower'} at every N >= 2 ({d(trimmed['surv'], five['surv'])} per N).
+  the trimmed run is {'lower' if all(x < y for x, y in zip(trimmed['surv'][1:], five['surv'][1:])) else 'not lower'} at every N >= 2 ({per_n_change(trimmed['surv'], five['surv'])} per N).
 - **And it hurts where it was cut:** the hazard at steps 301-400 / 401-500 is {haz('trim100_lr1e3_30k_walker2d')}% per 100 steps
   with the trim, against {haz(base)}% on all 8 episodes (the same seeds). So the
   last 100 steps before the expert's fall are not a lesson in falling: they are the only off-balance
@@ -1218,7 +1222,7 @@ def trim_findings() -> str:
   end of the acceleration. Together with `--min-return` (which also drops the good first 377 steps),
   this says the 8 episodes are short of off-balance states, not burdened with bad ones.
 - **More weight on those steps does not help either: {slash(repeated['surv'])}%** with the last 100 steps
-  appended 4 more times (`--repeat-failed 100 4`, 5x their weight), {d(repeated['surv'], whole['surv'])} points per N
+  appended 4 more times (`--repeat-failed 100 4`, 5x their weight), {per_n_change(repeated['surv'], whole['surv'])} points per N
   against the 8 episodes as they are, {'the intervals apart at N = ' + ', '.join(map(str, rep_apart)) if rep_apart else 'every interval overlapping'}. The hazard at steps 301-400 / 401-500
   is {haz(rep)}% (against {haz(base)}%), but the falls come later instead: {haz(rep, (5, 6))}% at steps 501-700
   against {haz(base, (5, 6))}% (median fall step {rows[rep]['median_fall_step']:.0f} against {rows[base]['median_fall_step']:.0f}). The states are what is short,
@@ -1291,7 +1295,6 @@ def corrective_findings() -> str:
     cos = [r["cosine"] for r in rows]
     whole, corr = (bench_cells(run) for _, run in CORRECTIVE_RUNS)
     assert whole["seeds"] == corr["seeds"] == [0, 1]
-    d = lambda a, b: " / ".join(f"{x - y:+.1f}" for x, y in zip(a, b))
     apart = apart_at(corr, whole)
     lower = sum(x < y for s in (0, 1) for x, y in zip(corr["per_seed"][s], whole["per_seed"][s]))
     return f"""- **The simulator's corrections are not the expert's.** At every noise level and horizon the label is
@@ -1303,7 +1306,7 @@ def corrective_findings() -> str:
   ({100 * min(cos) ** 2:.1f}-{100 * max(cos) ** 2:.1f}%): the labels carry almost none of the expert's feedback. Short horizons saturate the actions ({100 * max(r['saturated'] for r in rows):.0f}% of label dims within 1% of a bound at worst,
   against {100 * max(r['expert_saturated'] for r in rows):.0f}% of the recorded actions); so the correction is held over several steps.
 - **In closed loop the copies hurt: {slash(corr['surv'])}% survival**, against {slash(whole['surv'])}% on the
-  8 episodes alone (the same seeds, test episodes and training), {d(corr['surv'], whole['surv'])} points per N,
+  8 episodes alone (the same seeds, test episodes and training), {per_n_change(corr['surv'], whole['surv'])} points per N,
   the intervals apart at N = {', '.join(map(str, apart)) or 'none'}; {lower} of the 10 seed cells are lower. The setting run (noise 0.05, horizon 8)
   has labels {used['size_ratio']:.2f}x the size of the expert's response (median) at a cosine of {used['cosine']:.2f}, and
   leaves {100 * used['error_ratio']:.0f}% of the state error at the target. A tracking controller's
