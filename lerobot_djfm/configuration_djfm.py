@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from lerobot.configs.policies import PreTrainedConfig
 
 from lerobot_djfm.flow.prediction import LOSS_SPACES, PREDICTIONS
+from lerobot_djfm.flow.shortcut import check_shortcut
 from lerobot_djfm.flow.time_grids import SOLVERS, check_jump_t, check_num_steps
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, check_beta_alpha
 from lerobot_djfm.policy_common import DjfmConfigError, StateOnlyConfig, check_choice, check_positive
@@ -59,6 +60,15 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # residual's is the velocity space).
     loss_space: str | None = None
 
+    # Shortcut self-consistency (Frans et al., 2024; flow/shortcut.py), beyond the paper: the network
+    # also takes the step size d, and `shortcut_fraction` of every batch trains one step of size D
+    # (2^k / shortcut_max_steps up to 1) to match two of its own half steps, so one or two steps
+    # land where many would; the rest of the batch is the paper's loss at d = 0. Every solver step
+    # then queries the average velocity over its own size. 0 = off (the paper). A training choice:
+    # fixed by the checkpoint. Needs prediction="velocity".
+    shortcut_fraction: float = 0.0
+    shortcut_max_steps: int = 64
+
     def check_own_fields(self) -> None:
         check_choice("time_sampling", self.time_sampling, TIME_SAMPLERS)
         check_beta_alpha(self.beta_alpha)
@@ -69,6 +79,12 @@ class DenseJumpFlowConfig(StateOnlyConfig):
         check_jump_t(self.jump_t)
         check_num_steps(self.num_inference_steps)
         check_positive("noise_scale", self.noise_scale, allow_zero=True)
+        check_shortcut(self.shortcut_fraction, self.shortcut_max_steps)
+        if self.shortcut_fraction > 0 and (self.prediction != "velocity" or self.loss_space not in (None, "velocity")):
+            raise ValueError(
+                f"shortcut_fraction > 0 needs prediction='velocity' with the velocity loss (its targets are "
+                f"average velocities), got prediction={self.prediction!r}, loss_space={self.loss_space!r}"
+            )
         if isinstance(self.ensemble_size, bool) or not isinstance(self.ensemble_size, int) or self.ensemble_size < 1:
             raise ValueError(
                 f"ensemble_size must be an integer >= 1 (1 = one network, the paper), got {self.ensemble_size!r}"

@@ -24,6 +24,7 @@ from torch import Tensor
 
 from lerobot_djfm.configuration_djfm import DenseJumpFlowConfig
 from lerobot_djfm.flow.prediction import squared_error
+from lerobot_djfm.flow.shortcut import shortcut_rows, shortcut_target, shortcut_times
 from lerobot_djfm.flow.time_grids import make_time_grid
 from lerobot_djfm.flow.time_sampling import sample_time
 from lerobot_djfm.hub import make_model_card
@@ -109,17 +110,42 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
     def forward(self, batch: dict[str, Tensor], reduction: str = "mean") -> tuple[Tensor, dict]:
         """Conditional flow-matching loss: regress v(a_t, t, o) onto a1 - a0 along a_t = (1-t) a0 + t a1
         (with prediction="action", the network's predicted action onto a1, with "residual" its v + a_t
-        onto a1 - a0 + a_t; `loss_space` picks the space the error is measured in)."""
+        onto a1 - a0 + a_t; `loss_space` picks the space the error is measured in). With
+        shortcut_fraction, the batch's last rows regress one step of size D onto two half steps."""
         batch = _checked_batch(self.config, batch, self._dtype(), with_action=True)
         state = self._state(batch)
         a1 = self._flat_actions(batch)
-        a0, t, obs_noise, dropout_seed = self._training_draws(a1, state)
+        a0, t, obs_noise, dropout_seed, shortcut_uniforms = self._training_draws(a1, state)
         state = self._with_obs_noise(state, obs_noise)
+        cfg = self.config
+        network = self._loss_network()
+        n_sc = 0 if shortcut_uniforms is None else shortcut_rows(a1.shape[0], cfg.shortcut_fraction)
+        step = None
+        if n_sc:
+            t_sc, step_sc = shortcut_times(shortcut_uniforms[..., -n_sc:, :], cfg.shortcut_max_steps)
+            t = torch.cat([t[..., :-n_sc], t_sc], dim=-1)
+            step = torch.cat([torch.zeros_like(t[..., :-n_sc]), step_sc], dim=-1)
         a_t = (1.0 - t[..., None]) * a0 + t[..., None] * a1  # an ensemble's draws have a leading K axis
         with _seeded_rng(dropout_seed, a1.device):  # dropout masks: step-keyed too (None: torch's RNG)
-            output = self._loss_network()(a_t, t, state)
-        cfg = self.config
-        error = squared_error(cfg.prediction, cfg.loss_space, output, a0, a1, t)
+            output = network(a_t, t, state, step) if step is not None else network(a_t, t, state)
+            if n_sc:
+                state_sc = state[-n_sc:]
+                with torch.no_grad():  # the target: two half steps of the network itself
+                    target_sc = shortcut_target(
+                        lambda x, tt, d: network(x, tt, state_sc, d),
+                        a_t[..., -n_sc:, :], t_sc, step_sc, cfg.shortcut_max_steps,
+                    )
+        if n_sc:
+            fm = slice(None, -n_sc)
+            error = torch.cat(
+                [
+                    squared_error(cfg.prediction, cfg.loss_space, output[..., fm, :], a0[..., fm, :], a1[fm], t[..., fm]),
+                    (output[..., -n_sc:, :] - target_sc) ** 2,
+                ],
+                dim=-2,
+            )
+        else:
+            error = squared_error(cfg.prediction, cfg.loss_space, output, a0, a1, t)
         if error.ndim == 3:  # (K, B, A): the ensemble's loss is the mean of its members'
             error = error.mean(0)
         loss, info = self._reduce_loss(error, batch, reduction)
@@ -137,11 +163,13 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
 
     def _training_draws(
         self, a1: Tensor, state: Tensor | None = None
-    ) -> tuple[Tensor, Tensor, Tensor | None, int | None]:
+    ) -> tuple[Tensor, Tensor, Tensor | None, int | None, Tensor | None]:
         """The random draws of one loss evaluation: the noise a0 ~ N(0, I), the times t, the
         observation noise N(0, I) of `state`'s shape (with `obs_noise_std` > 0 in training, given
-        `state`; else None) and the seed of the network's dropout masks (None: torch's RNG). An
-        ensemble of K draws a0 (K, B, A) and t (K, B): each member its own; the state noise is shared.
+        `state`; else None), the seed of the network's dropout masks (None: torch's RNG) and, with
+        shortcut_fraction > 0, uniforms (..., B, 2) for the consistency rows' step and time (else
+        None). An ensemble of K draws a0 (K, B, A), t (K, B) and the uniforms (K, B, 2): each member
+        its own; the state noise is shared.
 
         Under lerobot-train (once `update()` has counted a step, or a checkpoint's step was
         restored), the draws are a pure function of (torch's seed, optimizer step, rank): they do
@@ -150,17 +178,21 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         takes one number from the global RNG whenever an iterator starts, which a resumed run does
         mid-epoch and an uninterrupted run does not), and gives each DDP rank its own noise
         (accelerate seeds every rank alike). Otherwise (plain `forward` calls, eval) they come from
-        torch's global RNG as usual. The observation noise is drawn last and the dropout masks from
-        a seed of their own, so a0 and t are the same with these options or without them.
+        torch's global RNG as usual. The observation noise and the shortcut uniforms are drawn last
+        and the dropout masks from a seed of their own, so a0 and t are the same with these options
+        or without them.
         """
         cfg = self.config
         k = cfg.ensemble_size
         shape = a1.shape if k == 1 else torch.Size((k, *a1.shape))  # K = 1 draws exactly what one network always did
         with_obs = state is not None and self.training and cfg.obs_noise_std > 0.0
+        sc_shape = (*shape[:-1], 2) if cfg.shortcut_fraction > 0.0 else None
         if not (self.training and self._step_keyed_noise):
             a0 = torch.randn(shape, dtype=a1.dtype, device=a1.device)
             t = sample_time(cfg.time_sampling, shape[:-1].numel(), alpha=cfg.beta_alpha, device=a1.device, dtype=a1.dtype)
-            return a0, t.reshape(shape[:-1]), (torch.randn_like(state) if with_obs else None), None
+            obs = torch.randn_like(state) if with_obs else None
+            sc = torch.rand(sc_shape, dtype=a1.dtype, device=a1.device) if sc_shape else None
+            return a0, t.reshape(shape[:-1]), obs, None, sc
         key = (torch.initial_seed(), self._optimizer_steps, self._forwards_in_step, _rank())
         self._forwards_in_step += 1  # a second forward in the same step (no update() between) draws anew
         with torch.random.fork_rng(devices=[]):  # CPU generator only; restored on exit
@@ -169,9 +201,11 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
             t = sample_time(cfg.time_sampling, shape[:-1].numel(), alpha=cfg.beta_alpha, device="cpu", dtype=a1.dtype)
             t = t.reshape(shape[:-1])
             obs = torch.randn(state.shape, dtype=state.dtype) if with_obs else None
+            sc = torch.rand(sc_shape, dtype=a1.dtype) if sc_shape else None
         obs = obs.to(state.device, non_blocking=True) if obs is not None else None
+        sc = sc.to(a1.device, non_blocking=True) if sc is not None else None
         dropout_seed = _mix_seed(*key, 1) if cfg.dropout > 0.0 else None
-        return a0.to(a1.device, non_blocking=True), t.to(a1.device, non_blocking=True), obs, dropout_seed
+        return a0.to(a1.device, non_blocking=True), t.to(a1.device, non_blocking=True), obs, dropout_seed, sc
 
     def _non_finite_loss_message(self, value: float, batch: dict[str, Tensor]) -> str:
         inputs = [*self.config.state_keys, ACTION]

@@ -92,9 +92,12 @@ class VelocityNetwork(nn.Module):
         dropout: float = 0.0,
         layer_norm: bool = False,
         prediction: str = "velocity",
+        step_conditioned: bool = False,
     ):
         super().__init__()
         self.prediction = prediction
+        # a shortcut model (flow/shortcut.py) also takes the step size d as one more input after t
+        self.step_conditioned = step_conditioned
         extras = dict(dropout=dropout, layer_norm=layer_norm)
         self.obs_encoder = mlp(state_dim, obs_encoder_dims, None, activation, **extras)
         if time_embedding == "sinusoidal":
@@ -103,22 +106,32 @@ class VelocityNetwork(nn.Module):
         else:
             self.time_embed = ScalarTime()
             time_dim = 1
-        in_dim = flat_action_dim + time_dim + obs_encoder_dims[-1]
+        in_dim = flat_action_dim + time_dim + int(step_conditioned) + obs_encoder_dims[-1]
         self.velocity_mlp = mlp(in_dim, velocity_dims, flat_action_dim, activation, **extras)
 
     def encode_obs(self, state: Tensor) -> Tensor:
         return self.obs_encoder(state)
 
-    def output(self, a_t: Tensor, t: Tensor, obs_feature: Tensor) -> Tensor:
-        """The MLP's output: a velocity, the clean action (prediction="action") or v + a_t ("residual")."""
-        return self.velocity_mlp(torch.cat([a_t, self.time_embed(t), obs_feature], dim=-1))
+    def time_features(self, t: Tensor, step: Tensor | None = None) -> Tensor:
+        """The MLP's time inputs: the embedding of t, then (step-conditioned) the step size d
+        (None: 0, the instantaneous velocity)."""
+        feature = self.time_embed(t)
+        if not self.step_conditioned:
+            return feature
+        step = torch.zeros_like(t) if step is None else step.to(t.dtype).expand_as(t)
+        return torch.cat([feature, step[..., None]], dim=-1)
 
-    def velocity(self, a_t: Tensor, t: Tensor, obs_feature: Tensor) -> Tensor:
-        out = self.output(a_t, t, obs_feature)
+    def output(self, a_t: Tensor, t: Tensor, obs_feature: Tensor, step: Tensor | None = None) -> Tensor:
+        """The MLP's output: a velocity, the clean action (prediction="action") or v + a_t
+        ("residual"); a step-conditioned network's velocity is the average over [t, t + step]."""
+        return self.velocity_mlp(torch.cat([a_t, self.time_features(t, step), obs_feature], dim=-1))
+
+    def velocity(self, a_t: Tensor, t: Tensor, obs_feature: Tensor, step: Tensor | None = None) -> Tensor:
+        out = self.output(a_t, t, obs_feature, step)
         return velocity_from_output(self.prediction, out, a_t, t)
 
-    def forward(self, a_t: Tensor, t: Tensor, state: Tensor) -> Tensor:
-        return self.output(a_t, t, self.encode_obs(state))
+    def forward(self, a_t: Tensor, t: Tensor, state: Tensor, step: Tensor | None = None) -> Tensor:
+        return self.output(a_t, t, self.encode_obs(state), step)
 
     # --- inference: the Euler loop with the step-invariant work done once ---------------------------
     def _fused_layers(self) -> list[tuple[Tensor, Tensor, tuple | None, object]] | None:
@@ -179,7 +192,8 @@ class VelocityNetwork(nn.Module):
                 return cached[1]
         first_w, first_b, first_norm, first_act = layers[0]
         times = torch.tensor(grid[:-1], dtype=dtype, device=device)
-        time_feat = self.time_embed(times)  # (K, time_dim)
+        dts = step_sizes(grid)
+        time_feat = self.time_features(times, torch.tensor(dts, dtype=dtype, device=device))  # (K, time_dim)
         time_dim = time_feat.shape[1]
         plan = {
             "w_action": first_w[:, :action_dim].t(),
@@ -189,7 +203,7 @@ class VelocityNetwork(nn.Module):
             "norm": first_norm,
             "act": first_act,
             "rest": [(w.t(), b, norm, act) for w, b, norm, act in layers[1:]],
-            "dts": step_sizes(grid),
+            "dts": dts,
             "lerps": lerp_weights(self.prediction, grid),
         }
         if key is not None:
@@ -211,6 +225,8 @@ class VelocityNetwork(nn.Module):
         check_grid(grid)
         plan = None if noise.ndim != 2 else self._solver_plan(grid, noise.shape[1], noise.dtype, noise.device)
         if plan is None:
+            if self.step_conditioned:  # each step queries the average velocity over its own size
+                return euler_integrate(lambda a, t, dt: self.velocity(a, t, obs_feature, dt), noise, grid, with_step=True)
             return euler_integrate(lambda a, t: self.velocity(a, t, obs_feature), noise, grid)
         # (K, B, H): bias + obs term + time term of the first layer, for every step
         step_bias = torch.addmm(plan["bias"], obs_feature, plan["w_obs"]).unsqueeze(0) + plan["time_term"]
@@ -254,14 +270,18 @@ class VelocityEnsemble(nn.Module):
         """(B, S) -> (K, B, F): each member's own encoding."""
         return torch.stack([member.encode_obs(state) for member in self.members])
 
-    def forward(self, a_t: Tensor, t: Tensor, state: Tensor) -> Tensor:
-        """Member k's velocity at its own (a_t[k], t[k]): (K, B, A), (K, B), (B, S) -> (K, B, A)."""
+    def forward(self, a_t: Tensor, t: Tensor, state: Tensor, step: Tensor | None = None) -> Tensor:
+        """Member k's velocity at its own (a_t[k], t[k], step[k]): (K, B, A), (K, B), (B, S), (K, B)
+        or None -> (K, B, A)."""
         if a_t.shape[0] != len(self.members) or t.shape[0] != len(self.members):
             raise ValueError(
                 f"an ensemble of {len(self.members)} takes a_t (K, B, A) and t (K, B) with K = {len(self.members)}, "
                 f"got {tuple(a_t.shape)} and {tuple(t.shape)}"
             )
-        return torch.stack([member(a, tk, state) for member, a, tk in zip(self.members, a_t, t, strict=True)])
+        steps = [None] * len(self.members) if step is None else step
+        return torch.stack(
+            [member(a, tk, state, dk) for member, a, tk, dk in zip(self.members, a_t, t, steps, strict=True)]
+        )
 
     def integrate(self, noise: Tensor, obs_feature: Tensor, grid: list[float]) -> Tensor:
         """The mean of the members' actions, each integrated from the same `noise` with its own field

@@ -388,6 +388,7 @@ def make_network(config) -> VelocityNetwork | VelocityEnsemble:
             dropout=config.dropout,
             layer_norm=config.layer_norm,
             prediction=getattr(config, "prediction", "velocity"),
+            step_conditioned=getattr(config, "shortcut_fraction", 0.0) > 0,
         )
         for _ in range(getattr(config, "ensemble_size", 1))
     ]

@@ -160,7 +160,7 @@ def replayed_draws(policy, state, a1, seed):
     torch.manual_seed(seed)
     loss, _ = policy.forward({"observation.state": state, "action": a1})
     torch.manual_seed(seed)
-    a0, t, _, _ = policy._training_draws(a1)
+    a0, t, _, _, _ = policy._training_draws(a1)
     a_t = (1 - t[..., None]) * a0 + t[..., None] * a1
     return loss, a0, t, a_t, policy.model(a_t, t, state)
 

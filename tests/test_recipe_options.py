@@ -322,7 +322,7 @@ def test_obs_noise_off_changes_nothing_in_the_djfm_loss():
         policy.update()  # step-keyed draws, as under lerobot-train
         losses.append(policy.forward(b)[0].item())
         policy._forwards_in_step = 0
-        a0, t, obs, _ = policy._training_draws(b["action"], b["observation.state"])
+        a0, t, obs, _, _ = policy._training_draws(b["action"], b["observation.state"])
         assert (obs is None) == (std == 0.0)
         if std:  # the flow noise and times do not depend on the observation noise (drawn last)
             assert torch.equal(a0, draws[0]) and torch.equal(t, draws[1])

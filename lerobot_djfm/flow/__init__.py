@@ -15,6 +15,7 @@ from lerobot_djfm.flow.prediction import (
     velocity_from_action,
     velocity_from_output,
 )
+from lerobot_djfm.flow.shortcut import shortcut_levels, shortcut_target, shortcut_times
 from lerobot_djfm.flow.time_grids import (
     SOLVERS,
     dense_jump_grid,
@@ -35,6 +36,9 @@ __all__ = [
     "make_time_grid",
     "native_loss_space",
     "sample_time",
+    "shortcut_levels",
+    "shortcut_target",
+    "shortcut_times",
     "squared_error",
     "training_target",
     "uniform_grid",
