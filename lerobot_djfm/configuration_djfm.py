@@ -68,6 +68,10 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # fixed by the checkpoint. Needs prediction="velocity".
     shortcut_fraction: float = 0.0
     shortcut_max_steps: int = 64
+    # Whether the solver gives a shortcut model each step's size (true) or 0, the instantaneous
+    # velocity its flow-matching rows learn (false: the paper's solver on the same weights). An
+    # inference choice: override it at eval time (--policy.shortcut_solver=false).
+    shortcut_solver: bool = True
 
     def check_own_fields(self) -> None:
         check_choice("time_sampling", self.time_sampling, TIME_SAMPLERS)
@@ -80,6 +84,8 @@ class DenseJumpFlowConfig(StateOnlyConfig):
         check_num_steps(self.num_inference_steps)
         check_positive("noise_scale", self.noise_scale, allow_zero=True)
         check_shortcut(self.shortcut_fraction, self.shortcut_max_steps)
+        if not isinstance(self.shortcut_solver, bool):
+            raise ValueError(f"shortcut_solver must be true or false, got {self.shortcut_solver!r}")
         if self.shortcut_fraction > 0 and (self.prediction != "velocity" or self.loss_space not in (None, "velocity")):
             raise ValueError(
                 f"shortcut_fraction > 0 needs prediction='velocity' with the velocity loss (its targets are "

@@ -245,7 +245,7 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         grid = make_time_grid(cfg.solver, cfg.num_inference_steps, cfg.jump_t)
         # = euler_integrate(lambda a, t: self.model.velocity(a, t, obs_feature), noise, grid), with the
         # step-invariant parts of the first velocity layer computed once (networks.VelocityNetwork.integrate)
-        actions = self.model.integrate(noise, obs_feature, grid)
+        actions = self.model.integrate(noise, obs_feature, grid, sized=cfg.shortcut_solver)
         return actions.reshape(batch_size, cfg.chunk_size, cfg.action_dim)
 
 

@@ -169,7 +169,9 @@ class VelocityNetwork(nn.Module):
             return None
         return [tuple(layer) for layer in layers]
 
-    def _solver_plan(self, grid: list[float], action_dim: int, dtype: torch.dtype, device: torch.device):
+    def _solver_plan(
+        self, grid: list[float], action_dim: int, dtype: torch.dtype, device: torch.device, sized: bool = True
+    ):
         """Weight views, step sizes and the first layer's time term for `grid`, or None (reference loop).
 
         Cached between calls while no gradient is recorded; the key holds each weight's identity,
@@ -182,7 +184,7 @@ class VelocityNetwork(nn.Module):
         key = None
         if not grad:
             try:
-                key = (tuple(grid), action_dim, dtype, device) + tuple(
+                key = (tuple(grid), action_dim, dtype, device, sized) + tuple(
                     (id(t), t.data_ptr(), t._version) for layer in layers for t in _layer_tensors(layer)
                 )
             except RuntimeError:  # inference tensors keep no version counter: do not cache
@@ -193,7 +195,8 @@ class VelocityNetwork(nn.Module):
         first_w, first_b, first_norm, first_act = layers[0]
         times = torch.tensor(grid[:-1], dtype=dtype, device=device)
         dts = step_sizes(grid)
-        time_feat = self.time_features(times, torch.tensor(dts, dtype=dtype, device=device))  # (K, time_dim)
+        sizes = torch.tensor(dts, dtype=dtype, device=device) if sized else None
+        time_feat = self.time_features(times, sizes)  # (K, time_dim)
         time_dim = time_feat.shape[1]
         plan = {
             "w_action": first_w[:, :action_dim].t(),
@@ -210,8 +213,9 @@ class VelocityNetwork(nn.Module):
             self.__dict__["_plan_cache"] = (key, plan)
         return plan
 
-    def integrate(self, noise: Tensor, obs_feature: Tensor, grid: list[float]) -> Tensor:
-        """Euler from `noise` over the increasing time `grid`, conditioned on `obs_feature`.
+    def integrate(self, noise: Tensor, obs_feature: Tensor, grid: list[float], *, sized: bool = True) -> Tensor:
+        """Euler from `noise` over the increasing time `grid`, conditioned on `obs_feature`; a
+        step-conditioned network gets each step's size (`sized`; False: 0, its instantaneous field).
 
         The same result as `flow.euler_integrate(lambda a, t: self.velocity(a, t, obs_feature), noise,
         grid)` (len(grid) - 1 velocity evaluations) up to float rounding (with prediction="action",
@@ -223,9 +227,9 @@ class VelocityNetwork(nn.Module):
         A velocity MLP that is wrapped or hooked gets the reference loop, so it sees every call.
         """
         check_grid(grid)
-        plan = None if noise.ndim != 2 else self._solver_plan(grid, noise.shape[1], noise.dtype, noise.device)
+        plan = None if noise.ndim != 2 else self._solver_plan(grid, noise.shape[1], noise.dtype, noise.device, sized)
         if plan is None:
-            if self.step_conditioned:  # each step queries the average velocity over its own size
+            if self.step_conditioned and sized:  # each step queries the average velocity over its own size
                 return euler_integrate(lambda a, t, dt: self.velocity(a, t, obs_feature, dt), noise, grid, with_step=True)
             return euler_integrate(lambda a, t: self.velocity(a, t, obs_feature), noise, grid)
         # (K, B, H): bias + obs term + time term of the first layer, for every step
@@ -283,11 +287,11 @@ class VelocityEnsemble(nn.Module):
             [member(a, tk, state, dk) for member, a, tk, dk in zip(self.members, a_t, t, steps, strict=True)]
         )
 
-    def integrate(self, noise: Tensor, obs_feature: Tensor, grid: list[float]) -> Tensor:
+    def integrate(self, noise: Tensor, obs_feature: Tensor, grid: list[float], *, sized: bool = True) -> Tensor:
         """The mean of the members' actions, each integrated from the same `noise` with its own field
         (`VelocityNetwork.integrate`) and its own `obs_feature[k]`."""
         return torch.stack(
-            [member.integrate(noise, feature, grid) for member, feature in zip(self.members, obs_feature, strict=True)]
+            [member.integrate(noise, f, grid, sized=sized) for member, f in zip(self.members, obs_feature, strict=True)]
         ).mean(0)
 
 

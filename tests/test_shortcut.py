@@ -140,6 +140,26 @@ def test_fused_loop_matches_the_reference_with_each_steps_size(solver, n, time_e
 
 
 @pytest.mark.parametrize("ensemble_size", [1, 2])
+def test_the_solver_can_query_the_instantaneous_field_instead(ensemble_size):
+    policy = perturbed(make_policy(shortcut_fraction=0.25, solver="euler", num_inference_steps=4, ensemble_size=ensemble_size))
+    state, noise = {"observation.state": torch.randn(3, STATE)}, torch.randn(3, 1, ACT)
+    sized = policy.predict_action_chunk(state, noise=noise)
+    policy.config.shortcut_solver = False
+    instantaneous = policy.predict_action_chunk(state, noise=noise)
+    grid = make_time_grid("euler", 4)
+    members = policy.model.members if ensemble_size > 1 else [policy.model]
+    with torch.no_grad():
+        expected = torch.stack([
+            euler_integrate(lambda a, t, m=m, f=m.encode_obs(state["observation.state"]): m.velocity(a, t, f), noise[:, 0], grid)
+            for m in members
+        ]).mean(0)
+    torch.testing.assert_close(instantaneous[:, 0], expected, rtol=1e-5, atol=1e-5)
+    assert not torch.allclose(sized, instantaneous, atol=1e-3)
+    with pytest.raises(ValueError, match="shortcut_solver must be true or false, got 'no'"):
+        DenseJumpFlowConfig(shortcut_solver="no")
+
+
+@pytest.mark.parametrize("ensemble_size", [1, 2])
 def test_the_loss_is_flow_matching_rows_then_consistency_rows(ensemble_size):
     policy = perturbed(
         make_policy(time_sampling="uniform", shortcut_fraction=0.25, shortcut_max_steps=8, ensemble_size=ensemble_size)

@@ -248,7 +248,7 @@ def tune(args) -> dict:
         return model.velocity(a, t, feature)
 
     def integrate(x0, grid):  # the policy's own solver loop
-        return model.integrate(x0, feature, grid)
+        return model.integrate(x0, feature, grid, sized=cfg.shortcut_solver)
 
     def progress(i, total):
         if i % max(1, total // 4) == 0 or i == total:
