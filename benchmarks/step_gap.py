@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import shlex
 import sys
 from datetime import date
 from pathlib import Path
@@ -86,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         f"| {label} | " + " | ".join(f"{g:.3f} ({e:.3f})" for g, e in (row[n] for n in N_VALUES)) + " |\n"
         for label, row in rows.items()
     )
-    command = "python benchmarks/step_gap.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python benchmarks/step_gap.py " + shlex.join(sys.argv[1:] if argv is None else argv)
     note = (f"Cells: mean |a_N - a_64| over the {len(frames[ACTION])} frames (mean |a_N - recorded action|), data units; "
             f"{args.solver}, noise_scale {args.noise_scale:g}, seed {args.seed}.\n")
     args.out.mkdir(parents=True, exist_ok=True)

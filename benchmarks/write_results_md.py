@@ -1355,6 +1355,101 @@ python benchmarks/archive_bench.py runs/corr4x005_lr1e3_30k_walker2d docs/result
 """
 
 
+SHORTCUT_RUNS = (  # (label, run): the 1e-3 ensemble, Euler, noise 0, seeds 0-1, same test episodes
+    ("velocity (the paper's loss), 30k steps", "ens5_lr1e3_30k_seeds01_walker2d"),
+    ("shortcut_fraction 0.25, 30k steps", "sc025_lr1e3_30k_walker2d"),
+    ("... the same models, solver at step size 0 (`shortcut_solver=false`)", "sc025_inst_lr1e3_30k_walker2d"),
+    ("shortcut_fraction 0.1, 30k steps", "sc010_lr1e3_30k_walker2d"),
+    ("velocity, 60k steps", "ens5_lr1e3_60k_walker2d"),
+    ("shortcut_fraction 0.25, 60k steps", "sc025_lr1e3_60k_walker2d"),
+)
+
+
+def shortcut_findings() -> str:
+    """What the shortcut rows say, read from the archives (rows not run yet are left out)."""
+    done = {run: bench_cells(run) for _, run in SHORTCUT_RUNS if (Path("docs/results") / run / "results.json").is_file()}
+    base, sc = done["ens5_lr1e3_30k_seeds01_walker2d"], done["sc025_lr1e3_30k_walker2d"]
+    assert base["seeds"] == sc["seeds"] == [0, 1]
+    lines = [
+        f"- **On Walker2d the shortcut buys N = 1 and costs N >= 2: {slash(sc['surv'])}% survival** against\n"
+        f"  {slash(base['surv'])}% for the same ensemble without it (30k steps, the same seeds and test episodes),\n"
+        f"  {per_n_change(sc['surv'], base['surv'])} points per N; the intervals are apart at N =\n"
+        f"  {', '.join(map(str, apart_at(sc, base))) or 'none'}.",
+    ]
+    inst = done.get("sc025_inst_lr1e3_30k_walker2d")
+    if inst:
+        lines.append(
+            f"- **Queried at step size 0, the same models give {slash(inst['surv'])}%** ({per_n_change(inst['surv'], base['surv'])}\n"
+            "  against the velocity ensemble).")
+    for run, against in (("sc010_lr1e3_30k_walker2d", base), ("sc025_lr1e3_60k_walker2d", done.get("ens5_lr1e3_60k_walker2d"))):
+        if run in done:
+            label = next(label for label, r in SHORTCUT_RUNS if r == run)
+            lines.append(f"- **{label}: {slash(done[run]['surv'])}%**, {per_n_change(done[run]['surv'], against['surv'])} points per N.")
+    return "\n".join(lines) + "\n"
+
+
+def step_gap_command() -> str:
+    """The command behind docs/results/step_gap_walker2d (its results.json), or a note that it is missing."""
+    f = Path("docs/results/step_gap_walker2d/results.json")
+    return json.loads(f.read_text())["meta"]["command"] if f.is_file() else "# (step_gap not run yet)"
+
+
+def shortcut_section() -> str:
+    """Shortcut self-consistency (shortcut_fraction) on the Walker2d ensemble and on pen."""
+    walker = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1; peak lr 1e-3",
+                         tuple((label, run, i < 3, "FM") for i, (label, run) in enumerate(SHORTCUT_RUNS)))
+    pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1), 5 seeds", (
+        ("velocity (the recipe)", "recipe_pen_5x100", True),
+        ("shortcut_fraction 0.25", "sc025_pen_30k", True),
+    ))
+    return f"""## One step where many land: shortcut self-consistency (`shortcut_fraction`)
+
+N = 1 is still the weakest budget of every Walker2d velocity ensemble (36.5% survival for the 1e-3
+30k-step one, 58.4% for the 120k preset), while N = 16 reaches 86-88%: one Euler step of the
+instantaneous field lands somewhere else than the ODE does. Shortcut models (Frans et al., 2024)
+give the network the step size d as one more input and train, on a fraction of every batch, one step
+of size D to match two of its own half steps (no gradient through them), from D = 1/64 (two tiny
+steps of the instantaneous field) up to D = 1; the rest of the batch is the paper's loss at d = 0
+(`flow/shortcut.py`; `--policy.shortcut_fraction`, `--policy.shortcut_max_steps`). Every solver
+step then asks for the average velocity over its own size, so with N = 1 the policy takes the
+network's learnt one-step jump. `--policy.shortcut_solver=false` queries the same weights at d = 0,
+the paper's solver. Training costs little more (30k steps took 14.5 minutes against 14.8 for the
+ensemble without it, two runs at once on the 2 cores): the half steps run without gradient on a
+quarter of the batch.
+
+{walker}
+{shortcut_findings()}
+And on pen (the recipe: dense-jump, whose steps jump_t / (N - 1) the network interpolates between
+the trained sizes):
+
+{pen}
+How far N steps land from 64 on the 8 episodes' states (and on states moved off them), for the
+30k-step models of seeds 0-1 (`benchmarks/step_gap.py`; off-line only):
+
+{archived("step_gap_walker2d/table.md")}
+Commands:
+
+```bash
+B="walker2d --seeds 0 1 --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
+  --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --jobs 2 --train-arg=--policy.ensemble_size=5 \\
+  --train-arg=--policy.optimizer_lr=0.001 --eval-arg=--policy.noise_scale=0.0"
+djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_lr1e3_30k_walker2d --steps 30000
+djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_lr1e3_60k_walker2d --steps 60000
+djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.1 --out runs/sc010_lr1e3_30k_walker2d --steps 30000
+# the 30k shortcut models at step size 0: links to the models, new cells only
+mkdir -p runs/sc025_inst_lr1e3_30k_walker2d/train
+for s in 0 1; do ln -sfn $(realpath runs/sc025_lr1e3_30k_walker2d/train/uniform_seed$s) runs/sc025_inst_lr1e3_30k_walker2d/train/uniform_seed$s; done
+djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --eval-arg=--policy.shortcut_solver=false \\
+  --out runs/sc025_inst_lr1e3_30k_walker2d --steps 30000
+djfm-bench run pen --out runs/sc025_pen_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.shortcut_fraction=0.25
+{step_gap_command()}
+for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc010_lr1e3_30k_walker2d sc025_lr1e3_60k_walker2d sc025_pen_30k; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
+
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -1844,6 +1939,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {prediction_section()}
 {falls_section()}
 {corrective_section()}
+{shortcut_section()}
 ## Commands
 
 ```bash

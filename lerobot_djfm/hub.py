@@ -90,6 +90,10 @@ def make_model_card(
     ]
     if getattr(config, "ensemble_size", 1) > 1:
         lines.append(f"| ensemble | {config.ensemble_size} networks; acts with the mean of their actions |")
+    if getattr(config, "shortcut_fraction", 0.0) > 0:
+        queried = "each step's size" if config.shortcut_solver else "step size 0 (the instantaneous field)"
+        lines.append(f"| shortcut | {config.shortcut_fraction} of each batch trained for self-consistency "
+                     f"(steps down to 1/{config.shortcut_max_steps}); the solver queries {queried} |")
     use = [
         f"lerobot-eval --policy.path={name} --env.type=... --env.task=...",
         f"# another solver or step budget, same weights:",

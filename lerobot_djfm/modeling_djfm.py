@@ -127,7 +127,7 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
             step = torch.cat([torch.zeros_like(t[..., :-n_sc]), step_sc], dim=-1)
         a_t = (1.0 - t[..., None]) * a0 + t[..., None] * a1  # an ensemble's draws have a leading K axis
         with _seeded_rng(dropout_seed, a1.device):  # dropout masks: step-keyed too (None: torch's RNG)
-            output = network(a_t, t, state, step) if step is not None else network(a_t, t, state)
+            output = network(a_t, t, state, step)
             if n_sc:
                 state_sc = state[-n_sc:]
                 with torch.no_grad():  # the target: two half steps of the network itself

@@ -244,3 +244,14 @@ def test_training_makes_one_step_land_on_the_modes_where_plain_flow_matching_lan
     assert results[0.25, 1].abs().mean() > 0.8
     assert (results[0.25, 1] - results[0.25, 16]).abs().mean() < 0.2
     assert torch.equal(torch.sign(results[0.25, 1]), torch.sign(noise.flatten()))
+
+
+def test_the_model_card_says_how_it_was_trained_and_is_queried():
+    from lerobot_djfm.hub import make_model_card
+
+    cfg = make_policy(shortcut_fraction=0.25, shortcut_max_steps=32).config
+    assert "| shortcut | 0.25 of each batch" in make_model_card(cfg).content
+    assert "steps down to 1/32); the solver queries each step's size |" in make_model_card(cfg).content
+    cfg.shortcut_solver = False
+    assert "the solver queries step size 0 (the instantaneous field) |" in make_model_card(cfg).content
+    assert "| shortcut |" not in make_model_card(make_policy().config).content
