@@ -1359,32 +1359,66 @@ SHORTCUT_RUNS = (  # (label, run): the 1e-3 ensemble, Euler, noise 0, seeds 0-1,
     ("velocity (the paper's loss), 30k steps", "ens5_lr1e3_30k_seeds01_walker2d"),
     ("shortcut_fraction 0.25, 30k steps", "sc025_lr1e3_30k_walker2d"),
     ("... the same models, solver at step size 0 (`shortcut_solver=false`)", "sc025_inst_lr1e3_30k_walker2d"),
-    ("shortcut_fraction 0.1, 30k steps", "sc010_lr1e3_30k_walker2d"),
     ("velocity, 60k steps", "ens5_lr1e3_60k_walker2d"),
     ("shortcut_fraction 0.25, 60k steps", "sc025_lr1e3_60k_walker2d"),
 )
 
 
 def shortcut_findings() -> str:
-    """What the shortcut rows say, read from the archives (rows not run yet are left out)."""
+    """What the Walker2d shortcut rows say, read from the archives (rows not run yet are left out)."""
     done = {run: bench_cells(run) for _, run in SHORTCUT_RUNS if (Path("docs/results") / run / "results.json").is_file()}
-    base, sc = done["ens5_lr1e3_30k_seeds01_walker2d"], done["sc025_lr1e3_30k_walker2d"]
-    assert base["seeds"] == sc["seeds"] == [0, 1]
+    base, sc, inst = (done[r] for r in ("ens5_lr1e3_30k_seeds01_walker2d", "sc025_lr1e3_30k_walker2d",
+                                         "sc025_inst_lr1e3_30k_walker2d"))
+    assert base["seeds"] == sc["seeds"] == inst["seeds"] == [0, 1]
+    gap = json.loads(Path("docs/results/step_gap_walker2d/results.json").read_text())["rows"]
+    one = {k: v["1"][0] for k, v in gap.items()}
+    vel = [v for k, v in one.items() if k.startswith("velocity") and "states" not in k]
+    short = [v for k, v in one.items() if k.startswith("shortcut") and "states" not in k]
     lines = [
         f"- **On Walker2d the shortcut buys N = 1 and costs N >= 2: {slash(sc['surv'])}% survival** against\n"
         f"  {slash(base['surv'])}% for the same ensemble without it (30k steps, the same seeds and test episodes),\n"
         f"  {per_n_change(sc['surv'], base['surv'])} points per N; the intervals are apart at N =\n"
-        f"  {', '.join(map(str, apart_at(sc, base))) or 'none'}.",
+        f"  {', '.join(map(str, apart_at(sc, base))) or 'none'}. N = 1 doubles, to the best one-step policy measured here (the\n"
+        "  action-predicting ensemble's 67.5-69.5%), and the policy is nearly as flat in N as that one; N = 4\n"
+        "  and 16 lose 10-15 points.",
+        f"- **Queried at step size 0, the same weights give {slash(inst['surv'])}%** ({per_n_change(inst['surv'], base['surv'])}\n"
+        "  against the ensemble trained without the shortcut): the instantaneous field the other three quarters\n"
+        "  of every batch train is itself worse than the plain one at N = 16 and 64. So the loss of N >= 2 is\n"
+        "  not (only) the step-size queries: sharing the network with the consistency targets costs the\n"
+        "  field itself, at 30k steps.",
+        f"- **Off-line, one step does not land nearer 64 than before:** on the 8 episodes' states the mean\n"
+        f"  |a_1 - a_64| is {min(short):.3f}-{max(short):.3f} with the shortcut and {min(vel):.3f}-{max(vel):.3f} without\n"
+        "  (data units; actions span [-1, 1]), and on states moved by 0.3 std the same holds (table below).\n"
+        "  The closed-loop N = 1 gain comes with no measurable off-line change, as the earlier sections\n"
+        "  found for other changes: small action differences decide whether the walker falls.",
     ]
-    inst = done.get("sc025_inst_lr1e3_30k_walker2d")
-    if inst:
-        lines.append(
-            f"- **Queried at step size 0, the same models give {slash(inst['surv'])}%** ({per_n_change(inst['surv'], base['surv'])}\n"
-            "  against the velocity ensemble).")
-    for run, against in (("sc010_lr1e3_30k_walker2d", base), ("sc025_lr1e3_60k_walker2d", done.get("ens5_lr1e3_60k_walker2d"))):
+    for run, against in (("sc025_lr1e3_60k_walker2d", done.get("ens5_lr1e3_60k_walker2d")),):
         if run in done:
-            label = next(label for label, r in SHORTCUT_RUNS if r == run)
-            lines.append(f"- **{label}: {slash(done[run]['surv'])}%**, {per_n_change(done[run]['surv'], against['surv'])} points per N.")
+            lines.append(f"- **At 60k steps: {slash(done[run]['surv'])}%** with the shortcut against {slash(against['surv'])}% without\n"
+                         f"  (the same seeds), {per_n_change(done[run]['surv'], against['surv'])} points per N.")
+    return "\n".join(lines) + "\n"
+
+
+def pen_shortcut_findings() -> str:
+    """The pen rows: 5 seeds, and 10 where seeds 5-9 were run."""
+    vel, sc = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("sc025_pen_30k", "FM-DJ")
+    assert vel["seeds"] == sc["seeds"] == [0, 1, 2, 3, 4]
+    higher = [sum(a > b for a, b in zip(sc["per_seed"][s], vel["per_seed"][s])) for s in sc["seeds"]]
+    n1 = sum(sc["per_seed"][s][0] > vel["per_seed"][s][0] for s in sc["seeds"])
+    lines = [
+        f"- **On pen the shortcut is at or above the recipe at every N: {slash(sc['surv'])}% success** against\n"
+        f"  {slash(vel['surv'])}% (seeds 0-4, the same test episodes), {per_n_change(sc['surv'], vel['surv'])} points per N,\n"
+        f"  most at N = 1, where it is higher for {n1} of the 5 seeds; every pooled interval overlaps\n"
+        f"  ({', '.join(f'N = {n}: {a} vs {b}' for n, a, b in zip(N_VALUES[:1], sc['ci'][:1], vel['ci'][:1]))}).",
+    ]
+    if (Path("docs/results") / "sc025_pen_30k_10seeds" / "results.json").is_file():
+        vel10, sc10 = bench_cells("recipe_pen_30k_10seeds", "FM-DJ"), bench_cells("sc025_pen_30k_10seeds", "FM-DJ")
+        assert vel10["seeds"] == sc10["seeds"] == list(range(10))
+        n1 = sum(sc10["per_seed"][s][0] > vel10["per_seed"][s][0] for s in sc10["seeds"])
+        lines.append(
+            f"- **Over 10 seeds (0-9): {slash(sc10['surv'])}%** against {slash(vel10['surv'])}%, {per_n_change(sc10['surv'], vel10['surv'])}\n"
+            f"  points per N; at N = 1 the shortcut is higher for {n1} of the 10 seeds, the intervals apart at N =\n"
+            f"  {', '.join(map(str, apart_at(sc10, vel10))) or 'none'}.")
     return "\n".join(lines) + "\n"
 
 
@@ -1413,9 +1447,9 @@ steps of the instantaneous field) up to D = 1; the rest of the batch is the pape
 (`flow/shortcut.py`; `--policy.shortcut_fraction`, `--policy.shortcut_max_steps`). Every solver
 step then asks for the average velocity over its own size, so with N = 1 the policy takes the
 network's learnt one-step jump. `--policy.shortcut_solver=false` queries the same weights at d = 0,
-the paper's solver. Training costs little more (30k steps took 14.5 minutes against 14.8 for the
-ensemble without it, two runs at once on the 2 cores): the half steps run without gradient on a
-quarter of the batch.
+the paper's solver. Training costs little more: the half steps run without gradient on a quarter
+of the batch, and 30k steps took 14.1-14.3 minutes (two runs at once on the 2 cores), against
+14.8-15.0 for the ensemble without it in an earlier session on this machine (not a same-run timing).
 
 {walker}
 {shortcut_findings()}
@@ -1423,6 +1457,7 @@ And on pen (the recipe: dense-jump, whose steps jump_t / (N - 1) the network int
 the trained sizes):
 
 {pen}
+{pen_shortcut_findings()}
 How far N steps land from 64 on the 8 episodes' states (and on states moved off them), for the
 30k-step models of seeds 0-1 (`benchmarks/step_gap.py`; off-line only):
 
@@ -1435,7 +1470,6 @@ B="walker2d --seeds 0 1 --models uniform --solvers euler --eval-episodes 100 --e
   --train-arg=--policy.optimizer_lr=0.001 --eval-arg=--policy.noise_scale=0.0"
 djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_lr1e3_30k_walker2d --steps 30000
 djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_lr1e3_60k_walker2d --steps 60000
-djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.1 --out runs/sc010_lr1e3_30k_walker2d --steps 30000
 # the 30k shortcut models at step size 0: links to the models, new cells only
 mkdir -p runs/sc025_inst_lr1e3_30k_walker2d/train
 for s in 0 1; do ln -sfn $(realpath runs/sc025_lr1e3_30k_walker2d/train/uniform_seed$s) runs/sc025_inst_lr1e3_30k_walker2d/train/uniform_seed$s; done
@@ -1443,8 +1477,16 @@ djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --eval-arg=--polic
   --out runs/sc025_inst_lr1e3_30k_walker2d --steps 30000
 djfm-bench run pen --out runs/sc025_pen_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.shortcut_fraction=0.25
+# pen seeds 5-9, with and without it, then each as one 10-seed table (eval folders and plans pooled):
+P="pen --seeds 5 6 7 8 9 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
+  --config-dir runs/pen_cfg --jobs 2"
+djfm-bench run $P --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_pen_30k_s59
+djfm-bench run $P --out runs/recipe_pen_30k_s59
+python benchmarks/pool_seeds.py runs/sc025_pen_30k runs/sc025_pen_30k_s59 --out runs/sc025_pen_30k_10seeds
+python benchmarks/pool_seeds.py docs/results/recipe_pen_5x100 runs/recipe_pen_30k_s59 --out runs/recipe_pen_30k_10seeds
 {step_gap_command()}
-for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc010_lr1e3_30k_walker2d sc025_lr1e3_60k_walker2d sc025_pen_30k; do
+for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc025_lr1e3_60k_walker2d sc025_pen_30k \\
+  sc025_pen_30k_10seeds recipe_pen_30k_10seeds; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """

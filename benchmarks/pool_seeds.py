@@ -1,0 +1,100 @@
+"""Pools the evaluations of djfm-bench runs that differ only in their seeds into one run folder, and
+writes its report (table, CSV/JSON, plot): e.g. seeds 0-4 run in one session and 5-9 in another.
+
+    python benchmarks/pool_seeds.py RUN RUN [RUN ...] --out runs/NAME
+
+Each RUN is a djfm-bench folder (or its archive under docs/results) with plan.json and
+eval/<model>_seed<k>/<solver>_N<n>/eval_info.json. The plans must agree on everything but the seeds
+and the dataset folder (task, frames, steps, batch, models, solvers, N, eval episodes, train and
+eval arguments), and no seed may be in two runs. Only eval_info.json files are copied (no videos,
+no models). `--out` must not exist: the folder is written under a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from lerobot_djfm.bench.report import write_report  # noqa: E402
+
+# plan keys that may differ between pooled runs: the seeds (pooled) and where each run's data lay
+POOLED_KEYS = ("seeds", "dataset")
+
+
+def read_plan(run: Path) -> dict:
+    path = run / "plan.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{run} has no plan.json: not a djfm-bench run folder")
+    return json.loads(path.read_text())
+
+
+def pooled_plan(runs: list[Path]) -> dict:
+    """The first run's plan with every run's seeds; refuses runs whose plans differ otherwise."""
+    plans = [read_plan(run) for run in runs]
+    first = plans[0]
+    for run, plan in zip(runs[1:], plans[1:], strict=True):
+        for key in sorted(set(first) | set(plan)):
+            if key not in POOLED_KEYS and first.get(key) != plan.get(key):
+                raise ValueError(
+                    f"{run} differs from {runs[0]} in its plan's {key!r}: {plan.get(key)!r} against "
+                    f"{first.get(key)!r}; only runs that differ in their seeds can be pooled"
+                )
+    seen: dict[int, Path] = {}
+    for run, plan in zip(runs, plans, strict=True):
+        for seed in plan["seeds"]:
+            if seed in seen:
+                raise ValueError(f"seed {seed} is in both {seen[seed]} and {run}; each seed must come from one run")
+            seen[seed] = run
+    return {**first, "seeds": sorted(seen), "pooled_from": [str(run) for run in runs]}
+
+
+def pool(runs: list[Path], out: Path) -> dict[str, Path]:
+    """Writes the pooled folder and its report; returns the report's paths."""
+    if out.exists():
+        raise FileExistsError(f"{out} exists; pick a new --out (nothing is overwritten)")
+    plan = pooled_plan(runs)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        for run, seeds in ((run, read_plan(run)["seeds"]) for run in runs):
+            infos = sorted((run / "eval").glob("*/*/eval_info.json"))
+            kept = [p for p in infos if any(p.parent.parent.name.endswith(f"_seed{s}") for s in seeds)]
+            if not kept:
+                raise FileNotFoundError(f"{run} has no eval_info.json for its seeds {seeds}")
+            for path in kept:
+                target = tmp / path.relative_to(run)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(path, target)
+        (tmp / "plan.json").write_text(json.dumps(plan, indent=2) + "\n")
+        write_report(tmp, plan["task"], plan["n_values"])
+        tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return {name: out / name for name in ("results.csv", "results.json", "table.md", "plot.png")}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    args = p.parse_args(argv)
+    if len(args.runs) < 2:
+        p.error("give at least two runs to pool")
+    try:
+        paths = pool(args.runs, args.out)
+    except (ValueError, FileNotFoundError, FileExistsError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    print(paths["table.md"].read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
