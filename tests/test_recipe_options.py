@@ -712,12 +712,12 @@ def test_without_ensembling_the_action_queue_is_unchanged():
         assert torch.equal(got[t], known_chunk(chunk_t)[:, j])
 
 
-# --- everything at once through lerobot-train: chunked + ensembled, EMA, cosine, noise, norm, dropout ----
+# --- everything at once through lerobot-train: chunked + ensembled, EMA, cosine, noise, norm, dropout, shortcut
 RECIPE_ARGS = (
     "--policy.chunk_size=4", "--policy.n_action_steps=1", "--policy.temporal_ensemble_coeff=0.01",
     "--policy.ema_decay=0.9", "--policy.scheduler=cosine", "--policy.scheduler_warmup_steps=3",
     "--policy.scheduler_min_lr=1e-5", "--policy.optimizer_lr=1e-3", "--policy.obs_noise_std=0.05",
-    "--policy.layer_norm=true", "--policy.dropout=0.1",
+    "--policy.layer_norm=true", "--policy.dropout=0.1", "--policy.shortcut_fraction=0.25",
 )
 
 
@@ -779,6 +779,7 @@ def test_recipe_through_lerobot_train_resumes_bit_identically(recipe_runs):
     train_cfg = json.loads((ckpt_a / "pretrained_model" / "train_config.json").read_text())
     assert train_cfg["scheduler"]["type"] == "djfm_cosine_decay_with_warmup"  # the policy's preset, saved
     assert train_cfg["policy"]["ema_decay"] == 0.9 and train_cfg["policy"]["temporal_ensemble_coeff"] == 0.01
+    assert train_cfg["policy"]["shortcut_fraction"] == 0.25  # its step-keyed draws resume exactly too
 
     weights_a = load_file(ckpt_a / "pretrained_model" / "model.safetensors")
     weights_b = load_file(ckpt_b / "pretrained_model" / "model.safetensors")

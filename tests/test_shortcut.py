@@ -255,3 +255,28 @@ def test_the_model_card_says_how_it_was_trained_and_is_queried():
     cfg.shortcut_solver = False
     assert "the solver queries step size 0 (the instantaneous field) |" in make_model_card(cfg).content
     assert "| shortcut |" not in make_model_card(make_policy().config).content
+
+
+def test_shortcut_draws_are_step_keyed_and_leave_the_flow_draws_alone():
+    """Under lerobot-train (after update()) a resumed run draws what the uninterrupted one did, and
+    the noise and times a0, t are those of the same policy without the shortcut (drawn last)."""
+    state, a1 = torch.randn(8, STATE), torch.randn(8, ACT)
+    draws = {}
+    for fraction in (0.0, 0.25):
+        policy = make_policy(time_sampling="uniform", shortcut_fraction=fraction)
+        policy.train()
+        for _ in range(2):
+            policy.update()
+        torch.manual_seed(0)
+        first = policy._training_draws(a1, state)
+        torch.manual_seed(0)
+        torch.rand(5)  # other code took numbers from the global RNG
+        policy._forwards_in_step = 0
+        again = policy._training_draws(a1, state)
+        assert all(x is y is None or torch.equal(x, y) for x, y in zip(first, again, strict=True))
+        draws[fraction] = first
+        policy.update()
+        policy._forwards_in_step = 0
+        assert not torch.equal(policy._training_draws(a1, state)[1], first[1])  # the next step draws anew
+    assert torch.equal(draws[0.0][0], draws[0.25][0]) and torch.equal(draws[0.0][1], draws[0.25][1])
+    assert draws[0.0][4] is None and draws[0.25][4].shape == (8, 2)
