@@ -1392,10 +1392,19 @@ def shortcut_findings() -> str:
         "  The closed-loop N = 1 gain comes with no measurable off-line change, as the earlier sections\n"
         "  found for other changes: small action differences decide whether the walker falls.",
     ]
-    for run, against in (("sc025_lr1e3_60k_walker2d", done.get("ens5_lr1e3_60k_walker2d")),):
-        if run in done:
-            lines.append(f"- **At 60k steps: {slash(done[run]['surv'])}%** with the shortcut against {slash(against['surv'])}% without\n"
-                         f"  (the same seeds), {per_n_change(done[run]['surv'], against['surv'])} points per N.")
+    long, long_base = done["sc025_lr1e3_60k_walker2d"], done["ens5_lr1e3_60k_walker2d"]
+    preset = bench_cells("preset120k_seeds01_walker2d")
+    lines.append(
+        f"- **At 60k steps the trade stays: {slash(long['surv'])}%** with the shortcut against {slash(long_base['surv'])}%\n"
+        f"  without (the same seeds), {per_n_change(long['surv'], long_base['surv'])} points per N, the intervals apart at N =\n"
+        f"  {', '.join(map(str, apart_at(long, long_base))) or 'none'}. Its N = 1, {long['surv'][0]:.1f}% ({long['ret'][0]:,} return; seeds\n"
+        f"  {' and '.join(f'{x:.0f}%' for x in (long['per_seed'][s][0] for s in long['seeds']))}), is the best one-step\n"
+        f"  policy measured here, above the 120k preset's {preset['surv'][0]:.1f}% on these seeds, and its N = 2 is level with\n"
+        f"  the preset's ({long['surv'][1]:.1f}% vs {preset['surv'][1]:.1f}%); from N = 4 on it stays at 65-79%, below the\n"
+        "  velocity ensembles at 30k, 60k and 120k steps, and N = 4 is the lowest cell of both seeds\n"
+        f"  ({' and '.join(f'{x:.0f}%' for x in (long['per_seed'][s][2] for s in long['seeds']))}). The shortcut is a\n"
+        "  one- or two-step recipe: it stays out of the Walker2d preset (a user who will act with N <= 2\n"
+        "  can add `--policy.shortcut_fraction=0.25`).")
     return "\n".join(lines) + "\n"
 
 
