@@ -1819,6 +1819,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   the expert actor's own action than the unperturbed label is, at every noise level and horizon (their
   direction has a cosine of 0.04-0.07 with the expert's response), and 4 copies of them cost 10.5-23.0
   points of survival at every N (2 seeds).
+  **Shortcut self-consistency** (`shortcut_fraction`: a step-size input, and a quarter of every batch
+  trained so one step matches two of the network's own half steps) makes one step a good policy: the
+  Walker2d ensemble's N = 1 survival goes from 36.5% to 69.5% at 30k steps and from 51.5% to 77.5%
+  at 60k (2 seeds), the best one-step policy here, while N = 4..64 lose 3-20 points (65-80%); on pen
+  it is at or above the recipe at every N (83.0-85.4% against 78.6-85.2%, 5 seeds), most at N = 1.
 
 ## What was run, and what was cut
 
