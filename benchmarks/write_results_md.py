@@ -1420,7 +1420,8 @@ def pen_shortcut_findings() -> str:
         f"  most at N = 1, where it is higher for {n1} of the 5 seeds; every pooled interval overlaps\n"
         f"  ({', '.join(f'N = {n}: {a} vs {b}' for n, a, b in zip(N_VALUES[:1], sc['ci'][:1], vel['ci'][:1]))}).",
     ]
-    if (Path("docs/results") / "sc025_pen_30k_10seeds" / "results.json").is_file():
+    if all((Path("docs/results") / run / "results.json").is_file()
+           for run in ("sc025_pen_30k_10seeds", "recipe_pen_30k_10seeds")):
         vel10, sc10 = bench_cells("recipe_pen_30k_10seeds", "FM-DJ"), bench_cells("sc025_pen_30k_10seeds", "FM-DJ")
         assert vel10["seeds"] == sc10["seeds"] == list(range(10))
         n1 = sum(sc10["per_seed"][s][0] > vel10["per_seed"][s][0] for s in sc10["seeds"])
@@ -1441,9 +1442,11 @@ def shortcut_section() -> str:
     """Shortcut self-consistency (shortcut_fraction) on the Walker2d ensemble and on pen."""
     walker = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1; peak lr 1e-3",
                          tuple((label, run, i < 3, "FM") for i, (label, run) in enumerate(SHORTCUT_RUNS)))
-    pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1), 5 seeds", (
-        ("velocity (the recipe)", "recipe_pen_5x100", True),
-        ("shortcut_fraction 0.25", "sc025_pen_30k", True),
+    pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1)", (
+        ("velocity (the recipe), seeds 0-4", "recipe_pen_5x100", True),
+        ("shortcut_fraction 0.25, seeds 0-4", "sc025_pen_30k", True),
+        ("velocity (the recipe), seeds 0-9", "recipe_pen_30k_10seeds", False),
+        ("shortcut_fraction 0.25, seeds 0-9", "sc025_pen_30k_10seeds", False),
     ))
     return f"""## One step where many land: shortcut self-consistency (`shortcut_fraction`)
 
