@@ -1452,7 +1452,7 @@ def shortcut_section() -> str:
 
 N = 1 is still the weakest budget of every Walker2d velocity ensemble (36.5% survival for the 1e-3
 30k-step one, 58.4% for the 120k preset), while N = 16 reaches 86-88%: one Euler step of the
-instantaneous field lands somewhere else than the ODE does. Shortcut models (Frans et al., 2024)
+instantaneous field is another policy than the ODE's. Shortcut models (Frans et al., 2024)
 give the network the step size d as one more input and train, on a fraction of every batch, one step
 of size D to match two of its own half steps (no gradient through them), from D = 1/64 (two tiny
 steps of the instantaneous field) up to D = 1; the rest of the batch is the paper's loss at d = 0
