@@ -1428,7 +1428,11 @@ def pen_shortcut_findings() -> str:
         lines.append(
             f"- **Over 10 seeds (0-9): {slash(sc10['surv'])}%** against {slash(vel10['surv'])}%, {per_n_change(sc10['surv'], vel10['surv'])}\n"
             f"  points per N; at N = 1 the shortcut is higher for {n1} of the 10 seeds, the intervals apart at N =\n"
-            f"  {', '.join(map(str, apart_at(sc10, vel10))) or 'none'}.")
+            f"  {', '.join(map(str, apart_at(sc10, vel10))) or 'none'} (at N = 1 {sc10['ci'][0]} against {vel10['ci'][0]}). Seeds 5-9 score lower than 0-4 at most N\n"
+            "  with both recipes; the difference shrinks at N >= 2 and holds at N = 1. Higher at every N,\n"
+            "  the shortcut gets its own preset, `configs/pen_recipe_shortcut.json`; `configs/pen_recipe.json`\n"
+            "  stays as it was, so every pen result above can be reproduced. Pen is still short of the\n"
+            "  expert's 87% at every N.")
     return "\n".join(lines) + "\n"
 
 
@@ -1826,7 +1830,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   trained so one step matches two of the network's own half steps) makes one step a good policy: the
   Walker2d ensemble's N = 1 survival goes from 36.5% to 69.5% at 30k steps and from 51.5% to 77.5%
   at 60k (2 seeds), the best one-step policy here, while N = 4..64 lose 3-20 points (65-80%); on pen
-  it is at or above the recipe at every N (83.0-85.4% against 78.6-85.2%, 5 seeds), most at N = 1.
+  it is above the recipe at every N over 10 seeds x 100 episodes (81.8-84.8% against 76.5-83.6%;
+  +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
+  `configs/pen_recipe_shortcut.json`, still short of the expert's 87%.
 
 ## What was run, and what was cut
 
