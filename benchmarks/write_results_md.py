@@ -1378,8 +1378,8 @@ def shortcut_findings() -> str:
         f"- **On Walker2d the shortcut buys N = 1 and costs N >= 2: {slash(sc['surv'])}% survival** against\n"
         f"  {slash(base['surv'])}% for the same ensemble without it (30k steps, the same seeds and test episodes),\n"
         f"  {per_n_change(sc['surv'], base['surv'])} points per N; the intervals are apart at N =\n"
-        f"  {', '.join(map(str, apart_at(sc, base))) or 'none'}. N = 1 doubles, to the best one-step policy measured here (the\n"
-        "  action-predicting ensemble's 67.5-69.5%), and the policy is nearly as flat in N as that one; N = 4\n"
+        f"  {', '.join(map(str, apart_at(sc, base))) or 'none'}. N = 1 doubles, to the level of the best one-step policy measured\n"
+        "  before it (the action-predicting ensemble's 67.5-69.5%), and the policy is nearly as flat in N as that one; N = 4\n"
         "  and 16 lose 10-15 points.",
         f"- **Queried at step size 0, the same weights give {slash(inst['surv'])}%** ({per_n_change(inst['surv'], base['surv'])}\n"
         "  against the ensemble trained without the shortcut): the instantaneous field the other three quarters\n"
