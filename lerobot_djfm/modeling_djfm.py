@@ -120,32 +120,27 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         cfg = self.config
         network = self._loss_network()
         n_sc = 0 if shortcut_uniforms is None else shortcut_rows(a1.shape[0], cfg.shortcut_fraction)
+        n_fm = a1.shape[0] - n_sc  # the first n_fm rows are flow matching, the rest consistency rows
         step = None
         if n_sc:
-            t_sc, step_sc = shortcut_times(shortcut_uniforms[..., -n_sc:, :], cfg.shortcut_max_steps)
-            t = torch.cat([t[..., :-n_sc], t_sc], dim=-1)
-            step = torch.cat([torch.zeros_like(t[..., :-n_sc]), step_sc], dim=-1)
+            t_sc, step_sc = shortcut_times(shortcut_uniforms[..., n_fm:, :], cfg.shortcut_max_steps)
+            t = torch.cat([t[..., :n_fm], t_sc], dim=-1)
+            step = torch.cat([torch.zeros_like(t[..., :n_fm]), step_sc], dim=-1)
         a_t = (1.0 - t[..., None]) * a0 + t[..., None] * a1  # an ensemble's draws have a leading K axis
         with _seeded_rng(dropout_seed, a1.device):  # dropout masks: step-keyed too (None: torch's RNG)
             output = network(a_t, t, state, step)
             if n_sc:
-                state_sc = state[-n_sc:]
+                state_sc = state[n_fm:]
                 with torch.no_grad():  # the target: two half steps of the network itself
                     target_sc = shortcut_target(
                         lambda x, tt, d: network(x, tt, state_sc, d),
-                        a_t[..., -n_sc:, :], t_sc, step_sc, cfg.shortcut_max_steps,
+                        a_t[..., n_fm:, :], t_sc, step_sc, cfg.shortcut_max_steps,
                     )
+        error = squared_error(
+            cfg.prediction, cfg.loss_space, output[..., :n_fm, :], a0[..., :n_fm, :], a1[:n_fm], t[..., :n_fm]
+        )
         if n_sc:
-            fm = slice(None, -n_sc)
-            error = torch.cat(
-                [
-                    squared_error(cfg.prediction, cfg.loss_space, output[..., fm, :], a0[..., fm, :], a1[fm], t[..., fm]),
-                    (output[..., -n_sc:, :] - target_sc) ** 2,
-                ],
-                dim=-2,
-            )
-        else:
-            error = squared_error(cfg.prediction, cfg.loss_space, output, a0, a1, t)
+            error = torch.cat([error, (output[..., n_fm:, :] - target_sc) ** 2], dim=-2)
         if error.ndim == 3:  # (K, B, A): the ensemble's loss is the mean of its members'
             error = error.mean(0)
         loss, info = self._reduce_loss(error, batch, reduction)
