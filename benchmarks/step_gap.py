@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import shlex
 import sys
 from datetime import date
@@ -23,7 +22,10 @@ from pathlib import Path
 
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(1, str(Path(__file__).resolve().parents[1]))
+
+from _common import git_rev, machine, table  # noqa: E402
 
 from lerobot_djfm.analysis.action_errors import load_policy, sampled_actions  # noqa: E402
 from lerobot_djfm.analysis.heldout import load_frames  # noqa: E402
@@ -82,21 +84,18 @@ def main(argv: list[str] | None = None) -> int:
             rows[label if scale == 0 else f"{label}, states + {scale:g} std"] = gaps(
                 policy, moved, args.solver, args.noise_scale, args.seed
             )
-    head = "| model | " + " | ".join(f"N={n}" for n in N_VALUES) + " |\n|---|" + "---|" * len(N_VALUES) + "\n"
-    table = head + "".join(
-        f"| {label} | " + " | ".join(f"{g:.3f} ({e:.3f})" for g, e in (row[n] for n in N_VALUES)) + " |\n"
-        for label, row in rows.items()
-    )
+    cells = table(["model", *(f"N={n}" for n in N_VALUES)],
+                  [[label, *(f"{g:.3f} ({e:.3f})" for g, e in (row[n] for n in N_VALUES))] for label, row in rows.items()])
     command = "python benchmarks/step_gap.py " + shlex.join(sys.argv[1:] if argv is None else argv)
     note = (f"Cells: mean |a_N - a_64| over the {len(frames[ACTION])} frames (mean |a_N - recorded action|), data units; "
             f"{args.solver}, noise_scale {args.noise_scale:g}, seed {args.seed}.\n")
     args.out.mkdir(parents=True, exist_ok=True)
-    meta = {"command": command, "date": date.today().isoformat(), "machine": platform.platform(),
+    meta = {"command": command, "date": date.today().isoformat(), "machine": machine(), "git": git_rev(),
             "frames": len(frames[ACTION]), "solver": args.solver, "noise_scale": args.noise_scale,
             "state_noise": args.state_noise}
     (args.out / "results.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n")
-    (args.out / "table.md").write_text(note + "\n" + table)
-    print(note + table)
+    (args.out / "table.md").write_text(note + "\n" + cells + "\n")
+    print(note + cells)
     return 0
 
 

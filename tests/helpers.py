@@ -117,6 +117,20 @@ def perturbed(policy, seed=1):
     return policy
 
 
+def solver_case(model, solver: str, n: int, state_dim: int = STATE_DIM, action_dim: int = ACTION_DIM):
+    """(obs feature, start noise, time grid) of 6 states seeded by `n`: the inputs of a check of the
+    fused solver loop against the reference Euler loop (no gradient)."""
+    import torch
+
+    from lerobot_djfm.flow.time_grids import make_time_grid
+
+    g = torch.Generator().manual_seed(n)
+    state, noise = torch.randn(6, state_dim, generator=g), torch.randn(6, action_dim, generator=g)
+    with torch.no_grad():
+        feature = model.encode_obs(state)
+    return feature, noise, make_time_grid(solver, n, 0.5)
+
+
 def save_walker2d_checkpoint(folder: Path, policy, action_mean: float = 0.1) -> Path:
     """Saves a Walker2d-shaped djfm policy (17-D state, 6-D action) to `folder` with processors
     holding fixed normalisation stats (state mean 0 / std 2, action mean `action_mean` / std 0.5)."""

@@ -9,7 +9,7 @@ import pytest
 import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 
-from helpers import perturbed
+from helpers import perturbed, solver_case
 from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy, make_djfm_pre_post_processors
 from lerobot_djfm.flow.integrate import euler_integrate
 from lerobot_djfm.flow.prediction import (
@@ -126,13 +126,9 @@ def test_config_default_is_the_papers_and_a_bad_value_is_named():
 @pytest.mark.parametrize("n", [1, 2, 4, 16])
 @pytest.mark.parametrize("prediction", ["action", "residual"])
 def test_fused_loop_matches_the_reference(prediction, solver, n):
-    policy = perturbed(make_policy(prediction=prediction, layer_norm=True))
-    model = policy.model
-    g = torch.Generator().manual_seed(n)
-    state, noise = torch.randn(6, STATE, generator=g), torch.randn(6, ACT, generator=g)
-    grid = make_time_grid(solver, n, 0.5)
+    model = perturbed(make_policy(prediction=prediction, layer_norm=True)).model
+    feature, noise, grid = solver_case(model, solver, n, STATE, ACT)
     with torch.no_grad():
-        feature = model.encode_obs(state)
         fused = model.integrate(noise, feature, grid)
         reference = euler_integrate(lambda a, t: model.velocity(a, t, feature), noise, grid)
         torch.testing.assert_close(fused, reference, rtol=1e-5, atol=1e-5)

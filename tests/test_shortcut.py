@@ -9,7 +9,7 @@ import pytest
 import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 
-from helpers import perturbed
+from helpers import perturbed, solver_case
 from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
 from lerobot_djfm.flow.integrate import euler_integrate
 from lerobot_djfm.flow.shortcut import (
@@ -123,11 +123,8 @@ def test_the_default_is_the_paper_and_adds_no_input():
 @pytest.mark.parametrize("time_embedding", ["scalar", "sinusoidal"])
 def test_fused_loop_matches_the_reference_with_each_steps_size(solver, n, time_embedding):
     model = perturbed(make_policy(shortcut_fraction=0.25, layer_norm=True, time_embedding=time_embedding)).model
-    g = torch.Generator().manual_seed(n)
-    state, noise = torch.randn(6, STATE, generator=g), torch.randn(6, ACT, generator=g)
-    grid = make_time_grid(solver, n, 0.5)
+    feature, noise, grid = solver_case(model, solver, n, STATE, ACT)
     with torch.no_grad():
-        feature = model.encode_obs(state)
         fused = model.integrate(noise, feature, grid)
         reference = euler_integrate(lambda a, t, d: model.velocity(a, t, feature, d), noise, grid, with_step=True)
         torch.testing.assert_close(fused, reference, rtol=1e-5, atol=1e-5)
