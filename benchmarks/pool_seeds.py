@@ -34,9 +34,9 @@ def read_plan(run: Path) -> dict:
     return json.loads(path.read_text())
 
 
-def pooled_plan(runs: list[Path]) -> dict:
+def pooled_plan(runs: list[Path], plans: list[dict] | None = None) -> dict:
     """The first run's plan with every run's seeds; refuses runs whose plans differ otherwise."""
-    plans = [read_plan(run) for run in runs]
+    plans = plans if plans is not None else [read_plan(run) for run in runs]
     first = plans[0]
     for run, plan in zip(runs[1:], plans[1:], strict=True):
         for key in sorted(set(first) | set(plan)):
@@ -58,11 +58,12 @@ def pool(runs: list[Path], out: Path) -> dict[str, Path]:
     """Writes the pooled folder and its report; returns the report's paths."""
     if out.exists():
         raise FileExistsError(f"{out} exists; pick a new --out (nothing is overwritten)")
-    plan = pooled_plan(runs)
+    plans = [read_plan(run) for run in runs]
+    plan = pooled_plan(runs, plans)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        for run, seeds in ((run, read_plan(run)["seeds"]) for run in runs):
+        for run, seeds in ((run, run_plan["seeds"]) for run, run_plan in zip(runs, plans, strict=True)):
             infos = sorted((run / "eval").glob("*/*/eval_info.json"))
             kept = [p for p in infos if any(p.parent.parent.name.endswith(f"_seed{s}") for s in seeds)]
             if not kept:
