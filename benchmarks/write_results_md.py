@@ -1355,18 +1355,25 @@ python benchmarks/archive_bench.py runs/corr4x005_lr1e3_30k_walker2d docs/result
 """
 
 
-SHORTCUT_RUNS = (  # (label, run): the 1e-3 ensemble, Euler, noise 0, seeds 0-1, same test episodes
-    ("velocity (the paper's loss), 30k steps", "ens5_lr1e3_30k_seeds01_walker2d"),
-    ("shortcut_fraction 0.25, 30k steps", "sc025_lr1e3_30k_walker2d"),
-    ("... the same models, solver at step size 0 (`shortcut_solver=false`)", "sc025_inst_lr1e3_30k_walker2d"),
-    ("velocity, 60k steps", "ens5_lr1e3_60k_walker2d"),
-    ("shortcut_fraction 0.25, 60k steps", "sc025_lr1e3_60k_walker2d"),
+SHORTCUT_RUNS = (  # (label, run, required): the 1e-3 ensemble, Euler, noise 0, seeds 0-1, same test episodes
+    ("velocity (the paper's loss), 30k steps", "ens5_lr1e3_30k_seeds01_walker2d", True),
+    ("shortcut_fraction 0.25, 30k steps", "sc025_lr1e3_30k_walker2d", True),
+    ("... the same models, solver at step size 0 (`shortcut_solver=false`)", "sc025_inst_lr1e3_30k_walker2d", True),
+    ("velocity, 60k steps", "ens5_lr1e3_60k_walker2d", False),
+    ("shortcut_fraction 0.25, 60k steps", "sc025_lr1e3_60k_walker2d", False),
+    ("shortcut_fraction 0.1, 60k steps", "sc010_lr1e3_60k_walker2d", False),
+    ("... the same models, solver at step size 0", "sc010_inst_lr1e3_60k_walker2d", False),
+)
+# the ensemble preset (peak lr 3e-4, 120k steps) with and without the shortcut, seeds 0-1
+SHORTCUT_PRESET_RUNS = (
+    ("the preset (velocity)", "preset120k_seeds01_walker2d", True),
+    ("the preset + shortcut_fraction 0.25", "sc025_preset120k_walker2d", False),
 )
 
 
 def shortcut_findings() -> str:
     """What the Walker2d shortcut rows say, read from the archives (rows not run yet are left out)."""
-    done = {run: bench_cells(run) for _, run in SHORTCUT_RUNS if (Path("docs/results") / run / "results.json").is_file()}
+    done = {run: bench_cells(run) for _, run, _ in SHORTCUT_RUNS if (Path("docs/results") / run / "results.json").is_file()}
     base, sc, inst = (done[r] for r in ("ens5_lr1e3_30k_seeds01_walker2d", "sc025_lr1e3_30k_walker2d",
                                          "sc025_inst_lr1e3_30k_walker2d"))
     assert base["seeds"] == sc["seeds"] == inst["seeds"] == [0, 1]
@@ -1405,6 +1412,27 @@ def shortcut_findings() -> str:
         f"  ({' and '.join(f'{x:.0f}%' for x in (long['per_seed'][s][2] for s in long['seeds']))}). The shortcut is a\n"
         "  one- or two-step recipe: it stays out of the Walker2d preset (a user who will act with N <= 2\n"
         "  can add `--policy.shortcut_fraction=0.25`).")
+    if {"sc010_lr1e3_60k_walker2d", "sc010_inst_lr1e3_60k_walker2d"} <= set(done):
+        small, small_inst = done["sc010_lr1e3_60k_walker2d"], done["sc010_inst_lr1e3_60k_walker2d"]
+        lines.append(
+            f"- **A smaller fraction does not give N >= 2 back: with 0.1, {slash(small['surv'])}%** (60k steps, the same\n"
+            f"  seeds), {per_n_change(small['surv'], long_base['surv'])} points against the ensemble without the shortcut (the\n"
+            f"  intervals apart at N = {', '.join(map(str, apart_at(small, long_base))) or 'none'}) and\n"
+            f"  {per_n_change(small['surv'], long['surv'])} against the fraction 0.25. N = 1 keeps most of the gain\n"
+            f"  ({small['surv'][0]:.1f}% against {long_base['surv'][0]:.1f}%); N = 2 and 4 are the lowest cells of both seeds\n"
+            f"  ({', '.join(f'{x:.0f}%' for s in small['seeds'] for x in small['per_seed'][s][1:3])}). Queried at step size 0 the same\n"
+            f"  weights give {slash(small_inst['surv'])}% ({per_n_change(small_inst['surv'], long_base['surv'])} against the\n"
+            "  ensemble without it): the instantaneous field itself is 9.5-12 points worse at N >= 4 (with 0.25\n"
+            "  at 30k steps: 1-12 points), so what the step-size input and the consistency rows cost the field\n"
+            "  does not shrink with the fraction. With 2 seeds, 0.1 below 0.25 at most N is a hint, not a result.")
+    if (Path("docs/results") / "sc025_preset120k_walker2d" / "results.json").is_file():
+        pre, pre_sc = bench_cells("preset120k_seeds01_walker2d"), bench_cells("sc025_preset120k_walker2d")
+        assert pre["seeds"] == pre_sc["seeds"] == [0, 1]
+        lines.append(
+            f"- **At the preset's 120k steps (peak lr 3e-4): {slash(pre_sc['surv'])}%** with the shortcut against\n"
+            f"  {slash(pre['surv'])}% for the preset (seeds 0-1), {per_n_change(pre_sc['surv'], pre['surv'])} points per N,\n"
+            f"  the intervals apart at N = {', '.join(map(str, apart_at(pre_sc, pre))) or 'none'}; return\n"
+            f"  {' / '.join(f'{x:,}' for x in pre_sc['ret'])} against {' / '.join(f'{x:,}' for x in pre['ret'])}.")
     return "\n".join(lines) + "\n"
 
 
@@ -1445,7 +1473,9 @@ def step_gap_command() -> str:
 def shortcut_section() -> str:
     """Shortcut self-consistency (shortcut_fraction) on the Walker2d ensemble and on pen."""
     walker = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1; peak lr 1e-3",
-                         tuple((label, run, i < 3, "FM") for i, (label, run) in enumerate(SHORTCUT_RUNS)))
+                         tuple((label, run, required, "FM") for label, run, required in SHORTCUT_RUNS))
+    preset = method_rows("Walker2d ensemble preset (5 networks x 120k steps, peak lr 3e-4), Euler, noise_scale 0, seeds 0-1",
+                         tuple((label, run, required, "FM") for label, run, required in SHORTCUT_PRESET_RUNS))
     pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1)", (
         ("velocity (the recipe), seeds 0-4", "recipe_pen_5x100", True),
         ("shortcut_fraction 0.25, seeds 0-4", "sc025_pen_30k", True),
@@ -1468,6 +1498,7 @@ of the batch, and 30k steps took 14.1-14.3 minutes (two runs at once on the 2 co
 14.8-15.0 for the ensemble without it in an earlier session on this machine (not a same-run timing).
 
 {walker}
+{preset}
 {shortcut_findings()}
 And on pen (the recipe: dense-jump, whose steps jump_t / (N - 1) the network interpolates between
 the trained sizes):
@@ -1486,6 +1517,15 @@ B="walker2d --seeds 0 1 --models uniform --solvers euler --eval-episodes 100 --e
   --train-arg=--policy.optimizer_lr=0.001 --eval-arg=--policy.noise_scale=0.0"
 djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_lr1e3_30k_walker2d --steps 30000
 djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_lr1e3_60k_walker2d --steps 60000
+djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.1 --out runs/sc010_lr1e3_60k_walker2d --steps 60000
+# ... its models at step size 0 (linked as below, into runs/sc010_inst_lr1e3_60k_walker2d/train):
+djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.1 --eval-arg=--policy.shortcut_solver=false \\
+  --out runs/sc010_inst_lr1e3_60k_walker2d --steps 60000
+# the ensemble preset's training (its flags on the recipe, 120k steps, lr 3e-4) with the shortcut:
+djfm-bench run walker2d --seeds 0 1 --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 \\
+  --episodes 8 --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --jobs 2 \\
+  --train-arg=--policy.ensemble_size=5 --train-arg=--policy.shortcut_fraction=0.25 --eval-arg=--policy.noise_scale=0.0 \\
+  --out runs/sc025_preset120k_walker2d --steps 120000
 # the 30k shortcut models at step size 0: links to the models, new cells only
 mkdir -p runs/sc025_inst_lr1e3_30k_walker2d/train
 for s in 0 1; do ln -sfn $(realpath runs/sc025_lr1e3_30k_walker2d/train/uniform_seed$s) runs/sc025_inst_lr1e3_30k_walker2d/train/uniform_seed$s; done
@@ -1502,7 +1542,8 @@ python benchmarks/pool_seeds.py runs/sc025_pen_30k runs/sc025_pen_30k_s59 --out 
 python benchmarks/pool_seeds.py docs/results/recipe_pen_5x100 runs/recipe_pen_30k_s59 --out runs/recipe_pen_30k_10seeds
 {step_gap_command()}
 for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc025_lr1e3_60k_walker2d sc025_pen_30k \\
-  sc025_pen_30k_10seeds recipe_pen_30k_10seeds; do
+  sc025_pen_30k_10seeds recipe_pen_30k_10seeds sc010_lr1e3_60k_walker2d sc010_inst_lr1e3_60k_walker2d \\
+  sc025_preset120k_walker2d; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
