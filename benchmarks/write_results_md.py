@@ -1432,7 +1432,10 @@ def shortcut_findings() -> str:
             f"- **At the preset's 120k steps (peak lr 3e-4): {slash(pre_sc['surv'])}%** with the shortcut against\n"
             f"  {slash(pre['surv'])}% for the preset (seeds 0-1), {per_n_change(pre_sc['surv'], pre['surv'])} points per N,\n"
             f"  the intervals apart at N = {', '.join(map(str, apart_at(pre_sc, pre))) or 'none'}; return\n"
-            f"  {' / '.join(f'{x:,}' for x in pre_sc['ret'])} against {' / '.join(f'{x:,}' for x in pre['ret'])}.")
+            f"  {' / '.join(f'{x:,}' for x in pre_sc['ret'])} against {' / '.join(f'{x:,}' for x in pre['ret'])}. The trade of the\n"
+            "  1e-3 runs holds at the preset's length and learning rate: N = 1 gains (less than at 60k with\n"
+            "  1e-3), N = 2 to 16 lose 9-16 points, and only N = 64 is level. No length (30k, 60k, 120k) or\n"
+            "  fraction (0.1, 0.25) tried here makes the shortcut a Walker2d recipe for every N.")
     return "\n".join(lines) + "\n"
 
 
@@ -1870,7 +1873,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   **Shortcut self-consistency** (`shortcut_fraction`: a step-size input, and a quarter of every batch
   trained so one step matches two of the network's own half steps) makes one step a good policy: the
   Walker2d ensemble's N = 1 survival goes from 36.5% to 69.5% at 30k steps and from 51.5% to 77.5%
-  at 60k (2 seeds), the best one-step policy here, while N = 4..64 lose 3-20 points (65-80%); on pen
+  at 60k (2 seeds), the best one-step policy here, while N = 4..64 lose 3-20 points (65-80%); a
+  fraction of 0.1 does not give them back (56-68% at N >= 2, 60k), and on the 120k preset it trades
+  the same way (N = 1 59.0% to 69.5%, N = 2-16 9-16 points lower, N = 64 level); on pen
   it is above the recipe at every N over 10 seeds x 100 episodes (81.8-84.8% against 76.5-83.6%;
   +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
   `configs/pen_recipe_shortcut.json`, still short of the expert's 87%.
