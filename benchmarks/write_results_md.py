@@ -1410,8 +1410,9 @@ def shortcut_findings() -> str:
         f"  the preset's ({long['surv'][1]:.1f}% vs {preset['surv'][1]:.1f}%); from N = 4 on it stays at 65-79%, below the\n"
         "  velocity ensembles at 30k, 60k and 120k steps, and N = 4 is the lowest cell of both seeds\n"
         f"  ({' and '.join(f'{x:.0f}%' for x in (long['per_seed'][s][2] for s in long['seeds']))}). The shortcut is a\n"
-        "  one- or two-step recipe: it stays out of the Walker2d preset (a user who will act with N <= 2\n"
-        "  can add `--policy.shortcut_fraction=0.25`).")
+        "  one-step recipe: it stays out of the Walker2d preset (a user who will act with N = 1 can add\n"
+        "  `--policy.shortcut_fraction=0.25`; at N = 2 it is above this 60k ensemble and below the 120k\n"
+        "  preset, below).")
     if {"sc010_lr1e3_60k_walker2d", "sc010_inst_lr1e3_60k_walker2d"} <= set(done):
         small, small_inst = done["sc010_lr1e3_60k_walker2d"], done["sc010_inst_lr1e3_60k_walker2d"]
         lines.append(
