@@ -1468,6 +1468,32 @@ def pen_shortcut_findings() -> str:
     return "\n".join(lines) + "\n"
 
 
+def pen_shortcut_euler() -> str:
+    """The pen shortcut models with Euler at N = 4 / 16 / 64 against the recipe models with Euler (seeds 0-4),
+    or nothing before the run is archived."""
+    if not (Path("docs/results") / "sc025_pen_euler" / "results.json").is_file():
+        return ""
+    rows = method_rows("pen, Euler (noise_scale 1), seeds 0-4", (
+        ("velocity (the recipe)", "recipe_pen_euler_noise1", True, "FM"),
+        ("shortcut_fraction 0.25", "sc025_pen_euler", True, "FM"),
+    ), n_values=(4, 16, 64))
+
+    def surv(run: str) -> list[float]:
+        cells = json.loads((Path("docs/results") / run / "results.json").read_text())["cells"]
+        return [c["success_pc"] for c in sorted(cells, key=lambda c: c["n"])]
+
+    vel, sc = surv("recipe_pen_euler_noise1"), surv("sc025_pen_euler")
+    dj = bench_cells("sc025_pen_30k", "FM-DJ")["surv"][2:]
+    return f"""With Euler instead of dense-jump (N = 1 and 2 are the same steps with both solvers, so only N = 4,
+16 and 64 were run; the shortcut's Euler steps at N = 4, 16 and 64 are trained sizes):
+
+{rows}
+- **With the shortcut, Euler no longer falls with N on pen: {slash(sc)}%** at N = 4 / 16 / 64, against
+  {slash(vel)}% for the recipe models with Euler ({per_n_change(sc, vel)} points; every interval overlaps). It is still below the
+  same shortcut models with dense-jump ({slash(dj)}%), so the pen preset keeps dense-jump.
+"""
+
+
 def step_gap_command() -> str:
     """The command behind docs/results/step_gap_walker2d (its results.json), or a note that it is missing."""
     f = Path("docs/results/step_gap_walker2d/results.json")
@@ -1509,6 +1535,7 @@ the trained sizes):
 
 {pen}
 {pen_shortcut_findings()}
+{pen_shortcut_euler()}
 How far N steps land from 64 on the 8 episodes' states (and on states moved off them), for the
 30k-step models of seeds 0-1 (`benchmarks/step_gap.py`; off-line only):
 
@@ -1537,6 +1564,10 @@ djfm-bench run $B --train-arg=--policy.shortcut_fraction=0.25 --eval-arg=--polic
   --out runs/sc025_inst_lr1e3_30k_walker2d --steps 30000
 djfm-bench run pen --out runs/sc025_pen_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.shortcut_fraction=0.25
+# ... and its models with Euler at N = 4, 16, 64 (links to the models, into runs/sc025_pen_euler/train, as above):
+djfm-bench run pen --out runs/sc025_pen_euler --config-dir runs/pen_cfg --models uniform --solvers euler --n-values 4 16 64 \\
+  --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/sc025_pen_30k/data --episodes 30 --jobs 2 \\
+  --train-arg=--policy.shortcut_fraction=0.25 --eval-arg=--policy.noise_scale=1
 # pen seeds 5-9, with and without it, then each as one 10-seed table (eval folders and plans pooled):
 P="pen --seeds 5 6 7 8 9 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
   --config-dir runs/pen_cfg --jobs 2"
@@ -1547,7 +1578,7 @@ python benchmarks/pool_seeds.py docs/results/recipe_pen_5x100 runs/recipe_pen_30
 {step_gap_command()}
 for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc025_lr1e3_60k_walker2d sc025_pen_30k \\
   sc025_pen_30k_10seeds recipe_pen_30k_10seeds sc010_lr1e3_60k_walker2d sc010_inst_lr1e3_60k_walker2d \\
-  sc025_preset120k_walker2d; do
+  sc025_preset120k_walker2d sc025_pen_euler; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
