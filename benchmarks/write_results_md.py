@@ -1465,6 +1465,16 @@ def pen_shortcut_findings() -> str:
             "  the shortcut gets its own preset, `configs/pen_recipe_shortcut.json`; `configs/pen_recipe.json`\n"
             "  stays as it was, so every pen result above can be reproduced. Pen is still short of the\n"
             "  expert's 87% at every N.")
+    if (Path("docs/results") / "sc050_pen_30k" / "results.json").is_file():
+        half = bench_cells("sc050_pen_30k", "FM-DJ")
+        assert half["seeds"] == sc["seeds"]
+        apart = apart_at(half, sc)
+        overlap = f"apart from 0.25's at N = {', '.join(map(str, apart))}" if apart else "every interval overlaps 0.25's"
+        lines.append(
+            f"- **Half of every batch (fraction 0.5) instead of a quarter: {slash(half['surv'])}%** (seeds 0-4),\n"
+            f"  {per_n_change(half['surv'], sc['surv'])} points against 0.25 and {per_n_change(half['surv'], vel['surv'])}\n"
+            f"  against the recipe; {overlap}.\n"
+            "  More consistency rows do not help; the preset keeps 0.25.")
     return "\n".join(lines) + "\n"
 
 
@@ -1509,6 +1519,7 @@ def shortcut_section() -> str:
     pen = method_rows("pen recipe (30k steps, dense-jump, noise_scale 1)", (
         ("velocity (the recipe), seeds 0-4", "recipe_pen_5x100", True),
         ("shortcut_fraction 0.25, seeds 0-4", "sc025_pen_30k", True),
+        ("shortcut_fraction 0.5, seeds 0-4", "sc050_pen_30k", False),
         ("velocity (the recipe), seeds 0-9", "recipe_pen_30k_10seeds", False),
         ("shortcut_fraction 0.25, seeds 0-9", "sc025_pen_30k_10seeds", False),
     ))
@@ -1568,6 +1579,9 @@ djfm-bench run pen --out runs/sc025_pen_30k --seeds 0 1 2 3 4 --models uniform -
 djfm-bench run pen --out runs/sc025_pen_euler --config-dir runs/pen_cfg --models uniform --solvers euler --n-values 4 16 64 \\
   --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/sc025_pen_30k/data --episodes 30 --jobs 2 \\
   --train-arg=--policy.shortcut_fraction=0.25 --eval-arg=--policy.noise_scale=1
+# pen with half of every batch on the shortcut:
+djfm-bench run pen --out runs/sc050_pen_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_cfg --jobs 2 --train-arg=--policy.shortcut_fraction=0.5
 # pen seeds 5-9, with and without it, then each as one 10-seed table (eval folders and plans pooled):
 P="pen --seeds 5 6 7 8 9 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
   --config-dir runs/pen_cfg --jobs 2"
@@ -1578,7 +1592,7 @@ python benchmarks/pool_seeds.py docs/results/recipe_pen_5x100 runs/recipe_pen_30
 {step_gap_command()}
 for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc025_lr1e3_60k_walker2d sc025_pen_30k \\
   sc025_pen_30k_10seeds recipe_pen_30k_10seeds sc010_lr1e3_60k_walker2d sc010_inst_lr1e3_60k_walker2d \\
-  sc025_preset120k_walker2d sc025_pen_euler; do
+  sc025_preset120k_walker2d sc025_pen_euler sc050_pen_30k; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
