@@ -689,24 +689,26 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 """
 
 @cache
-def bench_cells(run: str, method: str = "FM") -> dict:
+def bench_cells(run: str, method: str = "FM", n_values=N_VALUES) -> dict:
     """One archived djfm-bench row as numbers, from its results.json (what table.md is rendered from):
     pooled survival %, its Wilson interval, mean return and its sd over seeds per N, and each seed's
-    survival % per N."""
+    survival % per N. `n_values`: the budgets the run has, in order."""
     results = json.loads((Path("docs/results") / run / "results.json").read_text())
     cells = sorted((c for c in results["cells"] if c["variant"] == method), key=lambda c: c["n"])
-    assert [c["n"] for c in cells] == list(N_VALUES), (run, [c["n"] for c in cells])
+    assert [c["n"] for c in cells] == list(n_values), (run, [c["n"] for c in cells])
     runs = [r for r in results["runs"] if r["variant"] == method]
     seeds = sorted({r["seed"] for r in runs})
-    per_seed = {s: [next(r["pc_success"] for r in runs if r["seed"] == s and r["n"] == n) for n in N_VALUES] for s in seeds}
-    return {"ret": [round(c["reward_mean"]) for c in cells], "sd": [c["reward_sd"] for c in cells],
+    per_seed = {s: [next(r["pc_success"] for r in runs if r["seed"] == s and r["n"] == n) for n in n_values] for s in seeds}
+    return {"n": list(n_values), "ret": [round(c["reward_mean"]) for c in cells], "sd": [c["reward_sd"] for c in cells],
             "surv": [c["success_pc"] for c in cells], "ci": [tuple(round(x) for x in c["success_ci95"]) for c in cells],
             "seeds": seeds, "per_seed": per_seed}
 
 
-def apart_at(a: dict, b: dict, idx=range(len(N_VALUES))) -> list[int]:
-    """The N (of the indices `idx`) at which two bench_cells rows' 95% intervals do not overlap."""
-    return [N_VALUES[i] for i in idx if a["ci"][i][1] < b["ci"][i][0] or b["ci"][i][1] < a["ci"][i][0]]
+def apart_at(a: dict, b: dict, idx=None) -> list[int]:
+    """The N (of the indices `idx`, default all) at which two bench_cells rows' 95% intervals do not overlap."""
+    assert a["n"] == b["n"], (a["n"], b["n"])
+    return [a["n"][i] for i in (range(len(a["n"])) if idx is None else idx)
+            if a["ci"][i][1] < b["ci"][i][0] or b["ci"][i][1] < a["ci"][i][0]]
 
 
 @cache
@@ -1488,18 +1490,16 @@ def pen_shortcut_euler() -> str:
         ("shortcut_fraction 0.25", "sc025_pen_euler", True, "FM"),
     ), n_values=(4, 16, 64))
 
-    def surv(run: str) -> list[float]:
-        cells = json.loads((Path("docs/results") / run / "results.json").read_text())["cells"]
-        return [c["success_pc"] for c in sorted(cells, key=lambda c: c["n"])]
-
-    vel, sc = surv("recipe_pen_euler_noise1"), surv("sc025_pen_euler")
+    vel, sc = (bench_cells(run, "FM", (4, 16, 64)) for run in ("recipe_pen_euler_noise1", "sc025_pen_euler"))
+    apart = apart_at(sc, vel)
+    overlap = f"apart at N = {', '.join(map(str, apart))}" if apart else "every interval overlaps"
     dj = bench_cells("sc025_pen_30k", "FM-DJ")["surv"][2:]
     return f"""With Euler instead of dense-jump (N = 1 and 2 are the same steps with both solvers, so only N = 4,
 16 and 64 were run; the shortcut's Euler steps at N = 4, 16 and 64 are trained sizes):
 
 {rows}
-- **With the shortcut, Euler no longer falls with N on pen: {slash(sc)}%** at N = 4 / 16 / 64, against
-  {slash(vel)}% for the recipe models with Euler ({per_n_change(sc, vel)} points; every interval overlaps). It is still below the
+- **With the shortcut, Euler no longer falls with N on pen: {slash(sc['surv'])}%** at N = 4 / 16 / 64, against
+  {slash(vel['surv'])}% for the recipe models with Euler ({per_n_change(sc['surv'], vel['surv'])} points; {overlap}). It is still below the
   same shortcut models with dense-jump ({slash(dj)}%), so the pen preset keeps dense-jump.
 """
 
