@@ -689,6 +689,11 @@ for r in kept_walker2d_ensemble5 preset_seeds01_walker2d data16_walker2d_ensembl
 """
 
 @cache
+def has_run(run: str) -> bool:
+    """Whether a djfm-bench run is archived under docs/results (findings on runs not made yet are left out)."""
+    return (Path("docs/results") / run / "results.json").is_file()
+
+
 def bench_cells(run: str, method: str = "FM", n_values=N_VALUES) -> dict:
     """One archived djfm-bench row as numbers, from its results.json (what table.md is rendered from):
     pooled survival %, its Wilson interval, mean return and its sd over seeds per N, and each seed's
@@ -1380,7 +1385,7 @@ SHORTCUT_PRESET_RUNS = (
 
 def shortcut_findings() -> str:
     """What the Walker2d shortcut rows say, read from the archives (rows not run yet are left out)."""
-    done = {run: bench_cells(run) for _, run, _ in SHORTCUT_RUNS if (Path("docs/results") / run / "results.json").is_file()}
+    done = {run: bench_cells(run) for _, run, _ in SHORTCUT_RUNS if has_run(run)}
     base, sc, inst = (done[r] for r in ("ens5_lr1e3_30k_seeds01_walker2d", "sc025_lr1e3_30k_walker2d",
                                          "sc025_inst_lr1e3_30k_walker2d"))
     assert base["seeds"] == sc["seeds"] == inst["seeds"] == [0, 1]
@@ -1433,7 +1438,7 @@ def shortcut_findings() -> str:
             "  ensemble without it): the instantaneous field itself is 9.5-12 points worse at N >= 4 (with 0.25\n"
             "  at 30k steps: 1-12 points), so what the step-size input and the consistency rows cost the field\n"
             "  does not shrink with the fraction. With 2 seeds, 0.1 below 0.25 at most N is a hint, not a result.")
-    if (Path("docs/results") / "sc025_preset120k_walker2d" / "results.json").is_file():
+    if has_run("sc025_preset120k_walker2d"):
         pre, pre_sc = bench_cells("preset120k_seeds01_walker2d"), bench_cells("sc025_preset120k_walker2d")
         assert pre["seeds"] == pre_sc["seeds"] == [0, 1]
         lines.append(
@@ -1459,8 +1464,7 @@ def pen_shortcut_findings() -> str:
         f"  most at N = 1, where it is higher for {n1} of the 5 seeds; every pooled interval overlaps\n"
         f"  ({', '.join(f'N = {n}: {a} vs {b}' for n, a, b in zip(N_VALUES[:1], sc['ci'][:1], vel['ci'][:1]))}).",
     ]
-    if all((Path("docs/results") / run / "results.json").is_file()
-           for run in ("sc025_pen_30k_10seeds", "recipe_pen_30k_10seeds")):
+    if all(has_run(run) for run in ("sc025_pen_30k_10seeds", "recipe_pen_30k_10seeds")):
         vel10, sc10 = bench_cells("recipe_pen_30k_10seeds", "FM-DJ"), bench_cells("sc025_pen_30k_10seeds", "FM-DJ")
         assert vel10["seeds"] == sc10["seeds"] == list(range(10))
         n1 = sum(sc10["per_seed"][s][0] > vel10["per_seed"][s][0] for s in sc10["seeds"])
@@ -1472,7 +1476,7 @@ def pen_shortcut_findings() -> str:
             "  the shortcut gets its own preset, `configs/pen_recipe_shortcut.json`; `configs/pen_recipe.json`\n"
             "  stays as it was, so every pen result above can be reproduced. Pen is still short of the\n"
             "  expert's 87% at every N.")
-    if (Path("docs/results") / "sc050_pen_30k" / "results.json").is_file():
+    if has_run("sc050_pen_30k"):
         half = bench_cells("sc050_pen_30k", "FM-DJ")
         assert half["seeds"] == sc["seeds"]
         apart = apart_at(half, sc)
@@ -1488,7 +1492,7 @@ def pen_shortcut_findings() -> str:
 def pen_shortcut_euler() -> str:
     """The pen shortcut models with Euler at N = 4 / 16 / 64 against the recipe models with Euler (seeds 0-4),
     or nothing before the run is archived."""
-    if not (Path("docs/results") / "sc025_pen_euler" / "results.json").is_file():
+    if not has_run("sc025_pen_euler"):
         return ""
     rows = method_rows("pen, Euler (noise_scale 1), seeds 0-4", (
         ("velocity (the recipe)", "recipe_pen_euler_noise1", True, "FM"),
