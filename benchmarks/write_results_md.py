@@ -737,6 +737,12 @@ def per_n_change(new, old) -> str:
     return " / ".join(f"{x - y:+.1f}" for x, y in zip(new, old))
 
 
+def loss_range(new, old, idx) -> str:
+    """The smallest and largest loss (old - new, in points) over the Ns at idx, as "9.5-12"."""
+    losses = [round(old[i] - new[i], 1) for i in idx]
+    return f"{min(losses):g}-{max(losses):g}"
+
+
 def seeds_label(seeds) -> str:
     return f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
 
@@ -1399,7 +1405,7 @@ def shortcut_findings() -> str:
         f"  {per_n_change(sc['surv'], base['surv'])} points per N; the intervals are apart at N =\n"
         f"  {n_list(apart_at(sc, base))}. N = 1 doubles, to the level of the best one-step policy measured\n"
         "  before it (the action-predicting ensemble's 67.5-69.5%), and the policy is nearly as flat in N as that one; N = 4\n"
-        "  and 16 lose 10-15 points.",
+        f"  and 16 lose {loss_range(sc['surv'], base['surv'], (2, 3))} points.",
         f"- **Queried at step size 0, the same weights give {slash(inst['surv'])}%** ({per_n_change(inst['surv'], base['surv'])}\n"
         "  against the ensemble trained without the shortcut): the instantaneous field the other three quarters\n"
         "  of every batch train is itself worse than the plain one at N = 16 and 64. So the loss of N >= 2 is\n"
@@ -1419,8 +1425,9 @@ def shortcut_findings() -> str:
         f"  {n_list(apart_at(long, long_base))}. Its N = 1, {long['surv'][0]:.1f}% ({long['ret'][0]:,} return; seeds\n"
         f"  {' and '.join(f'{x:.0f}%' for x in (long['per_seed'][s][0] for s in long['seeds']))}), is the best one-step\n"
         f"  policy measured here, above the 120k preset's {preset['surv'][0]:.1f}% on these seeds, and its N = 2 is level with\n"
-        f"  the preset's ({long['surv'][1]:.1f}% vs {preset['surv'][1]:.1f}%); from N = 4 on it stays at 65-79%, below the\n"
-        "  velocity ensembles at 30k, 60k and 120k steps, and N = 4 is the lowest cell of both seeds\n"
+        f"  the preset's ({long['surv'][1]:.1f}% vs {preset['surv'][1]:.1f}%); from N = 4 on it stays at\n"
+        f"  {min(long['surv'][2:]):g}-{max(long['surv'][2:]):g}%, below the velocity ensembles at 30k, 60k and 120k steps,\n"
+        "  and N = 4 is the lowest cell of both seeds\n"
         f"  ({' and '.join(f'{x:.0f}%' for x in (long['per_seed'][s][2] for s in long['seeds']))}). The shortcut is a\n"
         "  one-step recipe: it stays out of the Walker2d preset (a user who will act with N = 1 can add\n"
         "  `--policy.shortcut_fraction=0.25`; at N = 2 it is above this 60k ensemble and below the 120k\n"
@@ -1435,9 +1442,10 @@ def shortcut_findings() -> str:
             f"  ({small['surv'][0]:.1f}% against {long_base['surv'][0]:.1f}%); N = 2 and 4 are the lowest cells of both seeds\n"
             f"  ({', '.join(f'{x:.0f}%' for s in small['seeds'] for x in small['per_seed'][s][1:3])}). Queried at step size 0 the same\n"
             f"  weights give {slash(small_inst['surv'])}% ({per_n_change(small_inst['surv'], long_base['surv'])} against the\n"
-            "  ensemble without it): the instantaneous field itself is 9.5-12 points worse at N >= 4 (with 0.25\n"
-            "  at 30k steps: 1-12 points), so what the step-size input and the consistency rows cost the field\n"
-            "  does not shrink with the fraction. With 2 seeds, 0.1 below 0.25 at most N is a hint, not a result.")
+            "  ensemble without it): the instantaneous field itself is\n"
+            f"  {loss_range(small_inst['surv'], long_base['surv'], (2, 3, 4))} points worse at N >= 4 (with 0.25 at 30k steps:\n"
+            f"  {loss_range(inst['surv'], base['surv'], (2, 3, 4))} points), so what the step-size input and the consistency rows\n"
+            "  cost the field does not shrink with the fraction. With 2 seeds, 0.1 below 0.25 at most N is a hint, not a result.")
     if has_run("sc025_preset120k_walker2d"):
         pre, pre_sc = bench_cells("preset120k_seeds01_walker2d"), bench_cells("sc025_preset120k_walker2d")
         assert pre["seeds"] == pre_sc["seeds"] == [0, 1]
@@ -1447,8 +1455,9 @@ def shortcut_findings() -> str:
             f"  the intervals apart at N = {n_list(apart_at(pre_sc, pre))}; return\n"
             f"  {' / '.join(f'{x:,}' for x in pre_sc['ret'])} against {' / '.join(f'{x:,}' for x in pre['ret'])}. The trade of the\n"
             "  1e-3 runs holds at the preset's length and learning rate: N = 1 gains (less than at 60k with\n"
-            "  1e-3), N = 2 to 16 lose 9-16 points, and only N = 64 is level. No length (30k, 60k, 120k) or\n"
-            "  fraction (0.1, 0.25) tried here makes the shortcut a Walker2d recipe for every N.")
+            f"  1e-3), N = 2 to 16 lose {loss_range(pre_sc['surv'], pre['surv'], (1, 2, 3))} points, and only N = 64 is level. No\n"
+            "  length (30k, 60k, 120k) or fraction (0.1, 0.25) tried here makes the shortcut a Walker2d recipe\n"
+            "  for every N.")
     return "\n".join(lines) + "\n"
 
 
