@@ -1616,6 +1616,99 @@ for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc025_lr1e3_60k_
 """
 
 
+PEN_PUSH_RUNS = (
+    ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k", True),
+    ("+ chunks of 4, temporal ensembling (coeff 0.01), a new chunk every step", "sc025_chunk4_pen_30k", True),
+    ("the same models, each chunk's first action (no ensembling)", "sc025_chunk4_first_pen_30k", True),
+    ("the same models, each chunk's 4 actions open loop", "sc025_chunk4_open4_pen_30k", True),
+    ("60k steps instead of 30k", "sc025_pen_60k", False),
+    ("+ observation noise, std 0.05 (training only)", "sc025_obsnoise_pen_30k", False),
+)
+PEN_RECIPE_CHUNK_RUNS = (
+    ("the pen recipe (`configs/pen_recipe.json`, no shortcut)", "recipe_pen_5x100", True),
+    ("+ chunks of 4, temporal ensembling (coeff 0.01)", "recipe_chunk4_pen_30k", False),
+)
+
+
+def cells_lower(new: dict, old: dict) -> int:
+    """In how many (seed, N) cells a bench_cells row is below another on the same seeds."""
+    assert new["seeds"] == old["seeds"], (new["seeds"], old["seeds"])
+    return sum(a < b for s in new["seeds"] for a, b in zip(new["per_seed"][s], old["per_seed"][s]))
+
+
+def against(new: dict, old: dict, what: str) -> str:
+    """One row's comparison with a baseline as the pen findings word it."""
+    apart = apart_at(new, old)
+    return (f"{slash(new['surv'])}% against {slash(old['surv'])}% for {what} ({per_n_change(new['surv'], old['surv'])}\n"
+            f"  points per N; lower in {cells_lower(new, old)} of the {len(new['seeds']) * len(new['n'])} seed cells; "
+            + (f"the intervals apart at N = {n_list(apart)})" if apart else "every interval overlaps)"))
+
+
+def pen_push_findings() -> str:
+    """What the pen rows beyond the shortcut preset say (rows not run yet are left out)."""
+    base = bench_cells("sc025_pen_30k", "FM-DJ")
+    te, first, open4 = (bench_cells(run, "FM-DJ") for run in
+                        ("sc025_chunk4_pen_30k", "sc025_chunk4_first_pen_30k", "sc025_chunk4_open4_pen_30k"))
+    lows = [min(r["surv"]) for r in (te, first, open4)]
+    highs = [max(r["surv"]) for r in (te, first, open4)]
+    lines = [
+        f"- **Action chunks cost the pen preset {loss_range(te['surv'], base['surv'], range(5))} points at every N:\n"
+        f"  {against(te, base, 'the preset')}.\n"
+        f"  Executing them otherwise does not help: each chunk's first action gives {slash(first['surv'])}%, its 4\n"
+        f"  actions open loop {slash(open4['surv'])}%; all three are at {min(lows):g}-{max(highs):g}%. So what costs is\n"
+        "  training the network to predict 4 actions at once, not the temporal ensembling, which neither\n"
+        "  helps nor hurts here. The single-seed screening had chunks at 84% on the paper's recipe (20\n"
+        "  episodes); on the preset they are lower, and stay out.",
+    ]
+    if has_run("recipe_chunk4_pen_30k"):
+        rec, rec_chunk = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("recipe_chunk4_pen_30k", "FM-DJ")
+        lines.append(f"- **On the recipe without the shortcut, chunks of 4 give {against(rec_chunk, rec, 'the recipe')}.")
+    if has_run("sc025_pen_60k"):
+        long = bench_cells("sc025_pen_60k", "FM-DJ")
+        lines.append(f"- **Twice the training (60k steps) gives {against(long, base, 'the 30k preset')}.")
+    if has_run("sc025_obsnoise_pen_30k"):
+        noisy = bench_cells("sc025_obsnoise_pen_30k", "FM-DJ")
+        lines.append(f"- **Observation noise (std 0.05 in normalised units) gives {against(noisy, base, 'the preset')}.")
+    return "\n".join(lines) + "\n"
+
+
+def pen_push_section() -> str:
+    """Pen beyond the shortcut preset: action chunks, longer training, observation noise (5 seeds x 100)."""
+    rows = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes", PEN_PUSH_RUNS)
+    recipe_rows_ = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes", PEN_RECIPE_CHUNK_RUNS)
+    return f"""## Pen beyond the shortcut preset: action chunks, longer training, observation noise
+
+The pen shortcut preset is the best pen policy here and 2-4 points short of the expert's 87% at every N. Three
+changes from the issue's list that the single-seed screening could not settle were put on top of it, each over
+the preset's seeds 0-4 and test episodes (100 per seed and cell): action chunks of 4 (`--policy.chunk_size=4`;
+ACT's temporal ensembling, `--policy.temporal_ensemble_coeff=0.01`, averages the overlapping chunks with a
+new chunk every step, and the same models were also run without it, taking each chunk's first action or
+all 4 open loop), 60k training steps, and observation noise in training.
+
+{rows}
+{recipe_rows_}
+{pen_push_findings()}
+Commands:
+
+```bash
+P="pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 100 --episodes 30 --jobs 2"
+C="--train-arg=--policy.chunk_size=4 --train-arg=--policy.n_action_steps=1 --train-arg=--policy.temporal_ensemble_coeff=0.01"
+mkdir -p runs/pen_sc_cfg && cp configs/pen_recipe_shortcut.json runs/pen_sc_cfg/pen_uniform.json
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --out runs/sc025_chunk4_pen_30k
+# ... its models without the ensembling (links to the models, into runs/sc025_chunk4_{{first,open4}}_pen_30k/train):
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \
+  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=1 --out runs/sc025_chunk4_first_pen_30k
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \
+  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=4 --out runs/sc025_chunk4_open4_pen_30k
+djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.obs_noise_std=0.05 --out runs/sc025_obsnoise_pen_30k
+djfm-bench run $P --steps 30000 --config-dir runs/pen_cfg $C --out runs/recipe_chunk4_pen_30k
+for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_30k sc025_pen_60k \
+  sc025_obsnoise_pen_30k recipe_chunk4_pen_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
+
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -2115,6 +2208,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {falls_section()}
 {corrective_section()}
 {shortcut_section()}
+{pen_push_section()}
 ## Commands
 
 ```bash
