@@ -1465,7 +1465,6 @@ def pen_shortcut_findings() -> str:
     """The pen rows: 5 seeds, and 10 where seeds 5-9 were run."""
     vel, sc = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("sc025_pen_30k", "FM-DJ")
     assert vel["seeds"] == sc["seeds"] == [0, 1, 2, 3, 4]
-    higher = [sum(a > b for a, b in zip(sc["per_seed"][s], vel["per_seed"][s])) for s in sc["seeds"]]
     n1 = sum(sc["per_seed"][s][0] > vel["per_seed"][s][0] for s in sc["seeds"])
     lines = [
         f"- **On pen the shortcut is at or above the recipe at every N: {slash(sc['surv'])}% success** against\n"
@@ -1651,14 +1650,14 @@ def pen_push_findings() -> str:
                         ("sc025_chunk4_pen_30k", "sc025_chunk4_first_pen_30k", "sc025_chunk4_open4_pen_30k"))
     lows = [min(r["surv"]) for r in (te, first, open4)]
     highs = [max(r["surv"]) for r in (te, first, open4)]
-    lines = [
+    lines = [(
         f"- **Action chunks cost the pen preset {loss_range(te['surv'], base['surv'], range(5))} points at every N:\n"
         f"  {against(te, base, 'the preset')}.\n"
         f"  Executing them otherwise does not help: each chunk's first action gives {slash(first['surv'])}%, its 4\n"
         f"  actions open loop {slash(open4['surv'])}%; all three are at {min(lows):g}-{max(highs):g}%. So what costs is\n"
         "  training the network to predict 4 actions at once, not the temporal ensembling, which neither\n"
         "  helps nor hurts here. The single-seed screening had chunks at 84% on the paper's recipe (20\n"
-        "  episodes); on the preset they are lower, and stay out.",
+        "  episodes); on the preset they are lower, and stay out."),
     ]
     if has_run("recipe_chunk4_pen_30k"):
         rec, rec_chunk = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("recipe_chunk4_pen_30k", "FM-DJ")
