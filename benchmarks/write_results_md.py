@@ -1664,7 +1664,10 @@ def pen_push_findings() -> str:
         lines.append(f"- **On the recipe without the shortcut, chunks of 4 give {against(rec_chunk, rec, 'the recipe')}.")
     if has_run("sc025_pen_60k"):
         long = bench_cells("sc025_pen_60k", "FM-DJ")
-        lines.append(f"- **Twice the training (60k steps) gives {against(long, base, 'the 30k preset')}.")
+        lines.append(
+            f"- **Twice the training (60k steps) gives {against(long, base, 'the 30k preset')}.\n"
+            f"  It stays flat in N ({min(long['surv']):g}-{max(long['surv']):g}%), where the recipe without the shortcut fell\n"
+            "  with N at 100k steps (the ablation above), but it is not higher: the preset keeps 30k steps.")
     if has_run("sc025_obsnoise_pen_30k"):
         noisy = bench_cells("sc025_obsnoise_pen_30k", "FM-DJ")
         lines.append(f"- **Observation noise (std 0.05 in normalised units) gives {against(noisy, base, 'the preset')}.")
