@@ -1678,12 +1678,13 @@ def pen_push_section() -> str:
     """Pen beyond the shortcut preset: action chunks, longer training, observation noise (5 seeds x 100)."""
     rows = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes", PEN_PUSH_RUNS)
     recipe_rows_ = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes", PEN_RECIPE_CHUNK_RUNS)
+    short = [87 - x for x in bench_cells("sc025_pen_30k", "FM-DJ")["surv"]]
     return f"""## Pen beyond the shortcut preset: action chunks, longer training, observation noise
 
-The pen shortcut preset is the best pen policy here and 2-4 points short of the expert's 87% at every N. Three
-changes from the issue's list that the single-seed screening could not settle were put on top of it, each over
-the preset's seeds 0-4 and test episodes (100 per seed and cell): action chunks of 4 (`--policy.chunk_size=4`;
-ACT's temporal ensembling, `--policy.temporal_ensemble_coeff=0.01`, averages the overlapping chunks with a
+The pen shortcut preset is the best pen policy here, {min(short):g}-{max(short):g} points short of the expert's 87% at every N
+(seeds 0-4). Three changes were put on top of it, each over the preset's seeds 0-4 and test episodes (100 per
+seed and cell): action chunks of 4 (`--policy.chunk_size=4`, 84% in the single-seed screening of the paper's
+recipe; ACT's temporal ensembling, `--policy.temporal_ensemble_coeff=0.01`, averages the overlapping chunks with a
 new chunk every step, and the same models were also run without it, taking each chunk's first action or
 all 4 open loop), 60k training steps, and observation noise in training.
 
@@ -1695,17 +1696,20 @@ Commands:
 ```bash
 P="pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 100 --episodes 30 --jobs 2"
 C="--train-arg=--policy.chunk_size=4 --train-arg=--policy.n_action_steps=1 --train-arg=--policy.temporal_ensemble_coeff=0.01"
-mkdir -p runs/pen_sc_cfg && cp configs/pen_recipe_shortcut.json runs/pen_sc_cfg/pen_uniform.json
+mkdir -p runs/pen_sc_cfg runs/pen_cfg && cp configs/pen_recipe_shortcut.json runs/pen_sc_cfg/pen_uniform.json
+cp configs/pen_recipe.json runs/pen_cfg/pen_uniform.json
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --out runs/sc025_chunk4_pen_30k
-# ... its models without the ensembling (links to the models, into runs/sc025_chunk4_{{first,open4}}_pen_30k/train):
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \
+# ... its models without the ensembling: links to the models, new cells only
+for v in first open4; do mkdir -p runs/sc025_chunk4_${{v}}_pen_30k/train; for s in 0 1 2 3 4; do
+  ln -sfn $(realpath runs/sc025_chunk4_pen_30k/train/uniform_seed$s) runs/sc025_chunk4_${{v}}_pen_30k/train/uniform_seed$s; done; done
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \\
   --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=1 --out runs/sc025_chunk4_first_pen_30k
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \\
   --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=4 --out runs/sc025_chunk4_open4_pen_30k
 djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.obs_noise_std=0.05 --out runs/sc025_obsnoise_pen_30k
 djfm-bench run $P --steps 30000 --config-dir runs/pen_cfg $C --out runs/recipe_chunk4_pen_30k
-for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_30k sc025_pen_60k \
+for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_30k sc025_pen_60k \\
   sc025_obsnoise_pen_30k recipe_chunk4_pen_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
