@@ -1661,7 +1661,10 @@ def pen_push_findings() -> str:
     ]
     if has_run("recipe_chunk4_pen_30k"):
         rec, rec_chunk = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("recipe_chunk4_pen_30k", "FM-DJ")
-        lines.append(f"- **On the recipe without the shortcut, chunks of 4 give {against(rec_chunk, rec, 'the recipe')}.")
+        lines.append(
+            f"- **On the recipe without the shortcut, chunks of 4 give {against(rec_chunk, rec, 'the recipe')}.\n"
+            "  So chunks hurt pen with and without the shortcut. The screening's 84% was one seed and 20 episodes\n"
+            "  against a paper-recipe seed at 74%, within the +/-20-point interval such a cell has.")
     if has_run("sc025_pen_60k"):
         long = bench_cells("sc025_pen_60k", "FM-DJ")
         lines.append(
@@ -2042,8 +2045,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   it is above the recipe at every N over 10 seeds x 100 episodes (81.8-84.8% against 76.5-83.6%;
   +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
   `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset, action chunks of
-  4 cost 8.4-11 points at every N (with or without temporal ensembling, 5 seeds) and 60k steps instead
-  of 30k gives 81.2-82.6% (flat in N, not higher).
+  4 cost 8.4-11 points at every N (with or without temporal ensembling, 5 seeds; on the recipe
+  8.8-14.6) and 60k steps instead of 30k gives 81.2-82.6% (flat in N, not higher).
 
 ## What was run, and what was cut
 
