@@ -1673,7 +1673,12 @@ def pen_push_findings() -> str:
             "  with N at 100k steps (the ablation above), but it is not higher: the preset keeps 30k steps.")
     if has_run("sc025_obsnoise_pen_30k"):
         noisy = bench_cells("sc025_obsnoise_pen_30k", "FM-DJ")
-        lines.append(f"- **Observation noise (std 0.05 in normalised units) gives {against(noisy, base, 'the preset')}.")
+        up = [n for n, a, b in zip(noisy["n"], noisy["surv"], base["surv"]) if a > b]
+        down = [n for n, a, b in zip(noisy["n"], noisy["surv"], base["surv"]) if a < b]
+        lines.append(
+            f"- **Observation noise (std 0.05 in normalised units) gives {against(noisy, base, 'the preset')}.\n"
+            f"  Higher at N = {n_list(up)}, lower at N = {n_list(down)}: it does not lift the preset to the expert,\n"
+            "  and the preset stays without it.")
     return "\n".join(lines) + "\n"
 
 
@@ -2046,7 +2051,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
   `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset, action chunks of
   4 cost 8.4-11 points at every N (with or without temporal ensembling, 5 seeds; on the recipe
-  8.8-14.6) and 60k steps instead of 30k gives 81.2-82.6% (flat in N, not higher).
+  8.8-14.6), 60k steps instead of 30k gives 81.2-82.6% (flat in N, not higher), and observation
+  noise 0.05 gives 82.6-86.0% (level).
 
 ## What was run, and what was cut
 
