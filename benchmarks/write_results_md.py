@@ -1622,6 +1622,8 @@ PEN_PUSH_RUNS = (
     ("the same models, each chunk's 4 actions open loop", "sc025_chunk4_open4_pen_30k", True),
     ("60k steps instead of 30k", "sc025_pen_60k", False),
     ("+ observation noise, std 0.05 (training only)", "sc025_obsnoise_pen_30k", False),
+    ("60k steps, sampled with noise_scale 1.5 (the same models)", "sc025_pen_60k_noise1.5", False),
+    ("observation noise, sampled with noise_scale 1.5 (the same models)", "sc025_obsnoise_pen_30k_noise1.5", False),
 )
 PEN_RECIPE_CHUNK_RUNS = (
     ("the pen recipe (`configs/pen_recipe.json`, no shortcut)", "recipe_pen_5x100", True),
@@ -1679,6 +1681,17 @@ def pen_push_findings() -> str:
             f"- **Observation noise (std 0.05 in normalised units) gives {against(noisy, base, 'the preset')}.\n"
             f"  Higher at N = {n_list(up)}, lower at N = {n_list(down)}: it does not lift the preset to the expert,\n"
             "  and the preset stays without it.")
+    wide = [(label, run) for label, run in (("60k", "sc025_pen_60k"), ("observation-noise", "sc025_obsnoise_pen_30k"))
+            if has_run(f"{run}_noise1.5")]
+    if wide:
+        changes = [f"{per_n_change(bench_cells(f'{run}_noise1.5', 'FM-DJ')['surv'], bench_cells(run, 'FM-DJ')['surv'])}"
+                   f" on the {label} models" for label, run in wide]
+        assert all(x < y for _, run in wide for x, y in zip(bench_cells(f"{run}_noise1.5", "FM-DJ")["surv"],
+                                                             bench_cells(run, "FM-DJ")["surv"])), "reword the finding"
+        lines.append(
+            f"- **Sampling wider (noise_scale 1.5 instead of 1) is lower at every N:** {' and '.join(changes)}\n"
+            "  (points per N, the same models and episodes). On the pen recipe 0 and 0.5 were below 1 from N = 4\n"
+            "  on (the sampler's noise-scale table above), so the pen presets keep the paper's N(0, I).")
     return "\n".join(lines) + "\n"
 
 
@@ -1694,7 +1707,8 @@ The pen shortcut preset is the best pen policy here, {min(short):g}-{max(short):
 seed and cell): action chunks of 4 (`--policy.chunk_size=4`, 84% in the single-seed screening of the paper's
 recipe; ACT's temporal ensembling, `--policy.temporal_ensemble_coeff=0.01`, averages the overlapping chunks with a
 new chunk every step, and the same models were also run without it, taking each chunk's first action or
-all 4 open loop), 60k training steps, and observation noise in training.
+all 4 open loop), 60k training steps, and observation noise in training; the last two were also sampled
+with noise_scale 1.5.
 
 {rows}
 {recipe_rows_}
@@ -1717,8 +1731,12 @@ djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root r
 djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.obs_noise_std=0.05 --out runs/sc025_obsnoise_pen_30k
 djfm-bench run $P --steps 30000 --config-dir runs/pen_cfg $C --out runs/recipe_chunk4_pen_30k
+# ... the 60k and observation-noise models sampled with noise_scale 1.5 (links to their models, as above):
+djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --eval-arg=--policy.noise_scale=1.5 --out runs/sc025_pen_60k_noise1.5
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.obs_noise_std=0.05 \\
+  --eval-arg=--policy.noise_scale=1.5 --out runs/sc025_obsnoise_pen_30k_noise1.5
 for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_30k sc025_pen_60k \\
-  sc025_obsnoise_pen_30k recipe_chunk4_pen_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+  sc025_obsnoise_pen_30k recipe_chunk4_pen_30k sc025_pen_60k_noise1.5 sc025_obsnoise_pen_30k_noise1.5; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
