@@ -1653,7 +1653,7 @@ def pen_push_findings() -> str:
     lows = [min(r["surv"]) for r in (te, first, open4)]
     highs = [max(r["surv"]) for r in (te, first, open4)]
     lines = [(
-        f"- **Action chunks cost the pen preset {loss_range(te['surv'], base['surv'], range(5))} points at every N:\n"
+        f"- **Action chunks cost the pen preset {loss_range(te['surv'], base['surv'], range(5))} points at every N:**\n"
         f"  {against(te, base, 'the preset')}.\n"
         f"  Executing them otherwise does not help: each chunk's first action gives {slash(first['surv'])}%, its 4\n"
         f"  actions open loop {slash(open4['surv'])}%; all three are at {min(lows):g}-{max(highs):g}%. So what costs is\n"
@@ -1664,13 +1664,13 @@ def pen_push_findings() -> str:
     if has_run("recipe_chunk4_pen_30k"):
         rec, rec_chunk = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("recipe_chunk4_pen_30k", "FM-DJ")
         lines.append(
-            f"- **On the recipe without the shortcut, chunks of 4 give {against(rec_chunk, rec, 'the recipe')}.\n"
+            f"- **On the recipe without the shortcut, chunks of 4 give** {against(rec_chunk, rec, 'the recipe')}.\n"
             "  So chunks hurt pen with and without the shortcut. The screening's 84% was one seed and 20 episodes\n"
             "  against a paper-recipe seed at 74%, within the +/-20-point interval such a cell has.")
     if has_run("sc025_pen_60k"):
         long = bench_cells("sc025_pen_60k", "FM-DJ")
         lines.append(
-            f"- **Twice the training (60k steps) gives {against(long, base, 'the 30k preset')}.\n"
+            f"- **Twice the training (60k steps) gives** {against(long, base, 'the 30k preset')}.\n"
             f"  It stays flat in N ({min(long['surv']):g}-{max(long['surv']):g}%), where the recipe without the shortcut fell\n"
             "  with N at 100k steps (the ablation above), but it is not higher: the preset keeps 30k steps.")
     if has_run("sc025_obsnoise_pen_30k"):
@@ -1678,7 +1678,7 @@ def pen_push_findings() -> str:
         up = [n for n, a, b in zip(noisy["n"], noisy["surv"], base["surv"]) if a > b]
         down = [n for n, a, b in zip(noisy["n"], noisy["surv"], base["surv"]) if a < b]
         lines.append(
-            f"- **Observation noise (std 0.05 in normalised units) gives {against(noisy, base, 'the preset')}.\n"
+            f"- **Observation noise (std 0.05 in normalised units) gives** {against(noisy, base, 'the preset')}.\n"
             f"  Higher at N = {n_list(up)}, lower at N = {n_list(down)}: it does not lift the preset to the expert,\n"
             "  and the preset stays without it.")
     wide = [(label, run) for label, run in (("60k", "sc025_pen_60k"), ("observation-noise", "sc025_obsnoise_pen_30k"))
@@ -1697,7 +1697,7 @@ def pen_push_findings() -> str:
 
 def pen_push_section() -> str:
     """Pen beyond the shortcut preset: action chunks, longer training, observation noise (5 seeds x 100)."""
-    rows = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes", PEN_PUSH_RUNS)
+    rows = method_rows("pen, dense-jump, seeds 0-4 x 100 episodes, noise_scale 1 unless the row says", PEN_PUSH_RUNS)
     recipe_rows_ = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes", PEN_RECIPE_CHUNK_RUNS)
     short = [87 - x for x in bench_cells("sc025_pen_30k", "FM-DJ")["surv"]]
     return f"""## Pen beyond the shortcut preset: action chunks, longer training, observation noise
