@@ -2068,7 +2068,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   it is above the recipe at every N over 10 seeds x 100 episodes (81.8-84.8% against 76.5-83.6%;
   +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
   `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset, action chunks of
-  4 cost 8.4-11 points at every N (with or without temporal ensembling, 5 seeds; on the recipe
+  4 cost 8.4-11 points at every N (7-13.4 without temporal ensembling, 5 seeds; on the recipe
   8.8-14.6), 60k steps instead of 30k gives 81.2-82.6% (flat in N, not higher), observation
   noise 0.05 gives 82.6-86.0% (level), and sampling with noise_scale 1.5 is lower at every N.
 
