@@ -716,6 +716,12 @@ def apart_at(a: dict, b: dict, idx=None) -> list[int]:
             if a["ci"][i][1] < b["ci"][i][0] or b["ci"][i][1] < a["ci"][i][0]]
 
 
+def cells_lower(new: dict, old: dict) -> int:
+    """In how many (seed, N) cells a bench_cells row is below another on the same seeds."""
+    assert new["seeds"] == old["seeds"], (new["seeds"], old["seeds"])
+    return sum(a < b for s in new["seeds"] for a, b in zip(new["per_seed"][s], old["per_seed"][s]))
+
+
 @cache
 def fall_results() -> dict:
     """docs/results/fall_analysis/results.json (benchmarks/fall_analysis.py's output), read once."""
@@ -1314,7 +1320,7 @@ def corrective_findings() -> str:
     whole, corr = (bench_cells(run) for _, run in CORRECTIVE_RUNS)
     assert whole["seeds"] == corr["seeds"] == [0, 1]
     apart = apart_at(corr, whole)
-    lower = sum(x < y for s in (0, 1) for x, y in zip(corr["per_seed"][s], whole["per_seed"][s]))
+    lower = cells_lower(corr, whole)
     return f"""- **The simulator's corrections are not the expert's.** At every noise level and horizon the label is
   further from the expert's own action at the perturbed state than the recorded action a_t is
   ("explained" {min(r['explained'] for r in rows):.2f} to {best['explained']:.2f}, all below 0; the best, {best['explained']:.2f}, at noise {best['noise']:g} and horizon
@@ -1629,12 +1635,6 @@ PEN_RECIPE_CHUNK_RUNS = (
     ("the pen recipe (`configs/pen_recipe.json`, no shortcut)", "recipe_pen_5x100", True),
     ("+ chunks of 4, temporal ensembling (coeff 0.01)", "recipe_chunk4_pen_30k", False),
 )
-
-
-def cells_lower(new: dict, old: dict) -> int:
-    """In how many (seed, N) cells a bench_cells row is below another on the same seeds."""
-    assert new["seeds"] == old["seeds"], (new["seeds"], old["seeds"])
-    return sum(a < b for s in new["seeds"] for a, b in zip(new["per_seed"][s], old["per_seed"][s]))
 
 
 def against(new: dict, old: dict, what: str) -> str:
