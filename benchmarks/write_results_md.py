@@ -1681,13 +1681,12 @@ def pen_push_findings() -> str:
             f"- **Observation noise (std 0.05 in normalised units) gives** {against(noisy, base, 'the preset')}.\n"
             f"  Higher at N = {n_list(up)}, lower at N = {n_list(down)}: it does not lift the preset to the expert,\n"
             "  and the preset stays without it.")
-    wide = [(label, run) for label, run in (("60k", "sc025_pen_60k"), ("observation-noise", "sc025_obsnoise_pen_30k"))
+    wide = [(label, bench_cells(f"{run}_noise1.5", "FM-DJ")["surv"], bench_cells(run, "FM-DJ")["surv"])
+            for label, run in (("60k", "sc025_pen_60k"), ("observation-noise", "sc025_obsnoise_pen_30k"))
             if has_run(f"{run}_noise1.5")]
     if wide:
-        changes = [f"{per_n_change(bench_cells(f'{run}_noise1.5', 'FM-DJ')['surv'], bench_cells(run, 'FM-DJ')['surv'])}"
-                   f" on the {label} models" for label, run in wide]
-        assert all(x < y for _, run in wide for x, y in zip(bench_cells(f"{run}_noise1.5", "FM-DJ")["surv"],
-                                                             bench_cells(run, "FM-DJ")["surv"])), "reword the finding"
+        changes = [f"{per_n_change(hot, cool)} on the {label} models" for label, hot, cool in wide]
+        assert all(x < y for _, hot, cool in wide for x, y in zip(hot, cool)), "reword the finding"
         lines.append(
             f"- **Sampling wider (noise_scale 1.5 instead of 1) is lower at every N:** {' and '.join(changes)}\n"
             "  (points per N, the same models and episodes). On the pen recipe 0 and 0.5 were below 1 from N = 4\n"
