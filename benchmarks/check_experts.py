@@ -53,6 +53,43 @@ def pen_dapg(weights: dict, stochastic: bool, seed: int = 0):
     return act
 
 
+# name -> (env config, actor from the experts' weights and a noise seed)
+EXPERTS = {
+    "walker": (
+        lambda: MujocoEnvConfig(task="Walker2d-v5", render=False),
+        lambda weights, seed: walker_tqc(weights("walker2d_tqc.npz")),
+    ),
+    "pen": (
+        lambda: AdroitEnvConfig(task="AdroitHandPenSparse-v1", render=False),
+        lambda weights, seed: pen_dapg(weights("pen_dapg.npz"), False),
+    ),
+    "pen_stochastic": (
+        lambda: AdroitEnvConfig(task="AdroitHandPenSparse-v1", render=False),
+        lambda weights, seed: pen_dapg(weights("pen_dapg.npz"), True, seed),
+    ),
+}
+
+
+def run_expert(
+    name: str, experts_dir: Path, episodes: int, batch_size: int, start_seed: int, use_async: bool = False
+) -> dict:
+    """One expert through LeRobot's eval loop on reset seeds start_seed.. (the stochastic pen's noise seed
+    is start_seed too); LeRobot's eval info plus wall_s."""
+    if name not in EXPERTS:
+        raise ValueError(f"unknown expert {name!r}; expected one of {sorted(EXPERTS)}")
+    make_env_cfg, make_actor = EXPERTS[name]
+    env_cfg = make_env_cfg()
+    spec = env_cfg.features
+    actor = make_actor(lambda file: dict(np.load(experts_dir / file)), start_seed)
+    policy = ScriptedPolicy(actor, spec["agent_pos"].shape[0], spec["action"].shape[0])
+    start = time.time()
+    info = run_lerobot_eval(
+        env_cfg, policy, n_episodes=episodes, batch_size=batch_size, use_async=use_async, start_seed=start_seed
+    )
+    info["wall_s"] = round(time.time() - start, 1)
+    return info
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--experts-dir", type=Path, default=Path("/work/shared/experts"))
@@ -60,35 +97,19 @@ def main(argv=None) -> dict:
     parser.add_argument("--batch-size", type=int, default=4)
     parser.add_argument("--async-envs", action="store_true", help="LeRobot's AsyncVectorEnv (default: sync)")
     parser.add_argument("--seed", type=int, default=0, help="first reset seed (LeRobot's --seed)")
-    parser.add_argument("--only", choices=["walker", "pen", "pen_stochastic"], action="append")
+    parser.add_argument("--only", choices=list(EXPERTS), action="append")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
 
-    load = lambda name: dict(np.load(args.experts_dir / name))  # noqa: E731
-    runs = {
-        "walker": (MujocoEnvConfig(task="Walker2d-v5", render=False), lambda: walker_tqc(load("walker2d_tqc.npz"))),
-        "pen": (AdroitEnvConfig(task="AdroitHandPenSparse-v1", render=False), lambda: pen_dapg(load("pen_dapg.npz"), False)),
-        "pen_stochastic": (
-            AdroitEnvConfig(task="AdroitHandPenSparse-v1", render=False),
-            lambda: pen_dapg(load("pen_dapg.npz"), True, args.seed),
-        ),
-    }
     results = {}
-    for name in args.only or list(runs):
-        env_cfg, make_fn = runs[name]
-        spec = env_cfg.features
-        policy = ScriptedPolicy(make_fn(), spec["agent_pos"].shape[0], spec["action"].shape[0])
-        start = time.time()
-        info = run_lerobot_eval(
-            env_cfg, policy, n_episodes=args.episodes, batch_size=args.batch_size,
-            use_async=args.async_envs, start_seed=args.seed,
-        )
+    for name in args.only or EXPERTS:
+        info = run_expert(name, args.experts_dir, args.episodes, args.batch_size, args.seed, args.async_envs)
         overall = {k: v for k, v in info["overall"].items() if not k.endswith("video_paths")}
         episodes = info["per_task"][0]["metrics"]["djfm_episodes"]
         overall["returns"] = [round(ep["return"], 2) for ep in episodes]
-        overall["wall_s"] = round(time.time() - start, 1)
+        overall["wall_s"] = info["wall_s"]
         results[name] = overall
-        print(f"{name} ({env_cfg.task}):", json.dumps(overall, indent=1))
+        print(f"{name} ({EXPERTS[name][0]().task}):", json.dumps(overall, indent=1))
     if args.out:
         args.out.write_text(json.dumps(results, indent=2))
     return results
