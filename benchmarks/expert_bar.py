@@ -30,7 +30,7 @@ from check_experts import run_expert
 from fall_analysis import load_cells, phi
 
 from lerobot_djfm.bench.runner import TEST_SEED_BASE
-from lerobot_djfm.bench.stats import wilson_ci95
+from lerobot_djfm.bench.stats import mcnemar_p, wilson_ci95
 
 # which experts stand for which task, the first the one the goal names
 TASK_EXPERTS = {"walker2d": ("walker",), "pen": ("pen_stochastic", "pen")}
@@ -93,14 +93,15 @@ def compare(run: Path, expert: str, expert_rows: list[dict]) -> list[dict]:
                 policy_ok.append(not fell)
                 expert_ok.append(by_episode[key])
         pairs = list(zip(policy_ok, expert_ok))
+        saved = sum(1 for p, e in pairs if p and not e)  # the discordant pairs, one way and the other
+        lost = sum(1 for p, e in pairs if e and not p)
         out.append({
             "run": run.name, "expert": expert, "solver": solver, "n": n, "episodes": len(pairs),
             "policy_successes": sum(policy_ok), "expert_successes": sum(expert_ok),
-            "expert_failed": sum(1 for _, e in pairs if not e),
-            "policy_ok_where_expert_failed": sum(1 for p, e in pairs if p and not e),
-            "expert_ok": sum(1 for _, e in pairs if e),
-            "policy_failed_where_expert_ok": sum(1 for p, e in pairs if e and not p),
+            "expert_failed": sum(1 for _, e in pairs if not e), "policy_ok_where_expert_failed": saved,
+            "expert_ok": sum(1 for _, e in pairs if e), "policy_failed_where_expert_ok": lost,
             "phi_failures": phi([not p for p in policy_ok], [not e for e in expert_ok]),
+            "paired_p": mcnemar_p(saved, lost),
         })
     return out
 
@@ -120,18 +121,20 @@ def write_outputs(experts: dict, rows: list[dict], out: Path, meta: dict) -> Non
     if rows:
         lines += ["", table(
             ["run", "expert", "cell", "policy success", "expert success", "policy succeeds where the expert fails",
-             "policy fails where the expert succeeds", "phi of the failures"],
+             "policy fails where the expert succeeds", "phi of the failures", "paired p"],
             [[r["run"], r["expert"], f"{r['solver']} N={r['n']}", rate(r["policy_successes"], r["episodes"]),
               rate(r["expert_successes"], r["episodes"]),
               fraction(r["policy_ok_where_expert_failed"], r["expert_failed"]),
-              fraction(r["policy_failed_where_expert_ok"], r["expert_ok"]), f"{r['phi_failures']:.2f}"]
+              fraction(r["policy_failed_where_expert_ok"], r["expert_ok"]), f"{r['phi_failures']:.2f}",
+              f"{r['paired_p']:.2g}"]
              for r in rows],
         )]
     lines += [
         "",
         ("Success on Walker2d: the episode lasts 1,000 steps; on pen: the goal is reached. Episodes are matched "
          "by training seed and reset seed; phi is the correlation of the policy's and the expert's failures "
-         "over those episodes (0: unrelated, 1: the same episodes fail)."),
+         "over those episodes (0: unrelated, 1: the same episodes fail); paired p: the exact McNemar test "
+         "of policy against expert on those pairs (the discordant episodes of the two columns before phi)."),
         "",
         f"Command: `{meta['command']}`",
         f"Date: {meta['date']}; machine: {meta['machine']}; git {meta['git']}",

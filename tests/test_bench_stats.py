@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from lerobot_djfm.bench.stats import mean_ci95, t_quantile_975, wilson_ci95
+from lerobot_djfm.bench.stats import mcnemar_p, mean_ci95, t_quantile_975, wilson_ci95
 
 
 def test_mean_ci95_exact():
@@ -29,3 +29,12 @@ def test_wilson_exact_cases():
     assert wilson_ci95(100, 100)[1] == 1.0 and wilson_ci95(100, 100)[0] == pytest.approx(0.9630, abs=1e-4)
     with pytest.raises(ValueError, match="successes <= trials"):
         wilson_ci95(3, 2)
+
+
+def test_mcnemar_exact_cases():
+    assert mcnemar_p(0, 5) == pytest.approx(2 / 32)  # all 5 discordant pairs one way: 2 * (1/2)^5
+    assert mcnemar_p(5, 0) == mcnemar_p(0, 5)
+    assert mcnemar_p(1, 4) == pytest.approx(2 * (1 + 5) / 32)
+    assert mcnemar_p(3, 3) == 1.0 and mcnemar_p(0, 0) == 1.0
+    with pytest.raises(ValueError, match="got -1 and 2"):
+        mcnemar_p(-1, 2)

@@ -44,6 +44,7 @@ def test_compare_pairs_each_policy_episode_with_the_experts_on_the_same_seed_and
     policy_fail = [False, True, True, False, False, False, True, False]
     expert_fail = [False, False, True, False, True, False, False, False]
     assert row["phi_failures"] == pytest.approx(float(np.corrcoef(policy_fail, expert_fail)[0, 1]))
+    assert row["paired_p"] == pytest.approx(2 * (1 + 3) / 8)  # discordant 1 vs 2: exact McNemar
 
 
 def test_compare_refuses_a_policy_episode_the_expert_did_not_run(eb, tmp_path):
@@ -64,7 +65,7 @@ def test_main_reuses_expert_episodes_and_writes_both_tables(eb, tmp_path):
     eb.main(["--experts-from", str(earlier), "--pen-runs", str(run), "--out", str(out)])
     table = (out / "table.md").read_text()
     assert "| pen_stochastic | 2 | 0.0% [0, 66] |" in table
-    assert "| pen_bench | pen_stochastic | dense_jump N=2 | 50.0% [9, 91] | 0.0% [0, 66] | 1/2 (50%) | 0/0 |" in table
+    assert "| pen_bench | pen_stochastic | dense_jump N=2 | 50.0% [9, 91] | 0.0% [0, 66] | 1/2 (50%) | 0/0 | nan | 1 |" in table
     saved = json.loads((out / "results.json").read_text())
     assert saved["experts"] == experts and saved["rows"][0]["policy_successes"] == 1
     with pytest.raises(SystemExit):
