@@ -139,6 +139,10 @@ def write_outputs(experts: dict, rows: list[dict], out: Path, meta: dict) -> Non
         f"Command: `{meta['command']}`",
         f"Date: {meta['date']}; machine: {meta['machine']}; git {meta['git']}",
     ]
+    rollouts = meta["rollouts"]
+    if rollouts["command"] != meta["command"]:
+        lines.append(f"Expert episodes rolled out by `{rollouts['command']}` on {rollouts['date']}; "
+                     f"machine: {rollouts['machine']}; git {rollouts['git']}")
     (out / "table.md").write_text("\n".join(lines) + "\n")
     (out / "results.json").write_text(
         json.dumps({"meta": meta, "experts": experts, "summaries": summaries, "rows": rows}, indent=1) + "\n"
@@ -161,12 +165,14 @@ def main(argv: list[str] | None = None) -> None:
     if args.experts_from is not None:
         if not args.experts_from.is_file():
             parser.error(f"--experts-from {args.experts_from} does not exist")
-        experts = json.loads(args.experts_from.read_text())["experts"]
+        earlier = json.loads(args.experts_from.read_text())
+        experts, rollouts = earlier["experts"], earlier["meta"].get("rollouts", earlier["meta"])
     else:
         experts = {
             name: expert_episodes(name, args.experts_dir, args.seeds, args.episodes, args.batch_size)
             for names in TASK_EXPERTS.values() for name in names
         }
+        rollouts = None
     rows = []
     for task, runs in (("walker2d", args.walker_runs), ("pen", args.pen_runs)):
         for run in runs:
@@ -178,6 +184,8 @@ def main(argv: list[str] | None = None) -> None:
         "git": git_rev(),
         "goal": GOAL,
     }
+    # where the expert episodes were rolled out: this run, or the one --experts-from read them from
+    meta["rollouts"] = {k: meta[k] for k in ("command", "date", "machine", "git")} if rollouts is None else rollouts
     write_outputs(experts, rows, args.out, meta)
     print((args.out / "table.md").read_text())
 

@@ -60,7 +60,8 @@ def test_main_reuses_expert_episodes_and_writes_both_tables(eb, tmp_path):
     earlier = tmp_path / "earlier.json"
     experts = {"walker": expert_rows({0: [True, True]}), "pen_stochastic": expert_rows({0: [False, False]}),
                "pen": expert_rows({0: [True, False]})}
-    earlier.write_text(json.dumps({"experts": experts}))
+    rolled = {"command": "python benchmarks/expert_bar.py --seeds 0", "date": "2026-01-01", "machine": "m", "git": "abc"}
+    earlier.write_text(json.dumps({"experts": experts, "meta": {**rolled, "rollouts": rolled}}))
     out = tmp_path / "out"
     eb.main(["--experts-from", str(earlier), "--pen-runs", str(run), "--out", str(out)])
     table = (out / "table.md").read_text()
@@ -68,6 +69,7 @@ def test_main_reuses_expert_episodes_and_writes_both_tables(eb, tmp_path):
     assert "| pen_bench | pen_stochastic | dense_jump N=2 | 50.0% [9, 91] | 0.0% [0, 66] | 1/2 (50%) | 0/0 | nan | 1 |" in table
     saved = json.loads((out / "results.json").read_text())
     assert saved["experts"] == experts and saved["rows"][0]["policy_successes"] == 1
+    assert saved["meta"]["rollouts"] == rolled and "rolled out by `python benchmarks/expert_bar.py --seeds 0`" in table
     with pytest.raises(SystemExit):
         eb.main(["--experts-from", str(tmp_path / "missing.json"), "--out", str(out)])
 
