@@ -1765,40 +1765,40 @@ def expert_bar_findings() -> str:
     walker, pen, pen_mean = expert_rate("walker"), expert_rate("pen_stochastic"), expert_rate("pen")
     seeds = len(expert_bar()["summaries"][0]["per_seed_pct"])
     preset, pen_preset = expert_bar_rows("ens5_120k_walker2d"), expert_bar_rows("sc025_pen_30k_10seeds")
-    # gaps on the episodes both ran (the policy's seeds), in points: policy - expert
-    gap = lambda rows: [100 * (r["policy_successes"] - r["expert_successes"]) / r["episodes"] for r in rows]  # noqa: E731
-    walker_gap, pen_gap = gap(preset[1:]), gap(pen_preset)
-    walker_phi = [r["phi_failures"] for r in expert_bar()["rows"] if r["expert"] == "walker"]
-    pen_phi = [r["phi_failures"] for r in expert_bar()["rows"] if r["expert"] == "pen_stochastic"]
+    # policy - expert in points, on the episodes both ran (the policy's seeds)
+    walker_gap, pen_gap = ([100 * (r["policy_successes"] - r["expert_successes"]) / r["episodes"] for r in rows]
+                           for rows in (preset[1:], pen_preset))
+    walker_phi, pen_phi = ([r["phi_failures"] for r in expert_bar()["rows"] if r["expert"] == name]
+                           for name in ("walker", "pen_stochastic"))
     saved = [r["policy_ok_where_expert_failed"] / r["expert_failed"] for r in pen_preset]
     lost = [r["policy_failed_where_expert_ok"] / r["expert_ok"] for r in pen_preset]
     pen_cells = bench_cells("sc025_pen_30k_10seeds", "FM-DJ")
     overlap = [n for n, (lo, hi) in zip(pen_cells["n"], pen_cells["ci"]) if hi >= pen["ci"][0] and lo <= pen["ci"][1]]
     readme = [100 * x for x in wilson_ci95(87, 100)]
+    sure, unsure = ([r for r in pen_preset if (r["paired_p"] < 0.05) == beyond] for beyond in (True, False))
+    p_list = lambda rows: ", ".join(f"{r['paired_p']:.2g}" for r in rows)  # noqa: E731
     assert walker["pc"] < 98 and all(g < 0 for g in pen_gap) and readme[0] < pen["pc"] < readme[1], "reword the findings"
-    return (
-        f"- **The Walker2d expert survives {walker['pc']:.1f}% [{walker['ci'][0]}, {walker['ci'][1]}] of the test episodes**\n"
-        f"  ({walker['episodes']:,} episodes: {seeds} seeds x 100; return {walker['ret']:,.0f}), below the goal's 98%: a policy that\n"
-        "  matched the expert episode for episode would miss the survival bar, while its return would clear\n"
-        "  4,340. The README's 49/50 is the dataset's recording (float64 actions in a plain gym loop on its\n"
-        "  reset seeds 0-49); lerobot-eval passes float32, which alone makes the chaotic walker fall now and\n"
-        f"  then (docs/envs.md). On the same episodes the 120k ensemble preset is {-max(walker_gap):.1f}-{-min(walker_gap):.1f} points\n"
-        "  below the expert at N >= 2.\n"
-        f"- **The pen expert reaches the goal in {pen['pc']:.1f}% [{pen['ci'][0]}, {pen['ci'][1]}] of the test episodes** "
-        f"({pen_mean['pc']:.1f}% with its\n"
-        f"  mean action); the README's 87/100, one 100-episode sample (its interval [{readme[0]:.0f}, {readme[1]:.0f}]) on the\n"
-        "  dataset's reset seeds 0-99, is inside that interval, so the bar is the expert's level. On the same\n"
-        f"  episodes the pen shortcut preset ({len(pen_cells['seeds'])} seeds) is {per_n_change([0] * len(pen_gap), [-g for g in pen_gap])}"
-        " points from the\n"
-        f"  expert per N: below it at every N, by {-max(pen_gap):.1f}-{-min(pen_gap):.1f} points, with the intervals "
-        f"overlapping at N = {n_list(overlap)}.\n"
-        "- **Pen has hard episodes; Walker2d has none.** On pen the policies' failures and the expert's go\n"
-        f"  together (phi {min(pen_phi):.2f} to {max(pen_phi):.2f}): the preset reaches the goal in "
-        f"{100 * min(saved):.0f}-{100 * max(saved):.0f}% of the episodes the\n"
-        f"  expert fails and fails {100 * min(lost):.0f}-{100 * max(lost):.0f}% of those it succeeds on. On Walker2d they are "
-        f"unrelated (phi\n  {min(walker_phi):.2f} to {max(walker_phi):.2f}), as the fall analysis found between models: a "
-        "fall is a per-step hazard\n  of the policy, not an initial state the expert also loses.\n"
-    )
+    return f"""- **The Walker2d expert survives {walker['pc']:.1f}% [{walker['ci'][0]}, {walker['ci'][1]}] of the test episodes**
+  ({walker['episodes']:,} episodes: {seeds} seeds x 100; return {walker['ret']:,.0f}), below the goal's 98%: a policy that
+  matched the expert episode for episode would miss the survival bar, while its return would clear
+  4,340. The README's 49/50 is the dataset's recording (float64 actions in a plain gym loop on its
+  reset seeds 0-49); lerobot-eval passes float32, which alone makes the chaotic walker fall now and
+  then (docs/envs.md). On the same episodes the 120k ensemble preset is {-max(walker_gap):.1f}-{-min(walker_gap):.1f} points
+  below the expert at N >= 2.
+- **The pen expert reaches the goal in {pen['pc']:.1f}% [{pen['ci'][0]}, {pen['ci'][1]}] of the test episodes** ({pen_mean['pc']:.1f}% with its
+  mean action); the README's 87/100, one 100-episode sample (its interval [{readme[0]:.0f}, {readme[1]:.0f}]) on the
+  dataset's reset seeds 0-99, is inside that interval, so the bar is the expert's level. On the same
+  episodes the pen shortcut preset ({len(pen_cells['seeds'])} seeds) is {per_n_change(pen_gap, [0] * len(pen_gap))} points from the
+  expert per N: below it at every N, by {-max(pen_gap):.1f}-{-min(pen_gap):.1f} points, with the intervals overlapping at
+  N = {n_list(overlap)}. Paired episode by episode (McNemar), the gap is beyond chance at
+  N = {n_list(r['n'] for r in sure)} (p {p_list(sure)}) and not at N = {n_list(r['n'] for r in unsure)} (p {p_list(unsure)}): the preset
+  is close to the expert, and below it.
+- **Pen has hard episodes; Walker2d has none.** On pen the policies' failures and the expert's go
+  together (phi {min(pen_phi):.2f} to {max(pen_phi):.2f}): the preset reaches the goal in {100 * min(saved):.0f}-{100 * max(saved):.0f}% of the episodes the
+  expert fails and fails {100 * min(lost):.0f}-{100 * max(lost):.0f}% of those it succeeds on. On Walker2d they are unrelated (phi
+  {min(walker_phi):.2f} to {max(walker_phi):.2f}), as the fall analysis found between models: a fall is a per-step hazard
+  of the policy, not an initial state the expert also loses.
+"""
 
 
 def expert_bar_section() -> str:
@@ -1808,8 +1808,7 @@ def expert_bar_section() -> str:
 
 The goal's bars come from the datasets' README: the Walker2d expert's return 4,433 with 49/50 episodes
 standing, and the pen expert's 87/100, each recorded on the dataset's own reset seeds (the first 8 and 30 are
-the training episodes). The policies
-are scored by lerobot-eval on the reset seeds 100,000 + seed + i. `benchmarks/expert_bar.py` runs the
+the training episodes). The policies are scored by lerobot-eval on the reset seeds 100,000 + seed + i. `benchmarks/expert_bar.py` runs the
 expert actors (`../shared/experts`: TQC on Walker2d, DAPG on pen, stochastic as it recorded the data, and
 its mean action) through the same lerobot-eval loop on the same episodes, and pairs each policy episode
 with the expert's.
