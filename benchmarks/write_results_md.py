@@ -2147,6 +2147,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   4 cost 8.4-11 points at every N (7-13.4 without temporal ensembling, 5 seeds; on the recipe
   8.8-14.6), 60k steps instead of 30k gives 81.2-82.6% (flat in N, not higher), observation
   noise 0.05 gives 82.6-86.0% (level), and sampling with noise_scale 1.5 is lower at every N.
+  **The bar where the policies are scored** (`benchmarks/expert_bar.py`: the expert actors through
+  lerobot-eval on the same test episodes, 10 seeds x 100): the Walker2d expert survives 97.3%, below the
+  goal's 98%, and the pen expert reaches 86.0% [84, 88], the README's 87/100 inside that interval. The pen
+  shortcut preset is 1.2-4.2 points below it at every N (paired, beyond chance at N = 1 and 4 only), the
+  Walker2d ensemble preset 11-22 points at N >= 2; pen shares hard episodes with its expert, Walker2d does not.
 
 ## What was run, and what was cut
 
