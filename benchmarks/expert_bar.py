@@ -1,7 +1,7 @@
 """The experts on the benchmark's own test episodes: #10's bar, measured where the policies are measured.
 
 The goal's bars come from the datasets' README (Walker2d: return 4,433, 49/50 episodes survive; pen:
-87/100 reach the goal), recorded in a float64 gym loop on the training episodes' reset seeds. The
+87/100 reach the goal), recorded in a float64 gym loop on the dataset's own reset seeds. The
 policies are scored by lerobot-eval (float32 observations and actions) on the reset seeds
 TEST_SEED_BASE + s + i of training seed s. This runs the expert actors through that same eval loop on
 those same episodes (seeds x episodes, as djfm-bench does), then asks of archived djfm-bench runs:
@@ -168,6 +168,9 @@ def main(argv: list[str] | None = None) -> None:
         earlier = json.loads(args.experts_from.read_text())
         experts, rollouts = earlier["experts"], earlier["meta"].get("rollouts", earlier["meta"])
     else:
+        missing = [f for f in ("walker2d_tqc.npz", "pen_dapg.npz") if not (args.experts_dir / f).is_file()]
+        if missing:
+            parser.error(f"--experts-dir {args.experts_dir} lacks {', '.join(missing)} (the expert actors' weights)")
         experts = {
             name: expert_episodes(name, args.experts_dir, args.seeds, args.episodes, args.batch_size)
             for names in TASK_EXPERTS.values() for name in names

@@ -72,6 +72,8 @@ def test_main_reuses_expert_episodes_and_writes_both_tables(eb, tmp_path):
     assert saved["meta"]["rollouts"] == rolled and "rolled out by `python benchmarks/expert_bar.py --seeds 0`" in table
     with pytest.raises(SystemExit):
         eb.main(["--experts-from", str(tmp_path / "missing.json"), "--out", str(out)])
+    with pytest.raises(SystemExit):  # no expert weights there: refused before any rollout
+        eb.main(["--experts-dir", str(tmp_path), "--out", str(out)])
 
 
 def test_expert_episodes_roll_a_scripted_pen_actor_through_lerobots_eval_on_the_test_seeds(eb, tmp_path):
