@@ -7,7 +7,7 @@ from collections import defaultdict
 from functools import cache
 from pathlib import Path
 
-from lerobot_djfm.bench.stats import wilson_ci95
+from lerobot_djfm.bench.stats import mcnemar_p, wilson_ci95
 
 N_VALUES = (1, 2, 4, 16, 64)
 
@@ -1742,6 +1742,59 @@ for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_
 """
 
 
+def episode_successes(run: str, seed: int, cell: str) -> list[bool]:
+    """One archived eval cell's per-episode successes, in test-episode order."""
+    info = json.loads((Path("docs/results") / run / "eval" / f"uniform_seed{seed}" / cell / "eval_info.json").read_text())
+    return [bool(e["success"]) for e in info["per_task"][0]["metrics"]["djfm_episodes"]]
+
+
+def paired_p(new: str, old: str, seeds, cell: str) -> float:
+    """Exact McNemar p of two archived runs' cell over the same seeds' test episodes (the same reset seeds)."""
+    pairs = [(a, b) for s in seeds for a, b in zip(episode_successes(new, s, cell), episode_successes(old, s, cell), strict=True)]
+    return mcnemar_p(sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs))
+
+
+def long_findings() -> str:
+    """The 240k-step Walker2d ensemble against the 120k preset on the same seeds and episodes."""
+    new, old = bench_cells("ens5_240k_walker2d"), bench_cells("preset120k_seeds01_walker2d")
+    ps = [paired_p("ens5_240k_walker2d", "preset120k_seeds01_walker2d", new["seeds"], f"euler_N{n}") for n in new["n"]]
+    sure = [n for n, p in zip(new["n"], ps) if p < 0.05]
+    best = max(new["surv"])
+    return f"""- **240k steps give {slash(new['surv'])}% survival at N = 1 / 2 / 4 / 16 / 64** ({min(new['ret']):,}-{max(new['ret']):,} return),
+  against {slash(old['surv'])}% for the 120k preset on the same {seeds_label(new['seeds'])} and test episodes
+  ({per_n_change(new['surv'], old['surv'])} points per N). Paired episode by episode (exact McNemar: p
+  {", ".join(f"{p:.2g}" for p in ps)}), the change is beyond chance at N = {n_list(sure)}.
+- The best cell, {best:.1f}% at N = {new['n'][new['surv'].index(best)]}, is {98 - best:.1f} points short of the goal's 98% and
+  {expert_rate("walker")["pc"] - best:.1f} short of the expert's own {expert_rate("walker")["pc"]:.1f}% on these episodes (the section below).
+"""
+
+
+def long_section() -> str:
+    """The Walker2d ensemble preset at twice its steps (240k), seeds 0-1."""
+    if not has_run("ens5_240k_walker2d"):
+        return ""
+    rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1", (
+        ("120k steps (the preset), seeds 0-1", "preset120k_seeds01_walker2d", True, "FM"),
+        ("240k steps", "ens5_240k_walker2d", True, "FM"),
+    ))
+    return f"""## The Walker2d ensemble preset at twice its steps (240k)
+
+From 60k to 120k steps the preset gained most at N = 1 (39.4% to 58.4%, 5 seeds) and the least at N = 2
+(75.8% to 75.2%): training length was the last lever still moving it. Here the preset's flags train for
+240k steps (the cosine schedule stretched to the new length), seeds 0-1, 100 test episodes per seed and
+cell, against the 120k preset's own seeds 0-1. The two seeds trained side by side on the 2 cores.
+
+{rows}
+{long_findings()}
+Command (the variable B of the section "More steps or wider members" above):
+
+```bash
+djfm-bench run $B --out runs/ens5_240k_walker2d --steps 240000 --seeds 0 1 --jobs 2
+python benchmarks/archive_bench.py runs/ens5_240k_walker2d docs/results/ens5_240k_walker2d --no-models
+```
+"""
+
+
 @cache
 def expert_bar() -> dict:
     """docs/results/expert_bar/results.json (benchmarks/expert_bar.py's output), read once."""
@@ -2325,7 +2378,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{expert_bar_section()}
+{long_section()}{expert_bar_section()}
 ## Commands
 
 ```bash
