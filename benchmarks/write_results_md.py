@@ -1766,6 +1766,10 @@ def long_findings() -> str:
   {", ".join(f"{p:.2g}" for p in ps)}), the change is beyond chance at N = {n_list(sure)}.
 - The best cell, {best:.1f}% at N = {new['n'][new['surv'].index(best)]}, is {98 - best:.1f} points short of the goal's 98% and
   {expert_rate("walker")["pc"] - best:.1f} short of the expert's own {expert_rate("walker")["pc"]:.1f}% on these episodes (the section below).
+- **Flat in N, N = 1 included: {min(new['surv']):.1f}-{best:.1f}%.** {new['surv'][0]:.1f}% at N = 1 is the best one-step Walker2d
+  policy here, without the shortcut's step-size input (the shortcut gave the 60k 1e-3 ensemble 77.5%,
+  2 seeds). At N >= 4 it is {loss_range(new['surv'], old['surv'], range(2, 5))} points below the 120k preset, within chance. Two seeds, at twice the preset's
+  training (the two side by side took 2 h 7 min on the 2 cores): the preset stays at 120k steps.
 """
 
 
@@ -1792,6 +1796,7 @@ Command (the variable B of the section "More steps or wider members" above):
 djfm-bench run $B --out runs/ens5_240k_walker2d --steps 240000 --seeds 0 1 --jobs 2
 python benchmarks/archive_bench.py runs/ens5_240k_walker2d docs/results/ens5_240k_walker2d --no-models
 ```
+
 """
 
 
@@ -2205,6 +2210,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   goal's 98%, and the pen expert reaches 86.0% [84, 88], the README's 87/100 inside that interval. The pen
   shortcut preset is 1.2-4.2 points below it at every N (paired, beyond chance at N = 1 and 4 only), the
   Walker2d ensemble preset 11-22 points at N >= 2; pen shares hard episodes with its expert, Walker2d does not.
+  **The Walker2d ensemble preset at 240k steps** (twice its training, 2 seeds) is flat in N at 78.0-83.5%
+  survival: N = 1 goes from 59.0% to 78.0% (paired p 1.5e-05), the best one-step policy here, while N >= 4
+  are 2-6 points lower (within chance); the preset stays at 120k steps.
 
 ## What was run, and what was cut
 
