@@ -1865,11 +1865,11 @@ def expert_bar_section() -> str:
     return f"""## The bar where the policies are scored: the experts on the test episodes
 
 The goal's bars come from the datasets' README: the Walker2d expert's return 4,433 with 49/50 episodes
-standing, and the pen expert's 87/100, each recorded on the dataset's own reset seeds (the first 8 and 30 are
-the training episodes). The policies are scored by lerobot-eval on the reset seeds 100,000 + seed + i. `benchmarks/expert_bar.py` runs the
-expert actors (`../shared/experts`: TQC on Walker2d, DAPG on pen, stochastic as it recorded the data, and
-its mean action) through the same lerobot-eval loop on the same episodes, and pairs each policy episode
-with the expert's.
+standing, and the pen expert's 87/100, each recorded on the dataset's own reset seeds (the first 8
+and 30 are the training episodes). The policies are scored by lerobot-eval on the reset seeds
+100,000 + seed + i. `benchmarks/expert_bar.py` runs the expert actors (`../shared/experts`: TQC on
+Walker2d, DAPG on pen, stochastic as it recorded the data, and its mean action) through the same
+lerobot-eval loop on the same episodes, and pairs each policy episode with the expert's.
 
 {table}
 {expert_bar_findings()}"""
