@@ -7,6 +7,8 @@ from collections import defaultdict
 from functools import cache
 from pathlib import Path
 
+from fall_analysis import load_cells  # benchmarks/, the script's own folder
+
 from lerobot_djfm.bench.stats import mcnemar_p, wilson_ci95
 
 N_VALUES = (1, 2, 4, 16, 64)
@@ -1742,16 +1744,21 @@ for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_
 """
 
 
-def episode_successes(run: str, seed: int, cell: str) -> list[bool]:
-    """One archived eval cell's per-episode successes, in test-episode order."""
-    info = json.loads((Path("docs/results") / run / "eval" / f"uniform_seed{seed}" / cell / "eval_info.json").read_text())
-    return [bool(e["success"]) for e in info["per_task"][0]["metrics"]["djfm_episodes"]]
+@cache
+def run_cells(run: str) -> dict:
+    """An archived run's eval cells with their per-episode records (fall_analysis.load_cells), by
+    (seed, cell folder), read once."""
+    return {(c.seed, f"{c.solver}_N{c.n}"): c for c in load_cells(Path("docs/results") / run)}
 
 
 def paired_p(new: str, old: str, seeds, cell: str) -> float:
     """Exact McNemar p of two archived runs' cell over the same seeds' test episodes (the same reset seeds)."""
-    pairs = [(a, b) for s in seeds for a, b in zip(episode_successes(new, s, cell), episode_successes(old, s, cell), strict=True)]
-    return mcnemar_p(sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs))
+    pairs = []
+    for seed in seeds:
+        a, b = run_cells(new)[(seed, cell)], run_cells(old)[(seed, cell)]
+        assert a.reset_seeds == b.reset_seeds, (new, old, seed, cell)
+        pairs += list(zip(a.fell, b.fell))
+    return mcnemar_p(sum(b and not a for a, b in pairs), sum(a and not b for a, b in pairs))
 
 
 def long_findings() -> str:
