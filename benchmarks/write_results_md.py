@@ -1882,6 +1882,76 @@ lerobot-eval loop on the same episodes, and pairs each policy episode with the e
 {expert_bar_findings()}"""
 
 
+ACTIVATION_RUNS = (
+    ("ReLU (the preset's training at 60k steps), seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
+    ("Mish, 60k steps, seeds 0-4", "ens5_mish_60k_walker2d", True, "FM"),
+    ("ReLU, 120k steps (the preset), seeds 0-4", "ens5_120k_walker2d", True, "FM"),
+)
+PEN_ACTIVATION_RUNS = (
+    ("ReLU (the pen shortcut preset, `configs/pen_recipe_shortcut.json`)", "sc025_pen_30k", True),
+    ("Mish", "sc025_mish_pen_30k", True),
+)
+
+
+def paired_line(new_run: str, old_run: str, what: str, method: str, solver: str) -> str:
+    """One run against another on the same seeds and test episodes: the cells, the change per N, the
+    exact McNemar p per N and the N where it is beyond chance."""
+    new, old = bench_cells(new_run, method), bench_cells(old_run, method)
+    assert new["seeds"] == old["seeds"], (new_run, old_run)
+    ps = [paired_p(new_run, old_run, new["seeds"], f"{solver}_N{n}") for n in new["n"]]
+    sure = [n for n, p in zip(new["n"], ps) if p < 0.05]
+    return (f"{slash(new['surv'])}% against {slash(old['surv'])}% for {what} ({per_n_change(new['surv'], old['surv'])}\n"
+            f"  points per N; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance at N = {n_list(sure)})")
+
+
+def activation_findings() -> str:
+    """What Mish instead of ReLU does to the Walker2d ensemble (60k steps) and the pen shortcut preset."""
+    walker = bench_cells("ens5_mish_60k_walker2d")
+    long = bench_cells("ens5_120k_walker2d")
+    pen = bench_cells("sc025_mish_pen_30k", "FM-DJ")
+    return f"""- **Walker2d, 60k steps: Mish gives** {paired_line("ens5_mish_60k_walker2d", "recipe_walker2d_ensemble5_60k",
+                                                        "ReLU", "FM", "euler")}.
+  Return {min(walker['ret']):,}-{max(walker['ret']):,}. Against the 120k ReLU preset (twice the training, the same seeds
+  and episodes): {per_n_change(walker['surv'], long['surv'])} points per N.
+- **Pen, the shortcut preset: Mish gives** {paired_line("sc025_mish_pen_30k", "sc025_pen_30k", "ReLU", "FM-DJ",
+                                                        "dense_jump")}; the expert's own rate on these episodes is
+  {expert_rate("pen_stochastic")["pc"]:.1f}%, and {sum(x >= 87 for x in pen['surv'])} of the 5 cells reach the goal's 87%.
+"""
+
+
+def activation_section() -> str:
+    """Mish instead of ReLU in the velocity networks (the only change), on both tasks' best policies."""
+    if not (has_run("ens5_mish_60k_walker2d") and has_run("sc025_mish_pen_30k")):
+        return ""
+    walker = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, 100 episodes per seed and cell",
+                         ACTIVATION_RUNS)
+    pen = method_rows("pen, dense-jump, seeds 0-4 x 100 episodes", PEN_ACTIVATION_RUNS)
+    return f"""## A smooth activation: Mish instead of ReLU (`--policy.activation=mish`)
+
+Every policy above uses ReLU, the paper's activation. Diffusion Policy's networks use Mish, a smooth one,
+and a smooth network gives a smoother field in the state: Walker2d's falls are a per-step hazard (the
+fall analysis above), which a policy that changes less between nearby states may lower. `activation` is a
+config field (relu, gelu, silu, mish, tanh; the paper's relu is the default). Here Mish replaces ReLU in
+the obs encoder and the velocity MLP and nothing else changes: the Walker2d ensemble at 60k steps (the
+preset's flags at half its steps) and the pen shortcut preset, each on the seeds and test episodes of
+its ReLU twin.
+
+{walker}
+{pen}
+{activation_findings()}
+Commands (the variable B of the section "More steps or wider members" above):
+
+```bash
+djfm-bench run $B --out runs/ens5_mish_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 --jobs 2 \
+  --train-arg=--policy.activation=mish
+djfm-bench run pen --out runs/sc025_mish_pen_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 --train-arg=--policy.activation=mish
+for r in ens5_mish_60k_walker2d sc025_mish_pen_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+
+"""
+
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -2393,7 +2463,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}
+{long_section()}{expert_bar_section()}{activation_section()}
 ## Commands
 
 ```bash
