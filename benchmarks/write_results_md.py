@@ -1906,16 +1906,20 @@ def paired_line(new_run: str, old_run: str, what: str, method: str, solver: str)
 
 def activation_findings() -> str:
     """What Mish instead of ReLU does to the Walker2d ensemble (60k steps) and the pen shortcut preset."""
-    walker = bench_cells("ens5_mish_60k_walker2d")
+    mish, relu = bench_cells("ens5_mish_60k_walker2d"), bench_cells("recipe_walker2d_ensemble5_60k")
     long = bench_cells("ens5_120k_walker2d")
+    first = [sum(run["per_seed"][s][2] for s in (0, 1)) / 2 for run in (mish, relu)]
     pen = bench_cells("sc025_mish_pen_30k", "FM-DJ")
     return f"""- **Walker2d, 60k steps: Mish gives** {paired_line("ens5_mish_60k_walker2d", "recipe_walker2d_ensemble5_60k",
                                                         "ReLU", "FM", "euler")}.
-  Return {min(walker['ret']):,}-{max(walker['ret']):,}. Against the 120k ReLU preset (twice the training, the same seeds
-  and episodes): {per_n_change(walker['surv'], long['surv'])} points per N.
+  Return {min(mish['ret']):,}-{max(mish['ret']):,}. Level with ReLU, and below the 120k ReLU preset (twice the training, the
+  same seeds and episodes) by {loss_range(mish['surv'], long['surv'], range(5))} points per N. Seeds 0-1, run first, looked like a gain at N = 4
+  ({first[0]:.1f}% against {first[1]:.1f}%); seeds 2-4 took it back: one more 2-seed hint that 5 seeds did not confirm.
 - **Pen, the shortcut preset: Mish gives** {paired_line("sc025_mish_pen_30k", "sc025_pen_30k", "ReLU", "FM-DJ",
-                                                        "dense_jump")}; the expert's own rate on these episodes is
-  {expert_rate("pen_stochastic")["pc"]:.1f}%, and {sum(x >= 87 for x in pen['surv'])} of the 5 cells reach the goal's 87%.
+                                                        "dense_jump")},
+  lower in {cells_lower(pen, bench_cells("sc025_pen_30k", "FM-DJ"))} of the 25 seed cells; no cell reaches the goal's 87%
+  (the expert: {expert_rate("pen_stochastic")["pc"]:.1f}% on these episodes).
+- **Both presets keep ReLU.** A smooth activation does not lower the Walker2d hazard, and on pen it is a little lower, within chance.
 """
 
 
@@ -1942,9 +1946,9 @@ its ReLU twin.
 Commands (the variable B of the section "More steps or wider members" above):
 
 ```bash
-djfm-bench run $B --out runs/ens5_mish_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 --jobs 2 \
+djfm-bench run $B --out runs/ens5_mish_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 --jobs 2 \\
   --train-arg=--policy.activation=mish
-djfm-bench run pen --out runs/sc025_mish_pen_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \
+djfm-bench run pen --out runs/sc025_mish_pen_30k --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 --train-arg=--policy.activation=mish
 for r in ens5_mish_60k_walker2d sc025_mish_pen_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
@@ -2290,6 +2294,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   **The Walker2d ensemble preset at 240k steps** (twice its training, 2 seeds) is flat in N at 78.0-83.5%
   survival: N = 1 goes from 59.0% to 78.0% (paired p 1.5e-05), the best one-step policy here, while N >= 4
   are 2-6 points lower (within chance); the preset stays at 120k steps.
+  **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble at
+  60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and 0.2-3.2 points lower on
+  the pen preset (within chance); the presets keep ReLU.
 
 ## What was run, and what was cut
 
