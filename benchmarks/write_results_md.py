@@ -1761,11 +1761,16 @@ def paired_p(new: str, old: str, seeds, cell: str) -> float:
     return mcnemar_p(sum(b and not a for a, b in pairs), sum(a and not b for a, b in pairs))
 
 
+def paired_per_n(new_run: str, old_run: str, new: dict, solver: str) -> tuple[list[float], list[int]]:
+    """paired_p of two runs at each N of `new` (its bench_cells row), and the N where it is below 0.05."""
+    ps = [paired_p(new_run, old_run, new["seeds"], f"{solver}_N{n}") for n in new["n"]]
+    return ps, [n for n, p in zip(new["n"], ps) if p < 0.05]
+
+
 def long_findings() -> str:
     """The 240k-step Walker2d ensemble against the 120k preset on the same seeds and episodes."""
     new, old = bench_cells("ens5_240k_walker2d"), bench_cells("preset120k_seeds01_walker2d")
-    ps = [paired_p("ens5_240k_walker2d", "preset120k_seeds01_walker2d", new["seeds"], f"euler_N{n}") for n in new["n"]]
-    sure = [n for n, p in zip(new["n"], ps) if p < 0.05]
+    ps, sure = paired_per_n("ens5_240k_walker2d", "preset120k_seeds01_walker2d", new, "euler")
     best = max(new["surv"])
     return f"""- **240k steps give {slash(new['surv'])}% survival at N = 1 / 2 / 4 / 16 / 64** ({min(new['ret']):,}-{max(new['ret']):,} return),
   against {slash(old['surv'])}% for the 120k preset on the same {seeds_label(new['seeds'])} and test episodes
@@ -1898,8 +1903,7 @@ def paired_line(new_run: str, old_run: str, what: str, method: str, solver: str)
     exact McNemar p per N and the N where it is beyond chance."""
     new, old = bench_cells(new_run, method), bench_cells(old_run, method)
     assert new["seeds"] == old["seeds"], (new_run, old_run)
-    ps = [paired_p(new_run, old_run, new["seeds"], f"{solver}_N{n}") for n in new["n"]]
-    sure = [n for n, p in zip(new["n"], ps) if p < 0.05]
+    ps, sure = paired_per_n(new_run, old_run, new, solver)
     return (f"{slash(new['surv'])}% against {slash(old['surv'])}% for {what} ({per_n_change(new['surv'], old['surv'])}\n"
             f"  points per N; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance at N = {n_list(sure)})")
 
@@ -1909,7 +1913,7 @@ def activation_findings() -> str:
     mish, relu = bench_cells("ens5_mish_60k_walker2d"), bench_cells("recipe_walker2d_ensemble5_60k")
     long = bench_cells("ens5_120k_walker2d")
     first = [sum(run["per_seed"][s][2] for s in (0, 1)) / 2 for run in (mish, relu)]
-    pen = bench_cells("sc025_mish_pen_30k", "FM-DJ")
+    pen, pen_relu = bench_cells("sc025_mish_pen_30k", "FM-DJ"), bench_cells("sc025_pen_30k", "FM-DJ")
     return f"""- **Walker2d, 60k steps: Mish gives** {paired_line("ens5_mish_60k_walker2d", "recipe_walker2d_ensemble5_60k",
                                                         "ReLU", "FM", "euler")}.
   Return {min(mish['ret']):,}-{max(mish['ret']):,}. Level with ReLU, and below the 120k ReLU preset (twice the training, the
@@ -1917,7 +1921,7 @@ def activation_findings() -> str:
   ({first[0]:.1f}% against {first[1]:.1f}%); seeds 2-4 took it back: one more 2-seed hint that 5 seeds did not confirm.
 - **Pen, the shortcut preset: Mish gives** {paired_line("sc025_mish_pen_30k", "sc025_pen_30k", "ReLU", "FM-DJ",
                                                         "dense_jump")},
-  lower in {cells_lower(pen, bench_cells("sc025_pen_30k", "FM-DJ"))} of the 25 seed cells; no cell reaches the goal's 87%
+  lower in {cells_lower(pen, pen_relu)} of the {len(pen['seeds']) * len(pen['n'])} seed cells; no cell reaches the goal's 87%
   (the expert: {expert_rate("pen_stochastic")["pc"]:.1f}% on these episodes).
 - **Both presets keep ReLU.** A smooth activation does not lower the Walker2d hazard, and on pen it is a little lower, within chance.
 """
