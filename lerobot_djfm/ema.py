@@ -45,5 +45,5 @@ def ema_update_(averaged: Sequence[Tensor], trained: Sequence[Tensor], decay: fl
             raise ValueError(f"averaged tensor of shape {tuple(avg.shape)} for a trained one of shape {tuple(cur.shape)}")
     if not averaged:
         return
-    torch._foreach_mul_(averaged, decay)
-    torch._foreach_add_(averaged, trained, alpha=1.0 - decay)
+    # = decay * averaged + (1 - decay) * trained, as one pass over the weights instead of two
+    torch._foreach_lerp_(averaged, trained, 1.0 - decay)

@@ -26,7 +26,6 @@ from draccus.utils import ParsingError
 from huggingface_hub import HfApi
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import FeatureType, NormalizationMode
-from lerobot.optim.optimizers import AdamWConfig
 from lerobot.optim.schedulers import (
     ConstantWithWarmupSchedulerConfig,
     CosineDecayWithWarmupSchedulerConfig,
@@ -40,6 +39,7 @@ from torch import Tensor
 from lerobot_djfm.ema import check_ema_decay, ema_decay_at, ema_update_
 from lerobot_djfm.hub import load_eval_results, load_processors_for
 from lerobot_djfm.networks import VelocityEnsemble, VelocityNetwork
+from lerobot_djfm.optim import FusedAdamWConfig
 
 ACTIVATIONS = ("relu", "gelu", "silu", "mish", "tanh")
 TIME_EMBEDDINGS = ("scalar", "sinusoidal")
@@ -306,8 +306,8 @@ class StateOnlyConfig(PreTrainedConfig):
         if len(action.shape) != 1:
             raise ValueError(f"'{ACTION}' must be 1-D, got shape {tuple(action.shape)}")
 
-    def get_optimizer_preset(self) -> AdamWConfig:
-        return AdamWConfig(
+    def get_optimizer_preset(self) -> FusedAdamWConfig:
+        return FusedAdamWConfig(
             lr=self.optimizer_lr,
             betas=self.optimizer_betas,
             eps=self.optimizer_eps,
