@@ -2,6 +2,10 @@
 writes its report (table, CSV/JSON, plot): e.g. seeds 0-4 run in one session and 5-9 in another.
 
     python benchmarks/pool_seeds.py RUN RUN [RUN ...] --out runs/NAME
+    python benchmarks/pool_seeds.py RUN [RUN ...] --seeds 0 1 2 3 --out runs/NAME   # only these seeds
+
+`--seeds` keeps only the listed seeds of the runs (one run is then enough): the table of a longer run's
+first seeds, to set beside another run trained on those seeds only.
 
 Each RUN is a djfm-bench folder (or its archive under docs/results) with plan.json and
 eval/<model>_seed<k>/<solver>_N<n>/eval_info.json. The plans must agree on everything but the seeds
@@ -54,11 +58,23 @@ def pooled_plan(runs: list[Path], plans: list[dict] | None = None) -> dict:
     return {**first, "seeds": sorted(seen), "pooled_from": [str(run) for run in runs]}
 
 
-def pool(runs: list[Path], out: Path) -> dict[str, Path]:
-    """Writes the pooled folder and its report; returns the report's paths."""
+def kept_seeds(runs: list[Path], plans: list[dict], seeds: list[int]) -> list[dict]:
+    """The plans with only `seeds` (each must be in one of them); a run left without a seed keeps an empty list."""
+    have = {s for plan in plans for s in plan["seeds"]}
+    missing = sorted(set(seeds) - have)
+    if missing:
+        raise ValueError(f"--seeds {missing} are in none of {[str(r) for r in runs]} (they have seeds {sorted(have)})")
+    return [{**plan, "seeds": [s for s in plan["seeds"] if s in seeds]} for plan in plans]
+
+
+def pool(runs: list[Path], out: Path, seeds: list[int] | None = None) -> dict[str, Path]:
+    """Writes the pooled folder (of `seeds` only, if given) and its report; returns the report's paths."""
     if out.exists():
         raise FileExistsError(f"{out} exists; pick a new --out (nothing is overwritten)")
     plans = [read_plan(run) for run in runs]
+    if seeds is not None:
+        plans = kept_seeds(runs, plans, seeds)
+        runs, plans = [r for r, pl in zip(runs, plans, strict=True) if pl["seeds"]], [pl for pl in plans if pl["seeds"]]
     plan = pooled_plan(runs, plans)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
@@ -85,11 +101,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", type=Path)
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--seeds", type=int, nargs="+", help="keep only these seeds (then one run is enough)")
     args = p.parse_args(argv)
-    if len(args.runs) < 2:
-        p.error("give at least two runs to pool")
+    if len(args.runs) < 2 and args.seeds is None:
+        p.error("give at least two runs to pool, or --seeds to keep some seeds of one")
     try:
-        paths = pool(args.runs, args.out)
+        paths = pool(args.runs, args.out, args.seeds)
     except (ValueError, FileNotFoundError, FileExistsError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

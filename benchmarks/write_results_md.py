@@ -1767,10 +1767,24 @@ def paired_per_n(new_run: str, old_run: str, new: dict, solver: str) -> tuple[li
     return ps, [n for n, p in zip(new["n"], ps) if p < 0.05]
 
 
+LONG_RUN = "ens5_240k_walker2d"
+# the 120k preset's 5 seeds and the subsets of them the 240k run was set beside (benchmarks/pool_seeds.py --seeds)
+PRESET120K_RUNS = ("preset120k_seeds01_walker2d", "preset120k_seeds0123_walker2d", "ens5_120k_walker2d")
+
+
+def preset120k_on(seeds) -> str:
+    """The archived 120k-preset run with exactly these seeds."""
+    run = next((r for r in PRESET120K_RUNS if has_run(r) and bench_cells(r)["seeds"] == list(seeds)), None)
+    assert run is not None, f"no archived 120k-preset run has seeds {list(seeds)}: pool_seeds.py --seeds"
+    return run
+
+
 def long_findings() -> str:
     """The 240k-step Walker2d ensemble against the 120k preset on the same seeds and episodes."""
-    new, old = bench_cells("ens5_240k_walker2d"), bench_cells("preset120k_seeds01_walker2d")
-    ps, sure = paired_per_n("ens5_240k_walker2d", "preset120k_seeds01_walker2d", new, "euler")
+    new = bench_cells(LONG_RUN)
+    base = preset120k_on(new["seeds"])
+    old = bench_cells(base)
+    ps, sure = paired_per_n(LONG_RUN, base, new, "euler")
     best = max(new["surv"])
     return f"""- **240k steps give {slash(new['surv'])}% survival at N = 1 / 2 / 4 / 16 / 64** ({min(new['ret']):,}-{max(new['ret']):,} return),
   against {slash(old['surv'])}% for the 120k preset on the same {seeds_label(new['seeds'])} and test episodes
@@ -1786,19 +1800,20 @@ def long_findings() -> str:
 
 
 def long_section() -> str:
-    """The Walker2d ensemble preset at twice its steps (240k), seeds 0-1."""
-    if not has_run("ens5_240k_walker2d"):
+    """The Walker2d ensemble preset at twice its steps (240k), against the 120k preset on its seeds."""
+    if not has_run(LONG_RUN):
         return ""
-    rows = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, seeds 0-1", (
-        ("120k steps (the preset), seeds 0-1", "preset120k_seeds01_walker2d", True, "FM"),
-        ("240k steps", "ens5_240k_walker2d", True, "FM"),
+    seeds = seeds_label(bench_cells(LONG_RUN)["seeds"])
+    rows = method_rows(f"Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, {seeds}", (
+        (f"120k steps (the preset), {seeds}", preset120k_on(bench_cells(LONG_RUN)["seeds"]), True, "FM"),
+        ("240k steps", LONG_RUN, True, "FM"),
     ))
     return f"""## The Walker2d ensemble preset at twice its steps (240k)
 
 From 60k to 120k steps the preset gained most at N = 1 (39.4% to 58.4%, 5 seeds) and the least at N = 2
 (75.8% to 75.2%): training length was the last lever still moving it. Here the preset's flags train for
-240k steps (the cosine schedule stretched to the new length), seeds 0-1, 100 test episodes per seed and
-cell, against the 120k preset's own seeds 0-1. The two seeds trained side by side on the 2 cores.
+240k steps (the cosine schedule stretched to the new length), {seeds}, 100 test episodes per seed and
+cell, against the 120k preset's own {seeds}. The two seeds trained side by side on the 2 cores.
 
 {rows}
 {long_findings()}

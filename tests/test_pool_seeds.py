@@ -73,3 +73,21 @@ def test_a_shared_seed_an_existing_out_and_a_missing_plan_are_refused(tmp_path, 
     assert pool_seeds.main([str(a), str(tmp_path / "empty"), "--out", str(tmp_path / "q")]) == 1
     assert "has no plan.json" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b", "c", "empty", "exists"]
+
+
+def test_seeds_keeps_only_those_seeds_of_one_or_more_runs(tmp_path, capsys):
+    a = fake_run(tmp_path / "a", [0, 1, 2], [4, 2, 0])
+    out = tmp_path / "first_two"
+    assert pool_seeds.main([str(a), "--seeds", "0", "1", "--out", str(out)]) == 0
+    result = json.loads((out / "results.json").read_text())
+    assert result["plan"]["seeds"] == [0, 1]
+    cell = next(c for c in result["cells"] if c["n"] == 1)
+    assert cell["episodes"] == 8 and cell["success_pc"] == pytest.approx(100 * 6 / 8)
+    assert sorted(p.name for p in (out / "eval").iterdir()) == ["uniform_seed0", "uniform_seed1"]
+    b = fake_run(tmp_path / "b", [3], [4])  # a run none of whose seeds is kept is left out
+    assert pool_seeds.main([str(a), str(b), "--seeds", "2", "--out", str(tmp_path / "third")]) == 0
+    assert json.loads((tmp_path / "third" / "results.json").read_text())["plan"]["pooled_from"] == [str(a)]
+    assert pool_seeds.main([str(a), "--seeds", "1", "5", "--out", str(tmp_path / "bad")]) == 1
+    assert "--seeds [5] are in none of" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+    with pytest.raises(SystemExit):
+        pool_seeds.main([str(a), "--out", str(tmp_path / "one")])  # one run without --seeds: nothing to pool
