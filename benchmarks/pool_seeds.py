@@ -79,11 +79,11 @@ def pool(runs: list[Path], out: Path, seeds: list[int] | None = None) -> dict[st
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        for run, seeds in ((run, run_plan["seeds"]) for run, run_plan in zip(runs, plans, strict=True)):
+        for run, run_seeds in ((run, run_plan["seeds"]) for run, run_plan in zip(runs, plans, strict=True)):
             infos = sorted((run / "eval").glob("*/*/eval_info.json"))
-            kept = [p for p in infos if any(p.parent.parent.name.endswith(f"_seed{s}") for s in seeds)]
+            kept = [p for p in infos if any(p.parent.parent.name.endswith(f"_seed{s}") for s in run_seeds)]
             if not kept:
-                raise FileNotFoundError(f"{run} has no eval_info.json for its seeds {seeds}")
+                raise FileNotFoundError(f"{run} has no eval_info.json for its seeds {run_seeds}")
             for path in kept:
                 target = tmp / path.relative_to(run)
                 target.parent.mkdir(parents=True, exist_ok=True)
