@@ -2,7 +2,8 @@
 
 LeRobot's `AdamWConfig` builds `torch.optim.AdamW` with torch's defaults, which on the CPU is a Python
 loop over the parameter tensors. Our networks are many small tensors (a 5-member ensemble has 90), so
-that loop costs 4x the fused kernel's CPU time per step (benchmarks/bench_train.py, docs/performance.md).
+that loop costs 2.4-3.4x the fused kernel's CPU time per step (benchmarks/bench_optimizer.py,
+docs/performance.md).
 The math (AdamW with decoupled weight decay) and every field are LeRobot's; only the kernel differs,
 which moves results by float rounding only. Registered as its own optimizer type (`djfm_adamw`) so that
 train_config.json records which kernel trained a checkpoint; a resumed run builds the same one.
