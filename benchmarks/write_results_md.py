@@ -1772,6 +1772,11 @@ LONG_RUN = "ens5_240k_walker2d"
 PRESET120K_RUNS = ("preset120k_seeds01_walker2d", "preset120k_seeds0123_walker2d", "ens5_120k_walker2d")
 
 
+# what the page cannot read from the archive: the training time (train logs) and the decision
+LONG_TIME = "Seeds 0-1 trained side by side in 2 h 7 min on the 2 cores."
+LONG_VERDICT = "Two seeds, at twice the preset's training: the preset stays at 120k steps."
+
+
 def preset120k_on(seeds) -> str:
     """The archived 120k-preset run with exactly these seeds."""
     run = next((r for r in PRESET120K_RUNS if has_run(r) and bench_cells(r)["seeds"] == list(seeds)), None)
@@ -1792,10 +1797,10 @@ def long_findings() -> str:
   {", ".join(f"{p:.2g}" for p in ps)}), the change is beyond chance at N = {n_list(sure)}.
 - The best cell, {best:.1f}% at N = {new['n'][new['surv'].index(best)]}, is {98 - best:.1f} points short of the goal's 98% and
   {expert_rate("walker")["pc"] - best:.1f} short of the expert's own {expert_rate("walker")["pc"]:.1f}% on these episodes (the section below).
-- **Flat in N, N = 1 included: {min(new['surv']):.1f}-{best:.1f}%.** {new['surv'][0]:.1f}% at N = 1 is the best one-step Walker2d
-  policy here, without the shortcut's step-size input (the shortcut gave the 60k 1e-3 ensemble 77.5%,
-  2 seeds). At N >= 4 it is {loss_range(new['surv'], old['surv'], range(2, 5))} points below the 120k preset, within chance. Two seeds, at twice the preset's
-  training (the two side by side took 2 h 7 min on the 2 cores): the preset stays at 120k steps.
+- **Across N it spans {min(new['surv']):.1f}-{best:.1f}%, the 120k preset {min(old['surv']):.1f}-{max(old['surv']):.1f}%**: its worst budget is
+  {min(new['surv']) - min(old['surv']):+.1f} points from the preset's. At N = 1, seed by seed: {slash([new['per_seed'][s][0] for s in new['seeds']])}% against
+  {slash([old['per_seed'][s][0] for s in new['seeds']])}% (the shortcut gave the 60k 1e-3 ensemble 77.5% at N = 1, 2 seeds).
+- {LONG_TIME} {LONG_VERDICT}
 """
 
 
@@ -1803,9 +1808,10 @@ def long_section() -> str:
     """The Walker2d ensemble preset at twice its steps (240k), against the 120k preset on its seeds."""
     if not has_run(LONG_RUN):
         return ""
-    seeds = seeds_label(bench_cells(LONG_RUN)["seeds"])
+    seed_list = bench_cells(LONG_RUN)["seeds"]
+    seeds = seeds_label(seed_list)
     rows = method_rows(f"Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, {seeds}", (
-        (f"120k steps (the preset), {seeds}", preset120k_on(bench_cells(LONG_RUN)["seeds"]), True, "FM"),
+        (f"120k steps (the preset), {seeds}", preset120k_on(seed_list), True, "FM"),
         ("240k steps", LONG_RUN, True, "FM"),
     ))
     return f"""## The Walker2d ensemble preset at twice its steps (240k)
@@ -1813,14 +1819,14 @@ def long_section() -> str:
 From 60k to 120k steps the preset gained most at N = 1 (39.4% to 58.4%, 5 seeds) and the least at N = 2
 (75.8% to 75.2%): training length was the last lever still moving it. Here the preset's flags train for
 240k steps (the cosine schedule stretched to the new length), {seeds}, 100 test episodes per seed and
-cell, against the 120k preset's own {seeds}. The two seeds trained side by side on the 2 cores.
+cell, against the 120k preset's own {seeds}. Two seeds at a time trained side by side on the 2 cores.
 
 {rows}
 {long_findings()}
 Command (the variable B of the section "More steps or wider members" above):
 
 ```bash
-djfm-bench run $B --out runs/ens5_240k_walker2d --steps 240000 --seeds 0 1 --jobs 2
+djfm-bench run $B --out runs/ens5_240k_walker2d --steps 240000 --seeds {" ".join(map(str, seed_list))} --jobs 2
 python benchmarks/archive_bench.py runs/ens5_240k_walker2d docs/results/ens5_240k_walker2d --no-models
 ```
 
