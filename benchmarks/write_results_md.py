@@ -1773,8 +1773,11 @@ PRESET120K_RUNS = ("preset120k_seeds01_walker2d", "preset120k_seeds0123_walker2d
 
 
 # what the page cannot read from the archive: the training time (train logs) and the decision
-LONG_TIME = "Seeds 0-1 trained side by side in 2 h 7 min on the 2 cores."
-LONG_VERDICT = "Two seeds, at twice the preset's training: the preset stays at 120k steps."
+LONG_TIME = ("Seeds 0-1 trained side by side in 2 h 7 min on the 2 cores, seeds 2-3 in 2 h 14 min (stopped once and\n"
+             "  resumed from their 35,400-step checkpoint).")
+LONG_VERDICT = ("**A trade, not a gain:** seeds 0-1 alone had it flat in N and within chance of the preset at\n"
+                "  N >= 4; over 4 seeds twice the training lifts N = 1 and lowers N = 4-64 beyond chance. The preset\n"
+                "  stays at 120k steps.")
 
 
 def preset120k_on(seeds) -> str:
@@ -2316,9 +2319,10 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   goal's 98%, and the pen expert reaches 86.0% [84, 88], the README's 87/100 inside that interval. The pen
   shortcut preset is 1.2-4.2 points below it at every N (paired, beyond chance at N = 1 and 4 only), the
   Walker2d ensemble preset 11-22 points at N >= 2; pen shares hard episodes with its expert, Walker2d does not.
-  **The Walker2d ensemble preset at 240k steps** (twice its training, 2 seeds) is flat in N at 78.0-83.5%
-  survival: N = 1 goes from 59.0% to 78.0% (paired p 1.5e-05), the best one-step policy here, while N >= 4
-  are 2-6 points lower (within chance); the preset stays at 120k steps.
+  **The Walker2d ensemble preset at 240k steps** (twice its training, 4 seeds) trades N = 1 against the
+  rest: 73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8%
+  on the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1
+  alone had looked flat and level at N >= 4; the preset stays at 120k steps.
   **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble at
   60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and 0.2-3.2 points lower on
   the pen preset (within chance); the presets keep ReLU.
