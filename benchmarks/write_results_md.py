@@ -1831,6 +1831,9 @@ Command (the variable B of the section "More steps or wider members" above):
 ```bash
 djfm-bench run $B --out runs/ens5_240k_walker2d --steps 240000 --seeds {" ".join(map(str, seed_list))} --jobs 2
 python benchmarks/archive_bench.py runs/ens5_240k_walker2d docs/results/ens5_240k_walker2d --no-models
+# the 120k preset on the same seeds, from its 5-seed archive:
+python benchmarks/pool_seeds.py docs/results/ens5_120k_walker2d --seeds 0 1 2 3 --out runs/preset120k_seeds0123_walker2d
+python benchmarks/archive_bench.py runs/preset120k_seeds0123_walker2d docs/results/preset120k_seeds0123_walker2d --no-models
 ```
 
 """
