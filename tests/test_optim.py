@@ -8,21 +8,10 @@ import draccus
 import pytest
 import torch
 from lerobot.optim.optimizers import AdamWConfig, OptimizerConfig
-from test_recipe_options import batch, make_policy
+from test_recipe_options import POLICIES, batch, make_policy, train_steps
 
-from lerobot_djfm import DDPMBaselineConfig, DDPMBaselinePolicy, DenseJumpFlowConfig, DenseJumpFlowPolicy
+from lerobot_djfm import DDPMBaselineConfig, DenseJumpFlowConfig
 from lerobot_djfm.optim import FusedAdamWConfig, can_fuse
-
-
-def train_steps(policy, optimizer, n, first_seed=0):
-    """n lerobot-train-like steps: forward, backward, optimizer step, policy.update()."""
-    policy.train()
-    for i in range(n):
-        loss, _ = policy.forward(batch(seed=first_seed + i))
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-        policy.update()
 
 
 @pytest.mark.parametrize("config_cls", [DenseJumpFlowConfig, DDPMBaselineConfig])
@@ -49,10 +38,7 @@ def test_preset_round_trips_through_train_config_json():
     assert type(decoded) is FusedAdamWConfig and decoded == opt
 
 
-@pytest.mark.parametrize(
-    "config_cls, policy_cls",
-    [(DenseJumpFlowConfig, DenseJumpFlowPolicy), (DDPMBaselineConfig, DDPMBaselinePolicy)],
-)
+@pytest.mark.parametrize("config_cls, policy_cls", POLICIES)
 @pytest.mark.parametrize("ema", [None, 0.9])
 def test_fused_preset_trains_like_torchs_loop_adamw(config_cls, policy_cls, ema):
     """On the CPU the preset asks for the fused kernel, and 20 steps land where torch's for-loop AdamW

@@ -480,7 +480,7 @@ def train_steps(policy, optimizer, n, chunk=None, first_seed=0):
         loss.backward()
         optimizer.step()
         policy.update()
-        trained.append([p.detach().clone() for p in policy.raw_model.parameters()])
+        trained.append([p.detach().clone() for p in policy.get_optim_params()])  # with an EMA: raw_model's
     return trained
 
 
