@@ -1,8 +1,10 @@
 """What `ensemble_size` K costs: one training step (forward, backward, AdamW, EMA update) and one action
 (batch 1) of the Walker2d recipe's policy at K = 1 and K members, measured in the same run, on the CPU
 with one thread. Ratios are the result; absolute times depend on the machine and its load.
+`--velocity-dims` adds other velocity MLPs (the first is the baseline), e.g. a deeper one.
 
     python benchmarks/bench_ensemble_cost.py --sizes 1 3 5 --out docs/results/ensemble_cost
+    python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
 """
 
 from __future__ import annotations
@@ -25,13 +27,14 @@ from _common import git_rev, machine, median  # noqa: E402
 from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy  # noqa: E402
 
 
-def recipe_policy(k: int, n: int) -> DenseJumpFlowPolicy:
+def recipe_policy(k: int, n: int, velocity_dims: tuple[int, ...] = (256, 256)) -> DenseJumpFlowPolicy:
     """configs/walker2d_recipe.json's network and options on Walker2d's sizes (17-D state, 6-D action)."""
     torch.manual_seed(0)
     return DenseJumpFlowPolicy(DenseJumpFlowConfig(
         device="cpu", input_features={"observation.state": PolicyFeature(FeatureType.STATE, (17,))},
         output_features={"action": PolicyFeature(FeatureType.ACTION, (6,))}, ensemble_size=k, layer_norm=True,
-        ema_decay=0.999, time_sampling="uniform", solver="euler", num_inference_steps=n, noise_scale=0.0))
+        velocity_dims=velocity_dims, ema_decay=0.999, time_sampling="uniform", solver="euler", num_inference_steps=n,
+        noise_scale=0.0))
 
 
 def train_step_s(policy: DenseJumpFlowPolicy, steps: int, warmup: int = 30) -> float:
@@ -63,6 +66,17 @@ def action_s(policy: DenseJumpFlowPolicy, calls: int, warmup: int = 50) -> float
     return (time.perf_counter() - start) / calls
 
 
+def dims_arg(text: str) -> tuple[int, ...]:
+    """One --velocity-dims value, "256,256,256", as the widths it names."""
+    try:
+        dims = tuple(int(w) for w in text.split(","))
+    except ValueError:
+        dims = ()
+    if not dims or min(dims) < 1:
+        raise argparse.ArgumentTypeError(f"expected comma-separated positive widths such as 256,256, got {text!r}")
+    return dims
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[1, 3, 5], help="ensemble sizes K (1 is the baseline)")
@@ -70,30 +84,33 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--train-steps", type=int, default=300)
     p.add_argument("--actions", type=int, default=500)
     p.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the median round is reported")
+    p.add_argument("--velocity-dims", type=dims_arg, nargs="+", default=[(256, 256)], metavar="W,W,...",
+                   help="velocity MLP hidden widths, one network per value; the first is the baseline")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     if 1 not in args.sizes or any(k < 1 for k in args.sizes):
         raise SystemExit(f"error: --sizes must be integers >= 1 and include the baseline 1, got {args.sizes}")
     torch.set_num_threads(1)
-    policies = {k: recipe_policy(k, args.n) for k in args.sizes}
-    rounds = {k: {"train": [], "act": []} for k in args.sizes}
-    for _ in range(args.repeats):  # interleaved, so a change in the machine's load hits every K alike
-        for k, policy in policies.items():
-            rounds[k]["train"].append(train_step_s(policy, args.train_steps))
-            rounds[k]["act"].append(action_s(policy, args.actions))
-    medians = {k: {what: median(v) for what, v in r.items()} for k, r in rounds.items()}
-    base = medians[1]
-    rows = [{"ensemble_size": k, "train_step_ms": 1e3 * m["train"], "action_ms": 1e3 * m["act"],
-             "train_ratio": m["train"] / base["train"], "action_ratio": m["act"] / base["act"]} for k, m in medians.items()]
+    policies = {(dims, k): recipe_policy(k, args.n, dims) for dims in args.velocity_dims for k in args.sizes}
+    rounds = {key: {"train": [], "act": []} for key in policies}
+    for _ in range(args.repeats):  # interleaved, so a change in the machine's load hits every network alike
+        for key, policy in policies.items():
+            rounds[key]["train"].append(train_step_s(policy, args.train_steps))
+            rounds[key]["act"].append(action_s(policy, args.actions))
+    medians = {key: {what: median(v) for what, v in r.items()} for key, r in rounds.items()}
+    base = medians[(args.velocity_dims[0], 1)]
+    rows = [{"velocity_dims": list(dims), "ensemble_size": k, "train_step_ms": 1e3 * m["train"], "action_ms": 1e3 * m["act"],
+             "train_ratio": m["train"] / base["train"], "action_ratio": m["act"] / base["act"]}
+            for (dims, k), m in medians.items()]
     args.out.mkdir(parents=True, exist_ok=True)
     meta = {"command": "python " + shlex.join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]),
             "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": f"{machine()}; 1 torch thread", "git": git_rev(), "n": args.n}
     (args.out / "cost.json").write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
-    lines = [f"| ensemble_size K | training step, batch 128 | ratio | action at N = {args.n}, batch 1 | ratio |",
-             "|---|---|---|---|---|"]
-    lines += [f"| {r['ensemble_size']} | {r['train_step_ms']:.2f} ms | {r['train_ratio']:.2f}x | {r['action_ms']:.3f} ms | "
-              f"{r['action_ratio']:.2f}x |" for r in rows]
+    lines = [f"| velocity MLP | ensemble_size K | training step, batch 128 | ratio | action at N = {args.n}, batch 1 | ratio |",
+             "|---|---|---|---|---|---|"]
+    lines += [f"| {r['velocity_dims']} | {r['ensemble_size']} | {r['train_step_ms']:.2f} ms | {r['train_ratio']:.2f}x | "
+              f"{r['action_ms']:.3f} ms | {r['action_ratio']:.2f}x |" for r in rows]
     lines += ["", f"Command: `{meta['command']}`  ", f"Machine: {meta['machine']}; git {meta['git']}; {meta['date']}"]
     (args.out / "cost.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

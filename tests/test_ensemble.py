@@ -247,3 +247,17 @@ def test_the_cost_benchmark_writes_its_ratios(tmp_path):
     assert "| 2 |" in (tmp_path / "cost.md").read_text()
     with pytest.raises(SystemExit, match=r"include the baseline 1, got \[2, 3\]"):
         bench.main(["--sizes", "2", "3", "--out", str(tmp_path)])
+
+
+def test_the_cost_benchmark_compares_velocity_networks(tmp_path, capsys):
+    bench = load_benchmark("bench_ensemble_cost")
+    assert bench.main(["--sizes", "1", "2", "--velocity-dims", "8,8", "8,8,8", "--n", "2", "--train-steps", "2",
+                       "--actions", "2", "--repeats", "1", "--out", str(tmp_path)]) == 0
+    rows = json.loads((tmp_path / "cost.json").read_text())["rows"]
+    assert [(r["velocity_dims"], r["ensemble_size"]) for r in rows] == [([8, 8], 1), ([8, 8], 2), ([8, 8, 8], 1),
+                                                                         ([8, 8, 8], 2)]
+    assert rows[0]["train_ratio"] == 1.0 and rows[2]["train_ratio"] != 1.0
+    assert "| [8, 8, 8] | 2 |" in (tmp_path / "cost.md").read_text()
+    with pytest.raises(SystemExit):
+        bench.main(["--velocity-dims", "8,x", "--out", str(tmp_path)])
+    assert "expected comma-separated positive widths such as 256,256, got '8,x'" in capsys.readouterr().err
