@@ -1987,6 +1987,102 @@ for r in ens5_mish_60k_walker2d sc025_mish_pen_30k; do python benchmarks/archive
 """
 
 
+DEEP_RUN = "ens5_deep_60k_walker2d"
+DEPTH_RUNS = (
+    ("two hidden layers of 256 (the preset's training at 60k steps), seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
+    ("three hidden layers of 256, 60k steps, seeds 0-4", DEEP_RUN, True, "FM"),
+    ("two hidden layers of 256, 120k steps (the preset), seeds 0-4", "ens5_120k_walker2d", True, "FM"),
+)
+BATCH_RUN = "ens5_b256_60k_walker2d"
+BATCH_RUNS = (
+    ("batch 128 (the 60k preset's seeds 0-1)", "preset60k_seeds01_walker2d", True, "FM"),
+    ("batch 256, 60k steps, seeds 0-1", BATCH_RUN, True, "FM"),
+    ("batch 128, 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d", True, "FM"),
+)
+# what the page cannot read from the archive: the decisions
+DEPTH_VERDICT = "(to be written)"
+BATCH_VERDICT = "(to be written)"
+
+
+def depth_cost() -> str:
+    """The deeper member's training-step and action cost against the preset's, from bench_ensemble_cost's archive."""
+    rows = json.loads(Path("docs/results/deep_cost/cost.json").read_text())["rows"]
+    five = {len(r["velocity_dims"]): r for r in rows if r["ensemble_size"] == 5}
+    train, act = (five[3][key] / five[2][key] for key in ("train_ratio", "action_ratio"))
+    return (f"One training step of the 5-network ensemble costs {train:.2f}x the preset's and one action (N = 16) "
+            f"{act:.2f}x\n  (`benchmarks/bench_ensemble_cost.py`, below), so 60k deep steps cost about "
+            f"{60 * train / 120:.2f}x the 120k preset's training.")
+
+
+def depth_findings() -> str:
+    """The deeper velocity MLP against the preset's at the same steps and at twice them, paired per N."""
+    deep = bench_cells(DEEP_RUN)
+    first = _pooled(DEEP_RUN, (0, 1)), _pooled("recipe_walker2d_ensemble5_60k", (0, 1))
+    return f"""- **Against two layers at the same 60k steps, three give** {paired_line(DEEP_RUN, "recipe_walker2d_ensemble5_60k",
+                                                                    "two", "FM", "euler")}.
+  Return {min(deep['ret']):,}-{max(deep['ret']):,}. Seeds 0-1, run first, had {slash(first[0])}% against {slash(first[1])}%.
+- **Against the 120k preset (twice the steps), they give** {paired_line(DEEP_RUN, "ens5_120k_walker2d", "it", "FM", "euler")}.
+- {depth_cost()}
+- {DEPTH_VERDICT}
+"""
+
+
+def batch_findings() -> str:
+    """Batch 256 against 128 at the same steps (twice the samples) and at twice the steps (the same samples)."""
+    big = bench_cells(BATCH_RUN)
+    return f"""- **Batch 256 against 128 at the same 60k steps gives** {paired_line(BATCH_RUN, "preset60k_seeds01_walker2d",
+                                                                           "128", "FM", "euler")}.
+  Return {min(big['ret']):,}-{max(big['ret']):,}.
+- **Against 128 at 120k steps (the same samples seen), it gives** {paired_line(BATCH_RUN, "preset120k_seeds01_walker2d",
+                                                                         "it", "FM", "euler")}.
+- {BATCH_VERDICT}
+"""
+
+
+def batch_part() -> str:
+    """The batch-256 screening (2 seeds), where it was run: its table and findings."""
+    if not has_run(BATCH_RUN):
+        return ""
+    table = method_rows("Walker2d ensemble (5 networks), two layers, Euler, noise_scale 0, 100 episodes per seed and cell",
+                        BATCH_RUNS)
+    return f"""**A larger batch** (`--batch_size=256`, the preset's network; a 2-seed screening): at the same steps it sees
+twice the samples, as the 120k preset does.
+
+{table}
+{batch_findings()}"""
+
+
+def depth_section() -> str:
+    """A third hidden layer in every member's velocity MLP (the only change), on the Walker2d ensemble."""
+    if not has_run(DEEP_RUN):
+        return ""
+    table = method_rows("Walker2d ensemble (5 networks), 8 episodes, Euler, noise_scale 0, 100 episodes per seed and cell",
+                        DEPTH_RUNS)
+    return f"""## A deeper velocity MLP (`--policy.velocity_dims=[256,256,256]`), and a larger batch
+
+Every policy above has the paper's velocity MLP, two hidden layers of 256, and 4x wider members did not help
+(the section "More steps or wider members"). Here every member of the Walker2d ensemble gets a third hidden layer
+of 256 and nothing else changes: the preset's flags at half its steps (60k), on the seeds and test episodes of
+the two-layer runs.
+
+{table}
+{depth_findings()}
+{archived("deep_cost/cost.md")}
+{batch_part()}
+Commands (the variable B of the section "More steps or wider members" above):
+
+```bash
+djfm-bench run $B --out runs/{DEEP_RUN} --steps 60000 --seeds 0 1 2 3 4 --jobs 2 \\
+  '--train-arg=--policy.velocity_dims=[256,256,256]'
+python benchmarks/archive_bench.py runs/{DEEP_RUN} docs/results/{DEEP_RUN} --no-models
+python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
+djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds 0 1 --jobs 2 --train-arg=--batch_size=256
+python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
+```
+
+"""
+
+
 TUNE_RUNS = (("pen_recipe", "pen, final recipe (30k steps), success %"),
              ("walker2d_recipe", "Walker2d, final recipe (30k steps), mean return"),
              ("pen_30k", "pen, benchmark models (paper recipe, FM-DJ and FM-DJbeta, 30k steps), success %"),
@@ -2502,7 +2598,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}{activation_section()}
+{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}
 ## Commands
 
 ```bash
