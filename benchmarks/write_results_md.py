@@ -2000,7 +2000,11 @@ BATCH_RUNS = (
     ("batch 128, 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d", True, "FM"),
 )
 # what the page cannot read from the archive: the decisions
-DEPTH_VERDICT = "(to be written)"
+DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
+                 "  two and lift N = 1 by 26 points. Against the 120k preset, at about two thirds of its training, they lift\n"
+                 "  N = 1-2 and lose N = 4; their worst budget (65.4%, N = 1) is 7 points above the preset's (58.4%, N = 1),\n"
+                 "  and every cell of both is 12-40 points short of the goal's 98%. The preset is unchanged until three\n"
+                 "  layers are run at its 120k steps.")
 BATCH_VERDICT = "(to be written)"
 
 
@@ -2425,6 +2429,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble at
   60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and 0.2-3.2 points lower on
   the pen preset (within chance); the presets keep ReLU.
+  **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5 seeds,
+  60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0 / 84.2 / 80.8%
+  survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two thirds of the 120k preset's
+  training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance at N = 1, 2 and 4); the preset is
+  unchanged until three layers are run at 120k steps.
 
 ## What was run, and what was cut
 
