@@ -1999,6 +1999,9 @@ BATCH_RUNS = (
     ("batch 256, 60k steps, seeds 0-1", BATCH_RUN, True, "FM"),
     ("batch 128, 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d", True, "FM"),
 )
+BATCH_COMMANDS = f"""djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds 0 1 --jobs 2 --train-arg=--batch_size=256
+python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
+"""
 # what the page cannot read from the archive: the decisions
 DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
                  "  two and lift N = 1 by 26 points. Against the 120k preset, at about two thirds of its training, they lift\n"
@@ -2080,9 +2083,7 @@ djfm-bench run $B --out runs/{DEEP_RUN} --steps 60000 --seeds 0 1 2 3 4 --jobs 2
   '--train-arg=--policy.velocity_dims=[256,256,256]'
 python benchmarks/archive_bench.py runs/{DEEP_RUN} docs/results/{DEEP_RUN} --no-models
 python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
-djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds 0 1 --jobs 2 --train-arg=--batch_size=256
-python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
-```
+{BATCH_COMMANDS if has_run(BATCH_RUN) else ""}```
 
 """
 
