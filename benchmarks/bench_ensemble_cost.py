@@ -90,6 +90,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if 1 not in args.sizes or any(k < 1 for k in args.sizes):
         raise SystemExit(f"error: --sizes must be integers >= 1 and include the baseline 1, got {args.sizes}")
+    if len(set(args.sizes)) < len(args.sizes) or len(set(args.velocity_dims)) < len(args.velocity_dims):
+        raise SystemExit(f"error: --sizes and --velocity-dims must not repeat a value, got {args.sizes} and "
+                         f"{[','.join(map(str, d)) for d in args.velocity_dims]}")
     torch.set_num_threads(1)
     policies = {(dims, k): recipe_policy(k, args.n, dims) for dims in args.velocity_dims for k in args.sizes}
     rounds = {key: {"train": [], "act": []} for key in policies}

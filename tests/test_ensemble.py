@@ -261,3 +261,5 @@ def test_the_cost_benchmark_compares_velocity_networks(tmp_path, capsys):
     with pytest.raises(SystemExit):
         bench.main(["--velocity-dims", "8,x", "--out", str(tmp_path)])
     assert "expected comma-separated positive widths such as 256,256, got '8,x'" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match=r"must not repeat a value, got \[1\] and \['8,8', '8,8'\]"):
+        bench.main(["--sizes", "1", "--velocity-dims", "8,8", "8,8", "--out", str(tmp_path)])
