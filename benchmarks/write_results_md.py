@@ -2008,7 +2008,9 @@ DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 6
                  "  N = 1-2 and lose N = 4; their worst budget (65.4%, N = 1) is 7 points above the preset's (58.4%, N = 1),\n"
                  "  and every cell of both is 12-40 points short of the goal's 98%. The preset is unchanged until three\n"
                  "  layers are run at its 120k steps.")
-BATCH_VERDICT = "(to be written)"
+BATCH_VERDICT = ("**Twice the batch does about what twice the steps do, less at N = 1.** It is above batch 128 at the same\n"
+                 "  steps at every N, and at the same samples seen it is below the 120k preset at N = 1 and 4 and level\n"
+                 "  elsewhere (2 seeds). The preset keeps batch 128.")
 
 
 def depth_cost() -> str:
@@ -2435,6 +2437,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two thirds of the 120k preset's
   training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance at N = 1, 2 and 4); the preset is
   unchanged until three layers are run at 120k steps.
+  **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps and, at the
+  same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere; the preset keeps 128.
 
 ## What was run, and what was cut
 
