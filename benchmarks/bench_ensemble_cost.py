@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import git_rev, machine, median  # noqa: E402
 
 from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy  # noqa: E402
+from lerobot_djfm.policy_common import check_dims  # noqa: E402
 
 
 def recipe_policy(k: int, n: int, velocity_dims: tuple[int, ...] = (256, 256)) -> DenseJumpFlowPolicy:
@@ -69,12 +70,9 @@ def action_s(policy: DenseJumpFlowPolicy, calls: int, warmup: int = 50) -> float
 def dims_arg(text: str) -> tuple[int, ...]:
     """One --velocity-dims value, "256,256,256", as the widths it names."""
     try:
-        dims = tuple(int(w) for w in text.split(","))
-    except ValueError:
-        dims = ()
-    if not dims or min(dims) < 1:
-        raise argparse.ArgumentTypeError(f"expected comma-separated positive widths such as 256,256, got {text!r}")
-    return dims
+        return check_dims("--velocity-dims", (int(w) for w in text.split(",")))
+    except ValueError:  # not an integer, or check_dims's refusal
+        raise argparse.ArgumentTypeError(f"expected comma-separated positive widths such as 256,256, got {text!r}") from None
 
 
 def main(argv: list[str] | None = None) -> int:

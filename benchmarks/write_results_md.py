@@ -2004,10 +2004,8 @@ python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --n
 """
 # what the page cannot read from the archive: the decisions
 DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
-                 "  two and lift N = 1 by 26 points. Against the 120k preset, at about two thirds of its training, they lift\n"
-                 "  N = 1-2 and lose N = 4; their worst budget (65.4%, N = 1) is 7 points above the preset's (58.4%, N = 1),\n"
-                 "  and every cell of both is 12-40 points short of the goal's 98%. The preset is unchanged until three\n"
-                 "  layers are run at its 120k steps.")
+                 "  two; against the 120k preset, at about two thirds of its training, they lift N = 1-2 and lose N = 4.\n"
+                 "  The preset is unchanged until three layers are run at its 120k steps.")
 BATCH_VERDICT = ("**Twice the batch does about what twice the steps do, less at N = 1.** It is above batch 128 at the same\n"
                  "  steps at every N, and at the same samples seen it is below the 120k preset at N = 1 and 4 and level\n"
                  "  elsewhere (2 seeds). The preset keeps batch 128.")
@@ -2025,13 +2023,19 @@ def depth_cost() -> str:
 
 def depth_findings() -> str:
     """The deeper velocity MLP against the preset's at the same steps and at twice them, paired per N."""
-    deep = bench_cells(DEEP_RUN)
+    two, deep, preset = (bench_cells(run) for _, run, *_ in DEPTH_RUNS)
     first = _pooled(DEEP_RUN, (0, 1)), _pooled("recipe_walker2d_ensemble5_60k", (0, 1))
+    worst = {name: (min(row["surv"]), row["n"][row["surv"].index(min(row["surv"]))]) for name, row in
+             (("deep", deep), ("preset", preset))}
+    cells = deep["surv"] + preset["surv"]
     return f"""- **Against two layers at the same 60k steps, three give** {paired_line(DEEP_RUN, "recipe_walker2d_ensemble5_60k",
                                                                     "two", "FM", "euler")}.
   Return {min(deep['ret']):,}-{max(deep['ret']):,}. Seeds 0-1, run first, had {slash(first[0])}% against {slash(first[1])}%.
 - **Against the 120k preset (twice the steps), they give** {paired_line(DEEP_RUN, "ens5_120k_walker2d", "it", "FM", "euler")}.
 - {depth_cost()}
+- Three layers lift N = 1 by {deep['surv'][0] - two['surv'][0]:.0f} points over two at 60k. Their worst budget ({worst['deep'][0]:.1f}%,
+  N = {worst['deep'][1]}) is {worst['deep'][0] - worst['preset'][0]:.0f} points above the 120k preset's ({worst['preset'][0]:.1f}%, N = {worst['preset'][1]}), and every cell
+  of both is {98 - max(cells):.0f}-{98 - min(cells):.0f} points short of the goal's 98%.
 - {DEPTH_VERDICT}
 """
 
