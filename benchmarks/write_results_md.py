@@ -2052,6 +2052,94 @@ def batch_findings() -> str:
 """
 
 
+DEEP_LONG_RUN = "ens5_deep_120k_walker2d"
+# the 60k deep run and the subsets of its seeds the 120k deep run is set beside (benchmarks/pool_seeds.py --seeds)
+DEEP60K_RUNS = ("deep60k_seeds01_walker2d", DEEP_RUN)
+DEEP_LONG_VERDICT = "TODO"
+
+
+def deep60k_on(seeds) -> str:
+    """The archived 60k three-layer run with exactly these seeds."""
+    run = next((r for r in DEEP60K_RUNS if has_run(r) and bench_cells(r)["seeds"] == list(seeds)), None)
+    assert run is not None, f"no archived 60k three-layer run has seeds {list(seeds)}: pool_seeds.py --seeds"
+    return run
+
+
+def deep_long_findings() -> str:
+    """Three layers at the preset's 120k steps against two layers at 120k and three at 60k, same seeds."""
+    new = bench_cells(DEEP_LONG_RUN)
+    preset, short = preset120k_on(new["seeds"]), deep60k_on(new["seeds"])
+    worst = {name: min(bench_cells(run)["surv"]) for name, run in (("new", DEEP_LONG_RUN), ("preset", preset))}
+    return f"""- **Against two layers at 120k steps (the preset), three give** {paired_line(DEEP_LONG_RUN, preset, "it", "FM", "euler")}.
+  Return {min(new['ret']):,}-{max(new['ret']):,}. The worst budget is {worst['new']:.1f}% against the preset's {worst['preset']:.1f}%.
+- **Against three layers at 60k steps, 120k give** {paired_line(DEEP_LONG_RUN, short, "60k", "FM", "euler")}.
+- Every cell is {98 - max(new['surv']):.1f}-{98 - min(new['surv']):.1f} points short of the goal's 98%.
+- {DEEP_LONG_VERDICT}
+"""
+
+
+def deep_long_commands() -> str:
+    """The 120k three-layer run's commands, and the 60k run's seeds it is set beside (none before it is archived)."""
+    if not has_run(DEEP_LONG_RUN):
+        return ""
+    seeds = " ".join(map(str, bench_cells(DEEP_LONG_RUN)["seeds"]))
+    short = deep60k_on(bench_cells(DEEP_LONG_RUN)["seeds"])
+    return f"""djfm-bench run $B --out runs/{DEEP_LONG_RUN} --steps 120000 --seeds {seeds} --jobs 2 \\
+  '--train-arg=--policy.velocity_dims=[256,256,256]'
+python benchmarks/archive_bench.py runs/{DEEP_LONG_RUN} docs/results/{DEEP_LONG_RUN} --no-models
+""" + ("" if short == DEEP_RUN else f"""python benchmarks/pool_seeds.py docs/results/{DEEP_RUN} --seeds {seeds} --out runs/{short}
+python benchmarks/archive_bench.py runs/{short} docs/results/{short} --no-models
+""")
+
+
+def deep_long_part() -> str:
+    """Three layers at the preset's 120k steps, where it was run: its table and findings."""
+    if not has_run(DEEP_LONG_RUN):
+        return ""
+    seed_list = bench_cells(DEEP_LONG_RUN)["seeds"]
+    seeds = seeds_label(seed_list)
+    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds} x 100 episodes", (
+        (f"two layers, 120k steps (the preset), {seeds}", preset120k_on(seed_list), True, "FM"),
+        (f"three layers, 60k steps, {seeds}", deep60k_on(seed_list), True, "FM"),
+        ("three layers, 120k steps", DEEP_LONG_RUN, True, "FM"),
+    ))
+    return f"""**Three layers at the preset's 120k steps** ({seeds}; the cosine schedule stretched to the new length):
+
+{table}
+{deep_long_findings()}
+"""
+
+
+PEN_DEEP_RUN = "sc025_deep_pen_30k"
+PEN_DEPTH_RUNS = (
+    ("two layers (the pen shortcut preset, `configs/pen_recipe_shortcut.json`)", "sc025_pen_30k", True),
+    ("three layers", PEN_DEEP_RUN, True),
+)
+PEN_DEPTH_VERDICT = "TODO"
+PEN_DEEP_COMMANDS = f"""djfm-bench run pen --out runs/{PEN_DEEP_RUN} --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
+  --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 \\
+  '--train-arg=--policy.velocity_dims=[256,256,256]'
+python benchmarks/archive_bench.py runs/{PEN_DEEP_RUN} docs/results/{PEN_DEEP_RUN} --no-models
+"""
+
+
+def pen_depth_part() -> str:
+    """Three layers on the pen shortcut preset (the only change), where it was run: its table and findings."""
+    if not has_run(PEN_DEEP_RUN):
+        return ""
+    table = method_rows("pen, dense-jump, seeds 0-4 x 100 episodes", PEN_DEPTH_RUNS)
+    pen, base = bench_cells(PEN_DEEP_RUN, "FM-DJ"), bench_cells("sc025_pen_30k", "FM-DJ")
+    return f"""**Pen: three layers on the shortcut preset** (30k steps, its seeds and test episodes):
+
+{table}
+- **Three layers give** {paired_line(PEN_DEEP_RUN, "sc025_pen_30k", "two", "FM-DJ", "dense_jump")},
+  lower in {cells_lower(pen, base)} of the {len(pen['seeds']) * len(pen['n'])} seed cells; the best cell is {max(pen['surv']):.1f}% (the goal: 87%; the
+  expert: {expert_rate("pen_stochastic")["pc"]:.1f}% on these episodes).
+- {PEN_DEPTH_VERDICT}
+
+"""
+
+
 def batch_part() -> str:
     """The batch-256 screening (2 seeds), where it was run: its table and findings."""
     if not has_run(BATCH_RUN):
@@ -2081,7 +2169,7 @@ the two-layer runs.
 {table}
 {depth_findings()}
 {archived("deep_cost/cost.md")}
-{batch_part()}
+{deep_long_part()}{pen_depth_part()}{batch_part()}
 Commands (the variable B of the section "More steps or wider members" above):
 
 ```bash
@@ -2089,7 +2177,7 @@ djfm-bench run $B --out runs/{DEEP_RUN} --steps 60000 --seeds 0 1 2 3 4 --jobs 2
   '--train-arg=--policy.velocity_dims=[256,256,256]'
 python benchmarks/archive_bench.py runs/{DEEP_RUN} docs/results/{DEEP_RUN} --no-models
 python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
-{BATCH_COMMANDS if has_run(BATCH_RUN) else ""}```
+{deep_long_commands()}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{BATCH_COMMANDS if has_run(BATCH_RUN) else ""}```
 
 """
 
