@@ -2005,7 +2005,7 @@ python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --n
 # what the page cannot read from the archive: the decisions
 DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
                  "  two; against the 120k preset, at about two thirds of its training, they lift N = 1-2 and lose N = 4.\n"
-                 "  At the preset's 120k steps, below, they are the most even policy on 2 seeds.")
+                 "  At the preset's 120k steps (below, 4 seeds) they trade with it the same way.")
 BATCH_VERDICT = ("**Twice the batch does about what twice the steps do, less at N = 1.** It is above batch 128 at the same\n"
                  "  steps at every N, and at the same samples seen it is below the 120k preset at N = 1 and 4 and level\n"
                  "  elsewhere (2 seeds). The preset keeps batch 128.")
@@ -2054,10 +2054,12 @@ def batch_findings() -> str:
 
 DEEP_LONG_RUN = "ens5_deep_120k_walker2d"
 # the 60k deep run and the subsets of its seeds the 120k deep run is set beside (benchmarks/pool_seeds.py --seeds)
-DEEP60K_RUNS = ("deep60k_seeds01_walker2d", "deep60k_seeds0123_walker2d", DEEP_RUN)
-DEEP_LONG_VERDICT = ("**On 2 seeds the most even Walker2d policy here, not yet a preset.** Its worst budget is above the\n"
-                     "  preset's and N = 2 gains beyond chance, while N = 4 and 16 are lower within chance. Two-seed hints\n"
-                     "  have been taken back by 5 seeds before (Mish, the 1e-3 learning rate), so the preset waits for more seeds.")
+DEEP60K_RUNS = ("deep60k_seeds0123_walker2d", DEEP_RUN)
+DEEP_LONG_VERDICT = ("**A trade again, and no better than 60k steps.** Against the preset three layers lift N = 1-2 and\n"
+                     "  lose 4-5 points at N = 4 and 16 (p 0.05-0.09); against three layers at 60k, twice the steps move no N\n"
+                     "  beyond chance. Seeds 0-1 alone had looked like the most even policy here (N = 4-16 within 5 points of the\n"
+                     "  preset); seeds 2-3 (66.5 / 83.5 / 82.0 / 77.0 / 84.5% against 61.5 / 79.5 / 87.5 / 82.5 / 87.0%) gained less\n"
+                     "  at N = 2 and lost as much at N = 4-16. The preset is unchanged.")
 
 
 def deep60k_on(seeds) -> str:
@@ -2530,8 +2532,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0 / 84.2 / 80.8%
   survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two thirds of the 120k preset's
   training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance at N = 1, 2 and 4). At the preset's
-  120k steps (2 seeds so far) three layers give 66.5 / 88.5 / 83.0 / 81.0 / 83.5% against the preset's 59.0 / 75.5 / 86.0 /
-  86.0 / 82.5% on those seeds (beyond chance at N = 2 only); the preset is unchanged until more seeds are in.
+  120k steps (4 seeds) they trade the same way (66.5 / 86.0 / 82.5 / 79.0 / 84.0% against the preset's 60.2 / 77.5 / 86.8 /
+  84.2 / 84.8% on those seeds; beyond chance at N = 2 only) and are level with three layers at 60k; the preset is unchanged.
   **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps and, at the
   same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere; the preset keeps 128.
 
