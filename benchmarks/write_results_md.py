@@ -2119,7 +2119,9 @@ PEN_DEPTH_RUNS = (
     ("two layers (the pen shortcut preset, `configs/pen_recipe_shortcut.json`)", "sc025_pen_30k", True),
     ("three layers", PEN_DEEP_RUN, True),
 )
-PEN_DEPTH_VERDICT = "TODO"
+PEN_DEPTH_VERDICT = ("**Level with two layers.** N = 1 is 3.4 points lower (seed 2 alone falls to 71%), within chance, and\n"
+                     "  N = 2-64 are within 1 point. The best cell, 86.0% at N = 2, is the expert's own rate on these episodes and\n"
+                     "  short of the goal's 87%. The pen preset keeps two layers.")
 PEN_DEEP_COMMANDS = f"""djfm-bench run pen --out runs/{PEN_DEEP_RUN} --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]'
@@ -2533,7 +2535,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two thirds of the 120k preset's
   training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance at N = 1, 2 and 4). At the preset's
   120k steps (4 seeds) they trade the same way (66.5 / 86.0 / 82.5 / 79.0 / 84.0% against the preset's 60.2 / 77.5 / 86.8 /
-  84.2 / 84.8% on those seeds; beyond chance at N = 2 only) and are level with three layers at 60k; the preset is unchanged.
+  84.2 / 84.8% on those seeds; beyond chance at N = 2 only) and are level with three layers at 60k; the preset is unchanged. On the pen shortcut preset three layers are level with
+  two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5 seeds; no N beyond chance).
   **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps and, at the
   same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere; the preset keeps 128.
 
