@@ -2535,8 +2535,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two thirds of the 120k preset's
   training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance at N = 1, 2 and 4). At the preset's
   120k steps (4 seeds) they trade the same way (66.5 / 86.0 / 82.5 / 79.0 / 84.0% against the preset's 60.2 / 77.5 / 86.8 /
-  84.2 / 84.8% on those seeds; beyond chance at N = 2 only) and are level with three layers at 60k; the preset is unchanged. On the pen shortcut preset three layers are level with
-  two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5 seeds; no N beyond chance).
+  84.2 / 84.8% on those seeds; beyond chance at N = 2 only) and are level with three layers at 60k; the preset is
+  unchanged. On the pen shortcut preset three layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against
+  83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5 seeds; no N beyond chance).
   **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps and, at the
   same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere; the preset keeps 128.
 
