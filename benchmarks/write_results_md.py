@@ -2169,8 +2169,8 @@ def depth_section() -> str:
 
 Every policy above has the paper's velocity MLP, two hidden layers of 256, and 4x wider members did not help
 (the section "More steps or wider members"). Here every member of the Walker2d ensemble gets a third hidden layer
-of 256 and nothing else changes: the preset's flags at half its steps (60k), on the seeds and test episodes of
-the two-layer runs.
+of 256 and nothing else changes: the preset's flags at half its steps (60k) and at its 120k steps, on the seeds
+and test episodes of the two-layer runs; then the pen shortcut preset gets the same third layer.
 
 {table}
 {depth_findings()}
