@@ -1780,11 +1780,15 @@ LONG_VERDICT = ("**A trade, not a gain:** seeds 0-1 alone had it flat in N and w
                 "  stays at 120k steps.")
 
 
-def preset120k_on(seeds) -> str:
-    """The archived 120k-preset run with exactly these seeds."""
-    run = next((r for r in PRESET120K_RUNS if has_run(r) and bench_cells(r)["seeds"] == list(seeds)), None)
-    assert run is not None, f"no archived 120k-preset run has seeds {list(seeds)}: pool_seeds.py --seeds"
+def run_on(runs, seeds, what: str) -> str:
+    """The archived run among `runs` (a run and its seed subsets) with exactly these seeds."""
+    run = next((r for r in runs if has_run(r) and bench_cells(r)["seeds"] == list(seeds)), None)
+    assert run is not None, f"no archived {what} run has seeds {list(seeds)}: pool_seeds.py --seeds"
     return run
+
+
+def preset120k_on(seeds) -> str:
+    return run_on(PRESET120K_RUNS, seeds, "120k-preset")
 
 
 def long_findings() -> str:
@@ -2063,19 +2067,15 @@ DEEP_LONG_VERDICT = ("**A trade again, and no better than 60k steps.** Against t
 
 
 def deep60k_on(seeds) -> str:
-    """The archived 60k three-layer run with exactly these seeds."""
-    run = next((r for r in DEEP60K_RUNS if has_run(r) and bench_cells(r)["seeds"] == list(seeds)), None)
-    assert run is not None, f"no archived 60k three-layer run has seeds {list(seeds)}: pool_seeds.py --seeds"
-    return run
+    return run_on(DEEP60K_RUNS, seeds, "60k three-layer")
 
 
 def deep_long_findings() -> str:
     """Three layers at the preset's 120k steps against two layers at 120k and three at 60k, same seeds."""
     new = bench_cells(DEEP_LONG_RUN)
     preset, short = preset120k_on(new["seeds"]), deep60k_on(new["seeds"])
-    worst = {name: min(bench_cells(run)["surv"]) for name, run in (("new", DEEP_LONG_RUN), ("preset", preset))}
     return f"""- **Against two layers at 120k steps (the preset), three give** {paired_line(DEEP_LONG_RUN, preset, "it", "FM", "euler")}.
-  Return {min(new['ret']):,}-{max(new['ret']):,}. The worst budget is {worst['new']:.1f}% against the preset's {worst['preset']:.1f}%.
+  Return {min(new['ret']):,}-{max(new['ret']):,}. The worst budget is {min(new['surv']):.1f}% against the preset's {min(bench_cells(preset)['surv']):.1f}%.
 - **Against three layers at 60k steps, 120k give** {paired_line(DEEP_LONG_RUN, short, "60k", "FM", "euler")}.
 - Every cell is {98 - max(new['surv']):.1f}-{98 - min(new['surv']):.1f} points short of the goal's 98%.
 - {DEEP_LONG_VERDICT}
@@ -2086,8 +2086,8 @@ def deep_long_commands() -> str:
     """The 120k three-layer run's commands, and the 60k run's seeds it is set beside (none before it is archived)."""
     if not has_run(DEEP_LONG_RUN):
         return ""
-    seeds = " ".join(map(str, bench_cells(DEEP_LONG_RUN)["seeds"]))
-    short = deep60k_on(bench_cells(DEEP_LONG_RUN)["seeds"])
+    seed_list = bench_cells(DEEP_LONG_RUN)["seeds"]
+    seeds, short = " ".join(map(str, seed_list)), deep60k_on(seed_list)
     return f"""djfm-bench run $B --out runs/{DEEP_LONG_RUN} --steps 120000 --seeds {seeds} --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]'
 python benchmarks/archive_bench.py runs/{DEEP_LONG_RUN} docs/results/{DEEP_LONG_RUN} --no-models
