@@ -1857,6 +1857,29 @@ def expert_rate(name: str) -> dict:
             "episodes": summary["episodes"], "ret": summary["mean_return"]}
 
 
+GOAL_PRESETS = (  # (task, label, archived run, method): the presets issue #10's goal is measured on
+    ("walker2d", "Walker2d ensemble preset (`configs/walker2d_recipe_ensemble.json`, Euler)", "ens5_120k_walker2d", "FM"),
+    ("pen", "pen shortcut preset (`configs/pen_recipe_shortcut.json`, dense-jump)", "sc025_pen_30k_10seeds", "FM-DJ"),
+)
+
+
+def goal_table() -> str:
+    """The presets per N beside the experts on the same test episodes and issue #10's bars, in one table."""
+    bars = {"walker2d": ("walker", "4,340 / 98%"), "pen": ("pen_stochastic", "87%")}
+    rows = ["| preset | " + " | ".join(f"N={n}" for n in N_VALUES) + " | the expert | the goal |",
+            "|---|" + "---|" * (len(N_VALUES) + 2)]
+    for task, label, run, method in GOAL_PRESETS:
+        walker = task == "walker2d"
+        c, (expert, bar) = bench_cells(run, method), bars[task]
+        e = expert_rate(expert)
+        cells = [(f"{r:,} / " if walker else "") + f"{s:.1f}% [{lo}, {hi}]" for r, s, (lo, hi) in zip(c["ret"], c["surv"], c["ci"])]
+        cells.append((f"{e['ret']:,.0f} / " if walker else "") + f"{e['pc']:.1f}% [{e['ci'][0]}, {e['ci'][1]}]")
+        rows.append(f"| {label}, {len(c['seeds'])} seeds x 100 | " + " | ".join(cells) + f" | {bar} |")
+    return ("**Where the presets stand against issue #10's goal** (Walker2d: return / survival; pen: success; "
+            "95% Wilson intervals\nover the pooled episodes; the expert: its actor through lerobot-eval on the test "
+            f"episodes of seeds 0-9, {e['episodes']:,} per task,\none action per step, so no N):\n\n" + "\n".join(rows) + "\n")
+
+
 def expert_bar_rows(run: str) -> list[dict]:
     return sorted((r for r in expert_bar()["rows"] if r["run"] == run), key=lambda r: r["n"])
 
@@ -2446,6 +2469,7 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
 
 ## In short
 
+{goal_table()}
 At the paper's training length (5,000 epochs), 100 test episodes per seed and cell, last checkpoint:
 - **Walker2d (5 seeds): every row is 40-64% below the paper's return.** The best is FM at N = 4-64
   (2,389-2,447, 30-31% survival); FM-DJbeta, the paper's best row, is at 1,676-1,809 (12-14%).
