@@ -1875,9 +1875,9 @@ def goal_table() -> str:
         cells = [(f"{r:,} / " if walker else "") + f"{s:.1f}% [{lo}, {hi}]" for r, s, (lo, hi) in zip(c["ret"], c["surv"], c["ci"])]
         cells.append((f"{e['ret']:,.0f} / " if walker else "") + f"{e['pc']:.1f}% [{e['ci'][0]}, {e['ci'][1]}]")
         rows.append(f"| {label}, {len(c['seeds'])} seeds x 100 | " + " | ".join(cells) + f" | {bar} |")
-    return ("**Where the presets stand against issue #10's goal** (Walker2d: return / survival; pen: success; "
-            "95% Wilson intervals\nover the pooled episodes; the expert: its actor through lerobot-eval on the test "
-            f"episodes of seeds 0-9, {e['episodes']:,} per task,\none action per step, so no N):\n\n" + "\n".join(rows) + "\n")
+    return ("\n".join(rows) + "\n\nWalker2d: return / survival; pen: success; 95% Wilson intervals over the pooled "
+            "episodes. The expert: its actor\nthrough lerobot-eval on the test episodes of seeds 0-9, "
+            f"{e['episodes']:,} per task, one action per step (so no N).\n")
 
 
 def expert_bar_rows(run: str) -> list[dict]:
@@ -2469,7 +2469,6 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
 
 ## In short
 
-{goal_table()}
 At the paper's training length (5,000 epochs), 100 test episodes per seed and cell, last checkpoint:
 - **Walker2d (5 seeds): every row is 40-64% below the paper's return.** The best is FM at N = 4-64
   (2,389-2,447, 30-31% survival); FM-DJbeta, the paper's best row, is at 1,676-1,809 (12-14%).
@@ -2487,83 +2486,90 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   pen it moves all 10 models (to epochs 1,003-4,512), lifts the Beta models by 2.4 points on
   average and not the uniform ones, puts the cells at 79.4-83.8%, and the Euler drop at N = 64
   mostly disappears (80.0% where the last checkpoint had 75.8%).
-- **Beyond the paper** (the recipe ablation): uniform times + layer norm + EMA + a cosine schedule,
-  and on Walker2d a deterministic sampler (`noise_scale` 0) with Euler steps, reach 2,916-3,531
-  return and 43-65% survival on Walker2d (N = 1..64) and 78.6-85.2% on pen (5 seeds x 100
-  episodes): above every paper-recipe row we trained on Walker2d, level with the best one on pen
-  (FM-DJ, which trains 8x longer), and short of the issue's goal on both (4,340 and 98%; 87%).
-  On the Walker2d recipe models Euler does not degrade with N and beats dense-jump from N = 4; on
-  the pen recipe models it falls with N, as in the paper, and dense-jump does not. The mean action
-  of the 5 Walker2d recipe models (one ensemble, 100 episodes) reaches 3,939-4,033 and 76-81% at
-  N >= 2, as good as the best single model (on pen it gains nothing: 77-85%); observation noise
-  (0-10%) and the best checkpoint by validation do not help, and a 4x wider network (2 seeds:
-  68.5-71% at every N) is undecided. **An ensemble in one policy** (`--policy.ensemble_size`, or
-  `djfm-ensemble` to pack trained models) makes that usable through lerobot-eval: the Walker2d
-  ensemble preset (5 networks x 120k steps, 1.7x the training of one 312k-step network) reaches
-  {PRESET['ret']} return and {PRESET['surv']}% survival at N >= 2 and {PRESET['n1']}% at N = 1 over {PRESET['seeds']} x 100
-  episodes (at 60k steps: {PRESET_60K['ret']}, {PRESET_60K['surv']}% and {PRESET_60K['n1']}%), the best Walker2d recipe here, and
-  is still short of the goal. Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts
-  Walker2d (58-63% survival at N >= 2 against 65-80%, 2 seeds) and is level with the recipe on pen
-  (81.2-85.2%); all 50 expert episodes instead of 8 (a diagnostic beyond the goal's data) lift the
-  30k-step ensemble to 77-90% at N >= 2 and 48% at N = 1, and at 60k steps to 4,276-4,369 return
-  and 90-93% survival at N >= 2 (2 seeds): near the expert, with data the goal does not allow.
-  4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not help. Predicting the clean
-  action instead of the velocity (`prediction=action`, 2 seeds) makes the Walker2d ensemble flat in
-  N (67.5-72.0% survival at 60k steps, 64.5-69.5% at 120k) and the best N = 1 policy here (67.5-69.5%; the 120k preset 59.0% on those seeds),
-  but it is below the velocity ensemble from N = 2 on, and on pen it is level with the recipe
-  (77.2-82.6%). A residual output (v + a_t, `prediction=residual`) lies between the two on Walker2d
-  (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2 seeds) and is level with the recipe on pen
-  (77.8-86.4%, 5 seeds). The presets keep velocities.
-  A peak learning rate of 1e-3 instead of 3e-4 looked, on 2 seeds, like the 120k preset at a quarter
-  of its training (73.0-88.0% survival at N >= 2); over 5 seeds it is 66.6-78.4% at N >= 2 and 29.2%
-  at N = 1, about the 60k preset (75.8-79.8%, 39.4%) and below the 120k one (75.2-86.4%, 58.4%); on
-  pen it is level with the recipe (77.8-83.4%), and so is half the training (15k steps: 75.4-84.2%). 10 members instead of 5 do not help (7.0-81.5% at
-  30k steps). The presets are unchanged. **Where the Walker2d ensembles fall** (`benchmarks/fall_analysis.py`
-  on the archived episodes): never in the first 100 steps, mostly at steps 301-500, where the expert
-  stops accelerating and where its own fall is, and hardly more often on the same test episodes than
-  chance would have it (phi -0.03 to 0.17 across N and models): a per-step hazard, not hard initial states. Trimming the last 100 steps
-  of the expert's fall from the data (`djfm-prep --trim-failed 100`, 2 seeds) raises the hazard there
-  and costs 6.5-17.5 points of survival: the approach to the fall is data the policies need; appending
-  4 copies of it (`--repeat-failed 100 4`) moves the falls later and does not help (-9.0 to +0.5).
-  **Corrective labels from the simulator** (`djfm-prep --corrective`: perturbed expert states labelled
-  with the correction that returns the MuJoCo model to the expert's path, CCIL-style) are further from
-  the expert actor's own action than the unperturbed label is, at every noise level and horizon (their
-  direction has a cosine of 0.04-0.07 with the expert's response), and 4 copies of them cost 10.5-23.0
-  points of survival at every N (2 seeds).
-  **Shortcut self-consistency** (`shortcut_fraction`: a step-size input, and a quarter of every batch
-  trained so one step matches two of the network's own half steps) makes one step a good policy: the
-  Walker2d ensemble's N = 1 survival goes from 36.5% to 69.5% at 30k steps and from 51.5% to 77.5%
-  at 60k (2 seeds), the best one-step policy here, while N = 4..64 lose 3-20 points (65-80%); a
-  fraction of 0.1 does not give them back (56-68% at N >= 2, 60k), and on the 120k preset it trades
-  the same way (N = 1 59.0% to 69.5%, N = 2-16 9-16 points lower, N = 64 level); on pen
-  it is above the recipe at every N over 10 seeds x 100 episodes (81.8-84.8% against 76.5-83.6%;
-  +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
-  `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset, action chunks of
-  4 cost 8.4-11 points at every N (7-13.4 without temporal ensembling, 5 seeds; on the recipe
-  8.8-14.6), 60k steps instead of 30k gives 81.2-82.6% (flat in N, not higher), observation
-  noise 0.05 gives 82.6-86.0% (level), and sampling with noise_scale 1.5 is lower at every N.
-  **The bar where the policies are scored** (`benchmarks/expert_bar.py`: the expert actors through
+
+**Beyond the paper** (issue #10: a recipe that imitates the expert at every N):
+
+{goal_table()}
+- **The recipe** (the ablation below): uniform times + layer norm + EMA + a cosine schedule, and on Walker2d a
+  deterministic sampler (`noise_scale` 0) with Euler steps, reach 2,916-3,531 return and 43-65% survival on
+  Walker2d (N = 1..64) and 78.6-85.2% on pen (5 seeds x 100 episodes): above every paper-recipe row we trained
+  on Walker2d, level with the best one on pen (FM-DJ, which trains 8x longer), and short of the issue's goal
+  on both (4,340 and 98%; 87%). On the Walker2d recipe models Euler does not degrade with N and beats
+  dense-jump from N = 4; on the pen recipe models it falls with N, as in the paper, and dense-jump does not.
+  The mean action of the 5 Walker2d recipe models (one ensemble, 100 episodes) reaches 3,939-4,033 and 76-81%
+  at N >= 2, as good as the best single model (on pen it gains nothing: 77-85%); observation noise (0-10%) and
+  the best checkpoint by validation do not help, and a 4x wider network (2 seeds: 68.5-71% at every N) is
+  undecided.
+- **An ensemble in one policy** (`--policy.ensemble_size`, or `djfm-ensemble` to pack trained models) makes
+  that usable through lerobot-eval: the Walker2d ensemble preset (5 networks x 120k steps, 1.7x the training
+  of one 312k-step network) reaches {PRESET['ret']} return and {PRESET['surv']}% survival at N >= 2
+  and {PRESET['n1']}% at N = 1 over {PRESET['seeds']} x 100 episodes (at 60k steps: {PRESET_60K['ret']}, {PRESET_60K['surv']}%
+  and {PRESET_60K['n1']}%), the best Walker2d recipe here, and is still short of the goal.
+- **The data.** Leaving out the expert's failed episodes (`djfm-prep --min-return`) hurts Walker2d (58-63%
+  survival at N >= 2 against 65-80%, 2 seeds) and is level with the recipe on pen (81.2-85.2%); all 50 expert
+  episodes instead of 8 (a diagnostic beyond the goal's data) lift the 30k-step ensemble to 77-90% at N >= 2
+  and 48% at N = 1, and at 60k steps to 4,276-4,369 return and 90-93% survival at N >= 2 (2 seeds): near the
+  expert, with data the goal does not allow.
+- **Width, learning rate, members.** 4x wider members and, on pen, Beta(0.5, 0.5) times (80.0-85.2%) do not
+  help. A peak learning rate of 1e-3 instead of 3e-4 looked, on 2 seeds, like the 120k preset at a quarter of
+  its training (73.0-88.0% survival at N >= 2); over 5 seeds it is 66.6-78.4% at N >= 2 and 29.2% at N = 1,
+  about the 60k preset (75.8-79.8%, 39.4%) and below the 120k one (75.2-86.4%, 58.4%); on pen it is level with
+  the recipe (77.8-83.4%), and so is half the training (15k steps: 75.4-84.2%). 10 members instead of 5 do not
+  help (7.0-81.5% at 30k steps). The presets are unchanged.
+- **What the network predicts.** Predicting the clean action instead of the velocity (`prediction=action`, 2
+  seeds) makes the Walker2d ensemble flat in N (67.5-72.0% survival at 60k steps, 64.5-69.5% at 120k) and the
+  best N = 1 policy here (67.5-69.5%; the 120k preset 59.0% on those seeds), but it is below the velocity
+  ensemble from N = 2 on, and on pen it is level with the recipe (77.2-82.6%). A residual output (v + a_t,
+  `prediction=residual`) lies between the two on Walker2d (61.0% at N = 1, 58.0-74.5% at N >= 2, 30k steps, 2
+  seeds) and is level with the recipe on pen (77.8-86.4%, 5 seeds). The presets keep velocities.
+- **Where the Walker2d ensembles fall** (`benchmarks/fall_analysis.py` on the archived episodes): never in the
+  first 100 steps, mostly at steps 301-500, where the expert stops accelerating and where its own fall is, and
+  hardly more often on the same test episodes than chance would have it (phi -0.03 to 0.17 across N and
+  models): a per-step hazard, not hard initial states. Trimming the last 100 steps of the expert's fall from
+  the data (`djfm-prep --trim-failed 100`, 2 seeds) raises the hazard there and costs 6.5-17.5 points of
+  survival: the approach to the fall is data the policies need; appending 4 copies of it (`--repeat-failed 100
+  4`) moves the falls later and does not help (-9.0 to +0.5).
+- **Corrective labels from the simulator** (`djfm-prep --corrective`: perturbed expert states labelled with
+  the correction that returns the MuJoCo model to the expert's path, CCIL-style) are further from the expert
+  actor's own action than the unperturbed label is, at every noise level and horizon (their direction has a
+  cosine of 0.04-0.07 with the expert's response), and 4 copies of them cost 10.5-23.0 points of survival at
+  every N (2 seeds).
+- **Shortcut self-consistency** (`shortcut_fraction`: a step-size input, and a quarter of every batch trained
+  so one step matches two of the network's own half steps) makes one step a good policy: the Walker2d
+  ensemble's N = 1 survival goes from 36.5% to 69.5% at 30k steps and from 51.5% to 77.5% at 60k (2 seeds),
+  the best one-step policy here, while N = 4..64 lose 3-20 points (65-80%); a fraction of 0.1 does not give
+  them back (56-68% at N >= 2, 60k), and on the 120k preset it trades the same way (N = 1 59.0% to 69.5%, N =
+  2-16 9-16 points lower, N = 64 level); on pen it is above the recipe at every N over 10 seeds x 100 episodes
+  (81.8-84.8% against 76.5-83.6%; +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
+  `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset, action chunks of 4 cost
+  8.4-11 points at every N (7-13.4 without temporal ensembling, 5 seeds; on the recipe 8.8-14.6), 60k steps
+  instead of 30k gives 81.2-82.6% (flat in N, not higher), observation noise 0.05 gives 82.6-86.0% (level),
+  and sampling with noise_scale 1.5 is lower at every N.
+- **The bar where the policies are scored** (`benchmarks/expert_bar.py`: the expert actors through
   lerobot-eval on the same test episodes, 10 seeds x 100): the Walker2d expert survives 97.3%, below the
   goal's 98%, and the pen expert reaches 86.0% [84, 88], the README's 87/100 inside that interval. The pen
   shortcut preset is 1.2-4.2 points below it at every N (paired, beyond chance at N = 1 and 4 only), the
-  Walker2d ensemble preset 11-22 points at N >= 2; pen shares hard episodes with its expert, Walker2d does not.
-  **The Walker2d ensemble preset at 240k steps** (twice its training, 4 seeds) trades N = 1 against the
-  rest: 73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8%
-  on the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1
-  alone had looked flat and level at N >= 4; the preset stays at 120k steps.
-  **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble at
-  60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and 0.2-3.2 points lower on
-  the pen preset (within chance); the presets keep ReLU.
-  **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5 seeds,
-  60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0 / 84.2 / 80.8%
-  survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two thirds of the 120k preset's
-  training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance at N = 1, 2 and 4). At the preset's
-  120k steps (4 seeds) they trade the same way (66.5 / 86.0 / 82.5 / 79.0 / 84.0% against the preset's 60.2 / 77.5 / 86.8 /
-  84.2 / 84.8% on those seeds; beyond chance at N = 2 only) and are level with three layers at 60k; the preset is
-  unchanged. On the pen shortcut preset three layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against
-  83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5 seeds; no N beyond chance).
-  **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps and, at the
-  same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere; the preset keeps 128.
+  Walker2d ensemble preset 11-22 points at N >= 2; pen shares hard episodes with its expert, Walker2d does
+  not.
+- **The Walker2d ensemble preset at 240k steps** (twice its training, 4 seeds) trades N = 1 against the rest:
+  73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on
+  the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1 alone
+  had looked flat and level at N >= 4; the preset stays at 120k steps.
+- **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble
+  at 60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and 0.2-3.2
+  points lower on the pen preset (within chance); the presets keep ReLU.
+- **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5
+  seeds, 60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0
+  / 84.2 / 80.8% survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two
+  thirds of the 120k preset's training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance
+  at N = 1, 2 and 4). At the preset's 120k steps (4 seeds) they trade the same way (66.5 / 86.0 / 82.5 / 79.0
+  / 84.0% against the preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on those seeds; beyond chance at N = 2 only)
+  and are level with three layers at 60k; the preset is unchanged. On the pen shortcut preset three layers are
+  level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5 seeds; no N
+  beyond chance).
+- **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps
+  and, at the same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere;
+  the preset keeps 128.
 
 ## What was run, and what was cut
 
