@@ -2032,7 +2032,7 @@ python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --n
 # what the page cannot read from the archive: the decisions
 DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
                  "  two; against the 120k preset, at about two thirds of its training, they lift N = 1-2 and lose N = 4.\n"
-                 "  At the preset's 120k steps (below, 4 seeds) they trade with it the same way.")
+                 "  At the preset's 120k steps (below, 5 seeds) they gain at N = 2 alone.")
 BATCH_VERDICT = ("**Twice the batch does about what twice the steps do, less at N = 1.** It is above batch 128 at the same\n"
                  "  steps at every N, and at the same samples seen it is below the 120k preset at N = 1 and 4 and level\n"
                  "  elsewhere (2 seeds). The preset keeps batch 128.")
@@ -2081,12 +2081,13 @@ def batch_findings() -> str:
 
 DEEP_LONG_RUN = "ens5_deep_120k_walker2d"
 # the 60k deep run and the subsets of its seeds the 120k deep run is set beside (benchmarks/pool_seeds.py --seeds)
-DEEP60K_RUNS = ("deep60k_seeds0123_walker2d", DEEP_RUN)
-DEEP_LONG_VERDICT = ("**A trade again, and no better than 60k steps.** Against the preset three layers lift N = 1-2 and\n"
-                     "  lose 4-5 points at N = 4 and 16 (p 0.05-0.09); against three layers at 60k, twice the steps move no N\n"
-                     "  beyond chance. Seeds 0-1 alone had looked like the most even policy here (N = 4-16 within 5 points of the\n"
-                     "  preset); seeds 2-3 (66.5 / 83.5 / 82.0 / 77.0 / 84.5% against 61.5 / 79.5 / 87.5 / 82.5 / 87.0%) gained less\n"
-                     "  at N = 2 and lost as much at N = 4-16. The preset is unchanged.")
+DEEP60K_RUNS = ("deep60k_seeds01_walker2d", DEEP_RUN)
+DEEP_LONG_VERDICT = ("**A gain at N = 2 only, and no better than 60k steps.** Against the preset three layers lift N = 2 by\n"
+                     "  10.8 points (higher on 4 of the 5 seeds, level on the fifth) and N = 1 by 3.6 (within chance), and are\n"
+                     "  2-3 points lower at N = 4-64 (within chance); against three layers at 60k, twice the steps move no N\n"
+                     "  beyond chance. Seeds 0-3 had lifted N = 1 by 6.2 points; seed 4 has 44% there (the preset's seed 4: 51%)\n"
+                     "  and 70% at N = 64. The preset is unchanged: three layers at 60k are as good for about two thirds of the\n"
+                     "  training.")
 
 
 def deep60k_on(seeds) -> str:
@@ -2134,6 +2135,44 @@ def deep_long_part() -> str:
 
 {table}
 {deep_long_findings()}
+"""
+
+
+SC_DEEP_RUN = "ens5_sc025_deep_60k_walker2d"
+SC_DEEP_RUNS = (  # (label, run, required, method): the Walker2d ensemble, seeds 0-1, same test episodes
+    ("three layers, 60k steps (seeds 0-1 of the run above)", "deep60k_seeds01_walker2d", True, "FM"),
+    ("three layers + shortcut 0.25, 60k steps", SC_DEEP_RUN, True, "FM"),
+    ("two layers + shortcut 0.25, 120k steps (the section \"One step where many land\")", "sc025_preset120k_walker2d",
+     True, "FM"),
+    ("two layers, 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d", True, "FM"),
+)
+SC_DEEP_VERDICT = "(to be written)"
+SC_DEEP_COMMANDS = f"""djfm-bench run $B --out runs/{SC_DEEP_RUN} --steps 60000 --seeds 0 1 --jobs 2 \\
+  '--train-arg=--policy.velocity_dims=[256,256,256]' --train-arg=--policy.shortcut_fraction=0.25
+python benchmarks/archive_bench.py runs/{SC_DEEP_RUN} docs/results/{SC_DEEP_RUN} --no-models
+python benchmarks/pool_seeds.py docs/results/{DEEP_RUN} --seeds 0 1 --out runs/deep60k_seeds01_walker2d
+python benchmarks/archive_bench.py runs/deep60k_seeds01_walker2d docs/results/deep60k_seeds01_walker2d --no-models
+"""
+
+
+def shortcut_deep_part() -> str:
+    """Three layers with the shortcut (a 2-seed screening), where it was run: its table and findings."""
+    if not has_run(SC_DEEP_RUN):
+        return ""
+    table = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-1 x 100 episodes", SC_DEEP_RUNS)
+    new = bench_cells(SC_DEEP_RUN)
+    return f"""**Three layers with the shortcut** (`--policy.shortcut_fraction=0.25` on the 60k three-layer run; a 2-seed
+screening): the shortcut lifts one-step survival and costs the larger N on two layers; does a deeper member, with
+more room, keep both?
+
+{table}
+- **Against three layers at 60k without it, the shortcut gives** {paired_line(SC_DEEP_RUN, "deep60k_seeds01_walker2d",
+                                                                              "them", "FM", "euler")}.
+  Return {min(new['ret']):,}-{max(new['ret']):,}.
+- **Against the 120k preset on its seeds 0-1, it gives** {paired_line(SC_DEEP_RUN, "preset120k_seeds01_walker2d",
+                                                                   "the preset", "FM", "euler")}.
+- {SC_DEEP_VERDICT}
+
 """
 
 
@@ -2198,7 +2237,7 @@ and test episodes of the two-layer runs; then the pen shortcut preset gets the s
 {table}
 {depth_findings()}
 {archived("deep_cost/cost.md")}
-{deep_long_part()}{pen_depth_part()}{batch_part()}
+{deep_long_part()}{shortcut_deep_part()}{pen_depth_part()}{batch_part()}
 Commands (the variable B of the section "More steps or wider members" above):
 
 ```bash
@@ -2206,7 +2245,7 @@ djfm-bench run $B --out runs/{DEEP_RUN} --steps 60000 --seeds 0 1 2 3 4 --jobs 2
   '--train-arg=--policy.velocity_dims=[256,256,256]'
 python benchmarks/archive_bench.py runs/{DEEP_RUN} docs/results/{DEEP_RUN} --no-models
 python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
-{deep_long_commands()}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{BATCH_COMMANDS if has_run(BATCH_RUN) else ""}```
+{deep_long_commands()}{SC_DEEP_COMMANDS if has_run(SC_DEEP_RUN) else ""}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{BATCH_COMMANDS if has_run(BATCH_RUN) else ""}```
 
 """
 
@@ -2562,11 +2601,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   seeds, 60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0
   / 84.2 / 80.8% survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two
   thirds of the 120k preset's training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance
-  at N = 1, 2 and 4). At the preset's 120k steps (4 seeds) they trade the same way (66.5 / 86.0 / 82.5 / 79.0
-  / 84.0% against the preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on those seeds; beyond chance at N = 2 only)
-  and are level with three layers at 60k; the preset is unchanged. On the pen shortcut preset three layers are
-  level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5 seeds; no N
-  beyond chance).
+  at N = 1, 2 and 4). At the preset's 120k steps (5 seeds) they lift N = 2 alone beyond chance (62.0 / 86.0 /
+  83.0 / 79.6 / 81.2% against 58.4 / 75.2 / 86.4 / 81.8 / 83.4%; +10.8 points at N = 2, 2-3 points lower at N
+  = 4-64) and are level with three layers at 60k; the preset is unchanged. On the pen shortcut preset three
+  layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5
+  seeds; no N beyond chance).
 - **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps
   and, at the same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere;
   the preset keeps 128.
