@@ -2086,8 +2086,8 @@ DEEP_LONG_VERDICT = ("**A gain at N = 2 only, and no better than 60k steps.** Ag
                      "  10.8 points (higher on 4 of the 5 seeds, level on the fifth) and N = 1 by 3.6 (within chance), and are\n"
                      "  2-3 points lower at N = 4-64 (within chance); against three layers at 60k, twice the steps move no N\n"
                      "  beyond chance. Seeds 0-3 had lifted N = 1 by 6.2 points; seed 4 has 44% there (the preset's seed 4: 51%)\n"
-                     "  and 70% at N = 64. The preset is unchanged: three layers at 60k are as good for about two thirds of the\n"
-                     "  training.")
+                     "  and 70% at N = 64. The preset is unchanged, and three layers at 60k steps are level with these at\n"
+                     "  half their training.")
 
 
 def deep60k_on(seeds) -> str:
