@@ -2146,7 +2146,10 @@ SC_DEEP_RUNS = (  # (label, run, required, method): the Walker2d ensemble, seeds
      True, "FM"),
     ("two layers, 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d", True, "FM"),
 )
-SC_DEEP_VERDICT = "(to be written)"
+SC_DEEP_VERDICT = ("**The shortcut adds nothing to the deeper member.** On two layers it lifts N = 1 (59.0% to 69.5% at 120k\n"
+                   "  steps, these seeds) and costs the larger N; three layers already lift N = 1 at 60k (65.4% against 39.4%\n"
+                   "  for two, 5 seeds), and on them the shortcut moves no N beyond chance (N = 1: -1.5 points). The two fixes\n"
+                   "  of the one-step policy do not add up. A 2-seed screening, not run further; the presets leave it out.")
 SC_DEEP_COMMANDS = f"""djfm-bench run $B --out runs/{SC_DEEP_RUN} --steps 60000 --seeds 0 1 --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]' --train-arg=--policy.shortcut_fraction=0.25
 python benchmarks/archive_bench.py runs/{SC_DEEP_RUN} docs/results/{SC_DEEP_RUN} --no-models
@@ -2232,7 +2235,8 @@ def depth_section() -> str:
 Every policy above has the paper's velocity MLP, two hidden layers of 256, and 4x wider members did not help
 (the section "More steps or wider members"). Here every member of the Walker2d ensemble gets a third hidden layer
 of 256 and nothing else changes: the preset's flags at half its steps (60k) and at its 120k steps, on the seeds
-and test episodes of the two-layer runs; then the pen shortcut preset gets the same third layer.
+and test episodes of the two-layer runs, and at 60k with the shortcut on top; then the pen shortcut preset gets the
+same third layer.
 
 {table}
 {depth_findings()}
@@ -2603,9 +2607,11 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   thirds of the 120k preset's training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance
   at N = 1, 2 and 4). At the preset's 120k steps (5 seeds) they lift N = 2 alone beyond chance (62.0 / 86.0 /
   83.0 / 79.6 / 81.2% against 58.4 / 75.2 / 86.4 / 81.8 / 83.4%; +10.8 points at N = 2, 2-3 points lower at N
-  = 4-64) and are level with three layers at 60k; the preset is unchanged. On the pen shortcut preset three
-  layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4 / 85.4%, 5
-  seeds; no N beyond chance).
+  = 4-64) and are level with three layers at 60k; the preset is unchanged. With the shortcut on top
+  (`shortcut_fraction` 0.25, 60k steps, 2 seeds) no N moves beyond chance (60.0 / 81.0 / 78.5 / 80.5 / 82.0%
+  against 61.5 / 77.5 / 77.0 / 81.0 / 79.5%): its one-step gain does not add to theirs. On the pen shortcut
+  preset three layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4
+  / 85.4%, 5 seeds; no N beyond chance).
 - **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps
   and, at the same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere;
   the preset keeps 128.
