@@ -2021,14 +2021,8 @@ DEPTH_RUNS = (
     ("two hidden layers of 256, 120k steps (the preset), seeds 0-4", "ens5_120k_walker2d", True, "FM"),
 )
 BATCH_RUN = "ens5_b256_60k_walker2d"
-BATCH_RUNS = (
-    ("batch 128 (the 60k preset's seeds 0-1)", "preset60k_seeds01_walker2d", True, "FM"),
-    ("batch 256, 60k steps, seeds 0-1", BATCH_RUN, True, "FM"),
-    ("batch 128, 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d", True, "FM"),
-)
-BATCH_COMMANDS = f"""djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds 0 1 --jobs 2 --train-arg=--batch_size=256
-python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
-"""
+# the 60k preset and the subsets of its seeds the batch-256 run is set beside (benchmarks/pool_seeds.py --seeds)
+PRESET60K_RUNS = ("preset60k_seeds01_walker2d", "preset60k_seeds0123_walker2d", "recipe_walker2d_ensemble5_60k")
 # what the page cannot read from the archive: the decisions
 DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
                  "  two; against the 120k preset, at about two thirds of its training, they lift N = 1-2 and lose N = 4.\n"
@@ -2067,16 +2061,34 @@ def depth_findings() -> str:
 """
 
 
+def preset60k_on(seeds) -> str:
+    return run_on(PRESET60K_RUNS, seeds, "60k-preset")
+
+
 def batch_findings() -> str:
     """Batch 256 against 128 at the same steps (twice the samples) and at twice the steps (the same samples)."""
     big = bench_cells(BATCH_RUN)
-    return f"""- **Batch 256 against 128 at the same 60k steps gives** {paired_line(BATCH_RUN, "preset60k_seeds01_walker2d",
-                                                                           "128", "FM", "euler")}.
+    same_steps, same_samples = preset60k_on(big["seeds"]), preset120k_on(big["seeds"])
+    return f"""- **Batch 256 against 128 at the same 60k steps gives** {paired_line(BATCH_RUN, same_steps, "128", "FM", "euler")}.
   Return {min(big['ret']):,}-{max(big['ret']):,}.
-- **Against 128 at 120k steps (the same samples seen), it gives** {paired_line(BATCH_RUN, "preset120k_seeds01_walker2d",
-                                                                         "it", "FM", "euler")}.
+- **Against 128 at 120k steps (the same samples seen), it gives** {paired_line(BATCH_RUN, same_samples, "it", "FM", "euler")}.
 - {BATCH_VERDICT}
 """
+
+
+def batch_commands() -> str:
+    """The batch-256 run's commands, and the preset subsets it is set beside (none before it is archived)."""
+    if not has_run(BATCH_RUN):
+        return ""
+    seed_list = bench_cells(BATCH_RUN)["seeds"]
+    seeds = " ".join(map(str, seed_list))
+    subsets = "".join(f"""python benchmarks/pool_seeds.py docs/results/{full} --seeds {seeds} --out runs/{run}
+python benchmarks/archive_bench.py runs/{run} docs/results/{run} --no-models
+""" for run, full in ((preset60k_on(seed_list), "recipe_walker2d_ensemble5_60k"), (preset120k_on(seed_list), "ens5_120k_walker2d"))
+        if run != full)
+    return f"""djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds {seeds} --jobs 2 --train-arg=--batch_size=256
+python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
+""" + subsets
 
 
 DEEP_LONG_RUN = "ens5_deep_120k_walker2d"
@@ -2212,12 +2224,17 @@ def pen_depth_part() -> str:
 
 
 def batch_part() -> str:
-    """The batch-256 screening (2 seeds), where it was run: its table and findings."""
+    """The batch-256 screening, where it was run: its table and findings."""
     if not has_run(BATCH_RUN):
         return ""
-    table = method_rows("Walker2d ensemble (5 networks), two layers, Euler, noise_scale 0, 100 episodes per seed and cell",
-                        BATCH_RUNS)
-    return f"""**A larger batch** (`--batch_size=256`, the preset's network; a 2-seed screening): at the same steps it sees
+    seed_list = bench_cells(BATCH_RUN)["seeds"]
+    seeds = seeds_label(seed_list)
+    table = method_rows("Walker2d ensemble (5 networks), two layers, Euler, noise_scale 0, 100 episodes per seed and cell", (
+        (f"batch 128 (the 60k preset's {seeds})", preset60k_on(seed_list), True, "FM"),
+        (f"batch 256, 60k steps, {seeds}", BATCH_RUN, True, "FM"),
+        (f"batch 128, 120k steps (the preset's {seeds})", preset120k_on(seed_list), True, "FM"),
+    ))
+    return f"""**A larger batch** (`--batch_size=256`, the preset's network; a {len(seed_list)}-seed screening): at the same steps it sees
 twice the samples, as the 120k preset does.
 
 {table}
@@ -2249,7 +2266,7 @@ djfm-bench run $B --out runs/{DEEP_RUN} --steps 60000 --seeds 0 1 2 3 4 --jobs 2
   '--train-arg=--policy.velocity_dims=[256,256,256]'
 python benchmarks/archive_bench.py runs/{DEEP_RUN} docs/results/{DEEP_RUN} --no-models
 python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
-{deep_long_commands()}{SC_DEEP_COMMANDS if has_run(SC_DEEP_RUN) else ""}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{BATCH_COMMANDS if has_run(BATCH_RUN) else ""}```
+{deep_long_commands()}{SC_DEEP_COMMANDS if has_run(SC_DEEP_RUN) else ""}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{batch_commands()}```
 
 """
 
