@@ -2027,9 +2027,11 @@ PRESET60K_RUNS = ("preset60k_seeds01_walker2d", "preset60k_seeds0123_walker2d", 
 DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
                  "  two; against the 120k preset, at about two thirds of its training, they lift N = 1-2 and lose N = 4.\n"
                  "  At the preset's 120k steps (below, 5 seeds) they gain at N = 2 alone.")
-BATCH_VERDICT = ("**Twice the batch does about what twice the steps do, less at N = 1.** It is above batch 128 at the same\n"
-                 "  steps at every N, and at the same samples seen it is below the 120k preset at N = 1 and 4 and level\n"
-                 "  elsewhere (2 seeds). The preset keeps batch 128.")
+BATCH_VERDICT = ("**Twice the batch buys nothing measurable.** Seeds 0-1 alone had it above batch 128 at the same steps\n"
+                 "  (+12 points at N = 1 and 16, beyond chance), much of it against the 128 run's weak seed 1 (22-71% across N);\n"
+                 "  seeds 2-3 (47.0 / 77.5 / 86.0 / 78.0 / 79.0% against 49.5 / 82.0 / 85.5 / 86.0 / 87.0%) take it back, and over\n"
+                 "  the 4 seeds no N is beyond chance. At the same samples seen it is 15 points below the 120k preset at N = 1\n"
+                 "  and level elsewhere. The preset keeps batch 128.")
 
 
 def depth_cost() -> str:
@@ -2629,9 +2631,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   against 61.5 / 77.5 / 77.0 / 81.0 / 79.5%): its one-step gain does not add to theirs. On the pen shortcut
   preset three layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4
   / 85.4%, 5 seeds; no N beyond chance).
-- **Batch 256** (2 seeds, 60k steps: 43.0 / 76.0 / 78.0 / 88.5 / 83.0%) is above batch 128 at the same steps
-  and, at the same samples seen, below the 120k preset at N = 1 (-16 points) and N = 4 (-8), level elsewhere;
-  the preset keeps 128.
+- **Batch 256** (4 seeds, 60k steps: 45.0 / 76.8 / 82.0 / 83.2 / 81.0%) is level with batch 128 at the same
+  steps (40.2 / 77.0 / 79.2 / 81.2 / 82.8%; the 2-seed gain did not hold) and, at the same samples seen, 15
+  points below the 120k preset at N = 1 and level elsewhere; the preset keeps 128.
 
 ## What was run, and what was cut
 
