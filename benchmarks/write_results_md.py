@@ -2022,16 +2022,16 @@ DEPTH_RUNS = (
 )
 BATCH_RUN = "ens5_b256_60k_walker2d"
 # the 60k preset and the subsets of its seeds the batch-256 run is set beside (benchmarks/pool_seeds.py --seeds)
-PRESET60K_RUNS = ("preset60k_seeds01_walker2d", "preset60k_seeds0123_walker2d", "recipe_walker2d_ensemble5_60k")
+PRESET60K_RUNS = ("preset60k_seeds01_walker2d", "recipe_walker2d_ensemble5_60k")
 # what the page cannot read from the archive: the decisions
 DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 60k steps three layers are nowhere below\n"
                  "  two; against the 120k preset, at about two thirds of its training, they lift N = 1-2 and lose N = 4.\n"
                  "  At the preset's 120k steps (below, 5 seeds) they gain at N = 2 alone.")
-BATCH_VERDICT = ("**Twice the batch buys nothing measurable.** Seeds 0-1 alone had it above batch 128 at the same steps\n"
-                 "  (+12 points at N = 1 and 16, beyond chance), much of it against the 128 run's weak seed 1 (22-71% across N);\n"
-                 "  seeds 2-3 (47.0 / 77.5 / 86.0 / 78.0 / 79.0% against 49.5 / 82.0 / 85.5 / 86.0 / 87.0%) take it back, and over\n"
-                 "  the 4 seeds no N is beyond chance. At the same samples seen it is 15 points below the 120k preset at N = 1\n"
-                 "  and level elsewhere. The preset keeps batch 128.")
+BATCH_VERDICT = ("**Twice the batch lifts N = 1 alone, by less than twice the steps do.** At the same 60k steps it is 10\n"
+                 "  points higher at N = 1 and level at N >= 2. Seeds 0-1 had it higher at N = 1 and 16 (much of it against\n"
+                 "  the 128 run's weak seed 1), seeds 2-3 took both back, and seed 4 (67% at N = 1 against 36%) restored\n"
+                 "  N = 1. At the same samples seen it is below the 120k preset at N = 1 and 4 and level elsewhere. The\n"
+                 "  preset keeps batch 128.")
 
 
 def depth_cost() -> str:
@@ -2631,9 +2631,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   against 61.5 / 77.5 / 77.0 / 81.0 / 79.5%): its one-step gain does not add to theirs. On the pen shortcut
   preset three layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4
   / 85.4%, 5 seeds; no N beyond chance).
-- **Batch 256** (4 seeds, 60k steps: 45.0 / 76.8 / 82.0 / 83.2 / 81.0%) is level with batch 128 at the same
-  steps (40.2 / 77.0 / 79.2 / 81.2 / 82.8%; the 2-seed gain did not hold) and, at the same samples seen, 15
-  points below the 120k preset at N = 1 and level elsewhere; the preset keeps 128.
+- **Batch 256** (5 seeds, 60k steps: 49.4 / 74.4 / 80.4 / 81.0 / 79.2%) is 10 points above batch 128 at the
+  same steps at N = 1 (39.4%; beyond chance) and level at N >= 2, and, at the same samples seen, below the
+  120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere; the preset keeps 128.
 
 ## What was run, and what was cut
 
