@@ -1787,6 +1787,15 @@ def run_on(runs, seeds, what: str) -> str:
     return run
 
 
+def subset_commands(full: str, subset: str, seeds) -> str:
+    """The commands that make `subset`, the archived `full` run cut to these seeds (none if it is the full run)."""
+    if subset == full:
+        return ""
+    return f"""python benchmarks/pool_seeds.py docs/results/{full} --seeds {' '.join(map(str, seeds))} --out runs/{subset}
+python benchmarks/archive_bench.py runs/{subset} docs/results/{subset} --no-models
+"""
+
+
 def preset120k_on(seeds) -> str:
     return run_on(PRESET120K_RUNS, seeds, "120k-preset")
 
@@ -1836,9 +1845,7 @@ Command (the variable B of the section "More steps or wider members" above):
 djfm-bench run $B --out runs/ens5_240k_walker2d --steps 240000 --seeds {" ".join(map(str, seed_list))} --jobs 2
 python benchmarks/archive_bench.py runs/ens5_240k_walker2d docs/results/ens5_240k_walker2d --no-models
 # the 120k preset on the same seeds, from its 5-seed archive:
-python benchmarks/pool_seeds.py docs/results/ens5_120k_walker2d --seeds 0 1 2 3 --out runs/preset120k_seeds0123_walker2d
-python benchmarks/archive_bench.py runs/preset120k_seeds0123_walker2d docs/results/preset120k_seeds0123_walker2d --no-models
-```
+{subset_commands("ens5_120k_walker2d", preset120k_on(seed_list), seed_list)}```
 
 """
 
@@ -1868,6 +1875,8 @@ def goal_table() -> str:
     bars = {"walker2d": ("walker", "4,340 / 98%"), "pen": ("pen_stochastic", "87%")}
     rows = ["| preset | " + " | ".join(f"N={n}" for n in N_VALUES) + " | the expert | the goal |",
             "|---|" + "---|" * (len(N_VALUES) + 2)]
+    episodes = {expert_rate(expert)["episodes"] for expert, _ in bars.values()}
+    assert len(episodes) == 1, f"the experts ran different episode counts: {episodes}; reword the caption"
     for task, label, run, method in GOAL_PRESETS:
         walker = task == "walker2d"
         c, (expert, bar) = bench_cells(run, method), bars[task]
@@ -1877,7 +1886,7 @@ def goal_table() -> str:
         rows.append(f"| {label}, {len(c['seeds'])} seeds x 100 | " + " | ".join(cells) + f" | {bar} |")
     return ("\n".join(rows) + "\n\nWalker2d: return / survival; pen: success; 95% Wilson intervals over the pooled "
             "episodes. The expert: its actor\nthrough lerobot-eval on the test episodes of seeds 0-9, "
-            f"{e['episodes']:,} per task, one action per step (so no N).\n")
+            f"{episodes.pop():,} per task, one action per step (so no N).\n")
 
 
 def expert_bar_rows(run: str) -> list[dict]:
@@ -2084,10 +2093,8 @@ def batch_commands() -> str:
         return ""
     seed_list = bench_cells(BATCH_RUN)["seeds"]
     seeds = " ".join(map(str, seed_list))
-    subsets = "".join(f"""python benchmarks/pool_seeds.py docs/results/{full} --seeds {seeds} --out runs/{run}
-python benchmarks/archive_bench.py runs/{run} docs/results/{run} --no-models
-""" for run, full in ((preset60k_on(seed_list), "recipe_walker2d_ensemble5_60k"), (preset120k_on(seed_list), "ens5_120k_walker2d"))
-        if run != full)
+    subsets = (subset_commands("recipe_walker2d_ensemble5_60k", preset60k_on(seed_list), seed_list)
+               + subset_commands("ens5_120k_walker2d", preset120k_on(seed_list), seed_list))
     return f"""djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds {seeds} --jobs 2 --train-arg=--batch_size=256
 python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
 """ + subsets
@@ -2129,9 +2136,7 @@ def deep_long_commands() -> str:
     return f"""djfm-bench run $B --out runs/{DEEP_LONG_RUN} --steps 120000 --seeds {seeds} --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]'
 python benchmarks/archive_bench.py runs/{DEEP_LONG_RUN} docs/results/{DEEP_LONG_RUN} --no-models
-""" + ("" if short == DEEP_RUN else f"""python benchmarks/pool_seeds.py docs/results/{DEEP_RUN} --seeds {seeds} --out runs/{short}
-python benchmarks/archive_bench.py runs/{short} docs/results/{short} --no-models
-""")
+""" + subset_commands(DEEP_RUN, short, seed_list)
 
 
 def deep_long_part() -> str:
@@ -2167,9 +2172,7 @@ SC_DEEP_VERDICT = ("**The shortcut adds nothing to the deeper member.** On two l
 SC_DEEP_COMMANDS = f"""djfm-bench run $B --out runs/{SC_DEEP_RUN} --steps 60000 --seeds 0 1 --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]' --train-arg=--policy.shortcut_fraction=0.25
 python benchmarks/archive_bench.py runs/{SC_DEEP_RUN} docs/results/{SC_DEEP_RUN} --no-models
-python benchmarks/pool_seeds.py docs/results/{DEEP_RUN} --seeds 0 1 --out runs/deep60k_seeds01_walker2d
-python benchmarks/archive_bench.py runs/deep60k_seeds01_walker2d docs/results/deep60k_seeds01_walker2d --no-models
-"""
+""" + subset_commands(DEEP_RUN, "deep60k_seeds01_walker2d", (0, 1))
 
 
 def shortcut_deep_part() -> str:
