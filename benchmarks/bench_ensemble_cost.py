@@ -1,10 +1,12 @@
 """What `ensemble_size` K costs: one training step (forward, backward, AdamW, EMA update) and one action
 (batch 1) of the Walker2d recipe's policy at K = 1 and K members, measured in the same run, on the CPU
 with one thread. Ratios are the result; absolute times depend on the machine and its load.
-`--velocity-dims` adds other velocity MLPs (the first is the baseline), e.g. a deeper one.
+`--velocity-dims` adds other velocity MLPs (the first is the baseline), e.g. a deeper one;
+`--batch-sizes` other training batches (the first is the baseline; an action does not depend on it).
 
     python benchmarks/bench_ensemble_cost.py --sizes 1 3 5 --out docs/results/ensemble_cost
     python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
+    python benchmarks/bench_ensemble_cost.py --sizes 1 5 --batch-sizes 128 256 --out docs/results/batch_cost
 """
 
 from __future__ import annotations
@@ -38,10 +40,11 @@ def recipe_policy(k: int, n: int, velocity_dims: tuple[int, ...] = (256, 256)) -
         noise_scale=0.0))
 
 
-def train_step_s(policy: DenseJumpFlowPolicy, steps: int, warmup: int = 30) -> float:
-    """Seconds per lerobot-train-like step at batch 128 (data excluded)."""
+def train_step_s(policy: DenseJumpFlowPolicy, steps: int, warmup: int = 30, batch_size: int = 128) -> float:
+    """Seconds per lerobot-train-like step at `batch_size` (data excluded)."""
     g = torch.Generator().manual_seed(0)
-    batch = {"observation.state": torch.randn(128, 17, generator=g), "action": torch.randn(128, 6, generator=g)}
+    batch = {"observation.state": torch.randn(batch_size, 17, generator=g),
+             "action": torch.randn(batch_size, 6, generator=g)}
     optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=3e-4)
     policy.train()
     for i in range(warmup + steps):
@@ -84,34 +87,41 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the median round is reported")
     p.add_argument("--velocity-dims", type=dims_arg, nargs="+", default=[(256, 256)], metavar="W,W,...",
                    help="velocity MLP hidden widths, one network per value; the first is the baseline")
+    p.add_argument("--batch-sizes", type=int, nargs="+", default=[128],
+                   help="training batch sizes, one row per value; the first is the baseline")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     if 1 not in args.sizes or any(k < 1 for k in args.sizes):
         raise SystemExit(f"error: --sizes must be integers >= 1 and include the baseline 1, got {args.sizes}")
-    if len(set(args.sizes)) < len(args.sizes) or len(set(args.velocity_dims)) < len(args.velocity_dims):
-        raise SystemExit(f"error: --sizes and --velocity-dims must not repeat a value, got {args.sizes} and "
-                         f"{[','.join(map(str, d)) for d in args.velocity_dims]}")
+    if any(b < 1 for b in args.batch_sizes):
+        raise SystemExit(f"error: --batch-sizes must be integers >= 1, got {args.batch_sizes}")
+    if (len(set(args.sizes)) < len(args.sizes) or len(set(args.velocity_dims)) < len(args.velocity_dims)
+            or len(set(args.batch_sizes)) < len(args.batch_sizes)):
+        raise SystemExit(f"error: --sizes, --velocity-dims and --batch-sizes must not repeat a value, got {args.sizes}, "
+                         f"{[','.join(map(str, d)) for d in args.velocity_dims]} and {args.batch_sizes}")
     torch.set_num_threads(1)
     policies = {(dims, k): recipe_policy(k, args.n, dims) for dims in args.velocity_dims for k in args.sizes}
-    rounds = {key: {"train": [], "act": []} for key in policies}
+    keys = [(dims, k, b) for dims, k in policies for b in args.batch_sizes]
+    rounds = {key: {"train": [], "act": []} for key in keys}
     for _ in range(args.repeats):  # interleaved, so a change in the machine's load hits every network alike
-        for key, policy in policies.items():
-            rounds[key]["train"].append(train_step_s(policy, args.train_steps))
-            rounds[key]["act"].append(action_s(policy, args.actions))
+        for dims, k, b in keys:
+            policy = policies[(dims, k)]
+            rounds[(dims, k, b)]["train"].append(train_step_s(policy, args.train_steps, batch_size=b))
+            rounds[(dims, k, b)]["act"].append(action_s(policy, args.actions))
     medians = {key: {what: median(v) for what, v in r.items()} for key, r in rounds.items()}
-    base = medians[(args.velocity_dims[0], 1)]
-    rows = [{"velocity_dims": list(dims), "ensemble_size": k, "train_step_ms": 1e3 * m["train"], "action_ms": 1e3 * m["act"],
-             "train_ratio": m["train"] / base["train"], "action_ratio": m["act"] / base["act"]}
-            for (dims, k), m in medians.items()]
+    base = medians[(args.velocity_dims[0], 1, args.batch_sizes[0])]
+    rows = [{"velocity_dims": list(dims), "ensemble_size": k, "batch_size": b, "train_step_ms": 1e3 * m["train"],
+             "action_ms": 1e3 * m["act"], "train_ratio": m["train"] / base["train"], "action_ratio": m["act"] / base["act"]}
+            for (dims, k, b), m in medians.items()]
     args.out.mkdir(parents=True, exist_ok=True)
     meta = {"command": "python " + shlex.join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]),
             "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": f"{machine()}; 1 torch thread", "git": git_rev(), "n": args.n}
     (args.out / "cost.json").write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
-    lines = [f"| velocity MLP | ensemble_size K | training step, batch 128 | ratio | action at N = {args.n}, batch 1 | ratio |",
-             "|---|---|---|---|---|---|"]
-    lines += [f"| {r['velocity_dims']} | {r['ensemble_size']} | {r['train_step_ms']:.2f} ms | {r['train_ratio']:.2f}x | "
-              f"{r['action_ms']:.3f} ms | {r['action_ratio']:.2f}x |" for r in rows]
+    lines = [f"| velocity MLP | ensemble_size K | training batch | training step | ratio | action at N = {args.n}, batch 1 "
+             "| ratio |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['velocity_dims']} | {r['ensemble_size']} | {r['batch_size']} | {r['train_step_ms']:.2f} ms | "
+              f"{r['train_ratio']:.2f}x | {r['action_ms']:.3f} ms | {r['action_ratio']:.2f}x |" for r in rows]
     lines += ["", f"Command: `{meta['command']}`  ", f"Machine: {meta['machine']}; git {meta['git']}; {meta['date']}"]
     (args.out / "cost.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -15,6 +15,7 @@ from lerobot_djfm.flow.prediction import LOSS_SPACES, PREDICTIONS
 from lerobot_djfm.flow.shortcut import check_shortcut
 from lerobot_djfm.flow.time_grids import SOLVERS, check_jump_t, check_num_steps
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, check_beta_alpha
+from lerobot_djfm.flow.warm_start import check_warm_start_t
 from lerobot_djfm.policy_common import DjfmConfigError, StateOnlyConfig, check_choice, check_positive
 
 __all__ = ["DenseJumpFlowConfig", "DjfmConfigError"]
@@ -41,6 +42,12 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # field's mode (a flow's "temperature"); 0 starts every action at the prior's mean, a deterministic
     # policy. An inference choice, beyond the paper: override it at eval time (--policy.noise_scale=0).
     noise_scale: float = 1.0
+    # Warm start (flow/warm_start.py), beyond the paper: from an episode's second prediction on, the
+    # sampler starts at t = warm_start_t on the path from its start noise toward the last action (a
+    # chunk: the last chunk moved on by n_action_steps), and the N evaluations cover [warm_start_t, 1].
+    # 0 = every prediction starts from noise at t = 0 (the paper); `reset()` (each episode start)
+    # forgets the last action. An inference choice: override it at eval time (--policy.warm_start_t=0.5).
+    warm_start_t: float = 0.0
 
     # A deep ensemble inside one policy (1 = one network, the paper): K velocity networks, each with
     # its own obs encoder and initialisation, trained together on the same batches, each on its own
@@ -83,6 +90,7 @@ class DenseJumpFlowConfig(StateOnlyConfig):
         check_jump_t(self.jump_t)
         check_num_steps(self.num_inference_steps)
         check_positive("noise_scale", self.noise_scale, allow_zero=True)
+        check_warm_start_t(self.warm_start_t)
         check_shortcut(self.shortcut_fraction, self.shortcut_max_steps)
         if not isinstance(self.shortcut_solver, bool):
             raise ValueError(f"shortcut_solver must be true or false, got {self.shortcut_solver!r}")

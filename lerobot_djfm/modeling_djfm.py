@@ -27,6 +27,7 @@ from lerobot_djfm.flow.prediction import squared_error
 from lerobot_djfm.flow.shortcut import shortcut_rows, shortcut_target, shortcut_times
 from lerobot_djfm.flow.time_grids import make_time_grid
 from lerobot_djfm.flow.time_sampling import sample_time
+from lerobot_djfm.flow.warm_start import scale_grid, shifted_chunk, warm_start_point
 from lerobot_djfm.hub import make_model_card
 from lerobot_djfm.policy_common import StateOnlyPolicyMixin, make_network
 
@@ -83,6 +84,11 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
         self._optimizer_steps += 1
         self._step_keyed_noise = True
         self._forwards_in_step = 0
+
+    def reset(self) -> None:
+        """As the mixin's, and forgets the last chunk a warm start would begin from (`warm_start_t`)."""
+        super().reset()
+        self._last_chunk: Tensor | None = None
 
     def _save_pretrained(self, save_directory: Path, state_dict: dict[str, Tensor] | None = None) -> None:
         """Refuses to write NaN/inf weights (lerobot-train's checkpoints, save_pretrained, push_to_hub).
@@ -226,7 +232,11 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], noise: Tensor | None = None, **kwargs) -> Tensor:
-        """Integrates the learned field from noise_scale x `noise` (t=0) to actions (t=1): (B, chunk_size, A)."""
+        """Integrates the learned field from noise_scale x `noise` (t=0) to actions (t=1): (B, chunk_size, A).
+
+        With warm_start_t > 0, every call after the first since `reset()` starts at t = warm_start_t,
+        toward the last call's chunk (flow/warm_start.py).
+        """
         if self.training:  # eval() walks every submodule: ~50 us per call at batch 1 (no layer here depends on it)
             self.eval()
         cfg = self.config
@@ -238,10 +248,29 @@ class DenseJumpFlowPolicy(StateOnlyPolicyMixin, PreTrainedPolicy):
             noise = noise * cfg.noise_scale
         obs_feature = self.model.encode_obs(state)  # once per action, not once per velocity call
         grid = make_time_grid(cfg.solver, cfg.num_inference_steps, cfg.jump_t)
-        # = euler_integrate(lambda a, t: self.model.velocity(a, t, obs_feature), noise, grid), with the
+        start = noise
+        if cfg.warm_start_t > 0.0 and self._last_chunk is not None:
+            guess = self._warm_start_guess(batch_size)
+            start = warm_start_point(guess, noise, cfg.warm_start_t)
+            grid = scale_grid(grid, cfg.warm_start_t)
+        # = euler_integrate(lambda a, t: self.model.velocity(a, t, obs_feature), start, grid), with the
         # step-invariant parts of the first velocity layer computed once (networks.VelocityNetwork.integrate)
-        actions = self.model.integrate(noise, obs_feature, grid, sized=cfg.shortcut_solver)
-        return actions.reshape(batch_size, cfg.chunk_size, cfg.action_dim)
+        actions = self.model.integrate(start, obs_feature, grid, sized=cfg.shortcut_solver)
+        chunk = actions.reshape(batch_size, cfg.chunk_size, cfg.action_dim)
+        if cfg.warm_start_t > 0.0:
+            self._last_chunk = chunk.clone()
+        return chunk
+
+    def _warm_start_guess(self, batch_size: int) -> Tensor:
+        """The last chunk moved on by the n_action_steps executed since, flat (B, chunk_size x A)."""
+        last = self._last_chunk
+        if last.shape[0] != batch_size:
+            raise ValueError(
+                f"warm_start_t > 0 starts from the last prediction's actions, which were for a batch of "
+                f"{last.shape[0]}, but this batch has {batch_size}: call policy.reset() when a new episode "
+                "(or a new set of envs) starts"
+            )
+        return shifted_chunk(last, self.config.n_action_steps).reshape(batch_size, -1)
 
 
 def _checkpoint_training_step(pretrained_dir: Path) -> int | None:

@@ -261,5 +261,19 @@ def test_the_cost_benchmark_compares_velocity_networks(tmp_path, capsys):
     with pytest.raises(SystemExit):
         bench.main(["--velocity-dims", "8,x", "--out", str(tmp_path)])
     assert "expected comma-separated positive widths such as 256,256, got '8,x'" in capsys.readouterr().err
-    with pytest.raises(SystemExit, match=r"must not repeat a value, got \[1\] and \['8,8', '8,8'\]"):
+    with pytest.raises(SystemExit, match=r"must not repeat a value, got \[1\], \['8,8', '8,8'\] and \[128\]"):
         bench.main(["--sizes", "1", "--velocity-dims", "8,8", "8,8", "--out", str(tmp_path)])
+
+
+def test_the_cost_benchmark_compares_training_batches(tmp_path):
+    bench = load_benchmark("bench_ensemble_cost")
+    assert bench.main(["--sizes", "1", "--velocity-dims", "8,8", "--batch-sizes", "16", "512", "--n", "2",
+                       "--train-steps", "3", "--actions", "2", "--repeats", "1", "--out", str(tmp_path)]) == 0
+    rows = json.loads((tmp_path / "cost.json").read_text())["rows"]
+    assert [r["batch_size"] for r in rows] == [16, 512] and rows[0]["train_ratio"] == 1.0
+    assert rows[1]["train_ratio"] != 1.0  # another batch is another measurement, against the first
+    assert "| [8, 8] | 1 | 512 |" in (tmp_path / "cost.md").read_text()
+    for bad, message in ((["0"], r"--batch-sizes must be integers >= 1, got \[0\]"),
+                         (["64", "64"], r"must not repeat a value, got \[1\], \['256,256'\] and \[64, 64\]")):
+        with pytest.raises(SystemExit, match=message):
+            bench.main(["--sizes", "1", "--batch-sizes", *bad, "--out", str(tmp_path)])

@@ -877,3 +877,83 @@ def test_noise_scale_zero_is_a_deterministic_policy_whatever_the_rng():
     policy.config.noise_scale = 1.0  # the same weights, sampling again: the RNG matters
     torch.manual_seed(1)
     assert not torch.allclose(policy.select_action(obs), first)
+
+
+# --- the warm start (djfm only: an inference choice) ------------------------------------------------
+@pytest.mark.parametrize("value", [-0.1, 1.0, float("nan"), True])
+def test_invalid_warm_start_t_is_refused_naming_the_value(value):
+    with pytest.raises(ValueError, match=r"warm_start_t must lie in \[0, 1\) .*got " + repr(value)):
+        make_config(warm_start_t=value)
+
+
+def test_warm_start_default_is_off_and_old_checkpoints_load_with_it(tmp_path):
+    import json
+
+    assert DenseJumpFlowConfig().warm_start_t == 0.0
+    policy = perturbed(make_policy())
+    policy.save_pretrained(tmp_path)
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert saved["warm_start_t"] == 0.0
+    del saved["warm_start_t"]
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    assert DenseJumpFlowPolicy.from_pretrained(tmp_path, load_processors=False).config.warm_start_t == 0.0
+
+
+def test_without_warm_start_a_prediction_does_not_depend_on_the_last_one():
+    policy = perturbed(make_policy(num_inference_steps=2)).eval()
+    obs, noise = {"observation.state": torch.randn(4, STATE)}, torch.randn(4, ACT)
+    first = policy.predict_action_chunk(obs, noise=noise)
+    policy.predict_action_chunk({"observation.state": torch.randn(4, STATE)}, noise=torch.randn(4, ACT))
+    assert torch.equal(policy.predict_action_chunk(obs, noise=noise), first)
+
+
+@pytest.mark.parametrize("solver, n", [("euler", 1), ("euler", 4), ("dense_jump", 3)])
+def test_warm_start_begins_at_t_s_toward_the_last_action_with_n_evaluations(solver, n):
+    warm = perturbed(make_policy(solver=solver, num_inference_steps=n, warm_start_t=0.4)).eval()
+    cold = perturbed(make_policy(solver=solver, num_inference_steps=n)).eval()
+    g = torch.Generator().manual_seed(3)
+    obs = [{"observation.state": torch.randn(4, STATE, generator=g)} for _ in range(3)]
+    noise = [torch.randn(4, ACT, generator=g) for _ in range(3)]
+    first = warm.predict_action_chunk(obs[0], noise=noise[0])
+    assert torch.equal(first, cold.predict_action_chunk(obs[0], noise=noise[0]))  # nothing to start from yet
+    calls = []
+    warm.model.velocity_mlp.register_forward_hook(lambda *a: calls.append(1))
+    second = warm.predict_action_chunk(obs[1], noise=noise[1])
+    assert len(calls) == n
+    # the reference: Euler from 0.6 noise + 0.4 last action over the solver's grid mapped onto [0.4, 1]
+    feature = cold.model.encode_obs(obs[1]["observation.state"])
+    grid = [0.4 + 0.6 * t for t in make_time_grid(solver, n, 0.5)[:-1]] + [1.0]
+    with torch.no_grad():
+        expected = euler_integrate(
+            lambda a, t: cold.model.velocity(a, t, feature), 0.6 * noise[1] + 0.4 * first[:, 0], grid
+        )
+    torch.testing.assert_close(second[:, 0], expected, **TOL)
+    assert not torch.allclose(second, cold.predict_action_chunk(obs[1], noise=noise[1]))
+    warm.reset()  # a new episode: the first prediction starts cold again
+    torch.testing.assert_close(
+        warm.predict_action_chunk(obs[2], noise=noise[2]), cold.predict_action_chunk(obs[2], noise=noise[2]), **TOL
+    )
+
+
+def test_warm_start_of_a_chunk_is_the_last_chunk_moved_on_by_the_executed_steps():
+    policy = perturbed(make_policy(chunk_size=4, n_action_steps=3, warm_start_t=0.5, noise_scale=0.0)).eval()
+    obs = {"observation.state": torch.randn(2, STATE)}
+    starts, chunks = [], []
+    integrate, predict = policy.model.integrate, policy.predict_action_chunk
+    policy.model.integrate = lambda start, *a, **k: starts.append(start) or integrate(start, *a, **k)
+    policy.predict_action_chunk = lambda batch, noise=None: chunks.append(predict(batch, noise)) or chunks[-1]
+    executed = [policy.select_action(obs) for _ in range(4)]  # 3 actions of the first chunk, then a new chunk
+    assert len(starts) == 2 and torch.equal(starts[0], torch.zeros(2, 4 * ACT))  # noise_scale 0: the origin
+    assert torch.equal(torch.stack(executed[:3], 1), chunks[0][:, :3])
+    # 3 steps on, the first chunk has only its 4th action left: the guess is that action, 4 times
+    guess = chunks[0][:, 3:].expand(-1, 4, -1)
+    torch.testing.assert_close(starts[1], 0.5 * guess.reshape(2, 4 * ACT), atol=0, rtol=0)
+
+
+def test_warm_start_with_another_batch_size_without_reset_is_a_clear_error():
+    policy = perturbed(make_policy(warm_start_t=0.5)).eval()
+    policy.select_action({"observation.state": torch.randn(4, STATE)})
+    with pytest.raises(ValueError, match=r"for a batch of 4, but this batch has 2: call policy.reset\(\)"):
+        policy.select_action({"observation.state": torch.randn(2, STATE)})
+    policy.reset()
+    assert policy.select_action({"observation.state": torch.randn(2, STATE)}).shape == (2, ACT)
