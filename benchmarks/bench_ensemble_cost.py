@@ -118,8 +118,8 @@ def main(argv: list[str] | None = None) -> int:
             "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": f"{machine()}; 1 torch thread", "git": git_rev(), "n": args.n}
     (args.out / "cost.json").write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
-    lines = [f"| velocity MLP | ensemble_size K | training batch | training step | ratio | action at N = {args.n}, batch 1 "
-             "| ratio |", "|---|---|---|---|---|---|---|"]
+    lines = [(f"| velocity MLP | ensemble_size K | training batch | training step | ratio | action at N = {args.n}, "
+              "batch 1 | ratio |"), "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['velocity_dims']} | {r['ensemble_size']} | {r['batch_size']} | {r['train_step_ms']:.2f} ms | "
               f"{r['train_ratio']:.2f}x | {r['action_ms']:.3f} ms | {r['action_ratio']:.2f}x |" for r in rows]
     lines += ["", f"Command: `{meta['command']}`  ", f"Machine: {meta['machine']}; git {meta['git']}; {meta['date']}"]
