@@ -2039,14 +2039,19 @@ DEPTH_VERDICT = ("**A gain at the same steps, a trade against the preset.** At 6
 BATCH_VERDICT = ("**Twice the batch lifts N = 1 alone, by less than twice the steps do.** At the same 60k steps it is 10\n"
                  "  points higher at N = 1 and level at N >= 2. Seeds 0-1 had it higher at N = 1 and 16 (much of it against\n"
                  "  the 128 run's weak seed 1), seeds 2-3 took both back, and seed 4 (67% at N = 1 against 36%) restored\n"
-                 "  N = 1. At the same samples seen it is below the 120k preset at N = 1 and 4 and level elsewhere. The\n"
-                 "  preset keeps batch 128.")
+                 "  N = 1. At the same samples seen it is below the 120k preset at N = 1 and 4 and level elsewhere, and\n"
+                 "  costs less training than it (above). The preset keeps batch 128.")
+
+
+def five_member_costs(archive: str, key) -> dict:
+    """bench_ensemble_cost's K = 5 rows in docs/results/<archive>, by `key(row)`."""
+    rows = json.loads((Path("docs/results") / archive / "cost.json").read_text())["rows"]
+    return {key(r): r for r in rows if r["ensemble_size"] == 5}
 
 
 def depth_cost() -> str:
     """The deeper member's training-step and action cost against the preset's, from bench_ensemble_cost's archive."""
-    rows = json.loads(Path("docs/results/deep_cost/cost.json").read_text())["rows"]
-    five = {len(r["velocity_dims"]): r for r in rows if r["ensemble_size"] == 5}
+    five = five_member_costs("deep_cost", lambda r: len(r["velocity_dims"]))
     train, act = (five[3][key] / five[2][key] for key in ("train_ratio", "action_ratio"))
     return (f"One training step of the 5-network ensemble costs {train:.2f}x the preset's and one action (N = 16) "
             f"{act:.2f}x\n  (`benchmarks/bench_ensemble_cost.py`, below), so 60k deep steps cost about "
@@ -2072,6 +2077,15 @@ def depth_findings() -> str:
 """
 
 
+def batch_cost() -> str:
+    """A batch-256 training step of the 5-network ensemble against batch 128's (bench_ensemble_cost --batch-sizes)."""
+    five = five_member_costs("batch_cost", lambda r: r["batch_size"])
+    train = five[256]["train_ratio"] / five[128]["train_ratio"]
+    return (f"One training step at batch 256 costs {train:.2f}x one at 128 (the 5-network ensemble, "
+            f"`benchmarks/bench_ensemble_cost.py`,\n  below), so 60k steps at 256 cost about {60 * train / 120:.2f}x "
+            "the 120k preset's training.")
+
+
 def preset60k_on(seeds) -> str:
     return run_on(PRESET60K_RUNS, seeds, "60k-preset")
 
@@ -2083,8 +2097,10 @@ def batch_findings() -> str:
     return f"""- **Batch 256 against 128 at the same 60k steps gives** {paired_line(BATCH_RUN, same_steps, "128", "FM", "euler")}.
   Return {min(big['ret']):,}-{max(big['ret']):,}.
 - **Against 128 at 120k steps (the same samples seen), it gives** {paired_line(BATCH_RUN, same_samples, "it", "FM", "euler")}.
+- {batch_cost()}
 - {BATCH_VERDICT}
-"""
+
+{archived("batch_cost/cost.md")}"""
 
 
 def batch_commands() -> str:
@@ -2097,6 +2113,7 @@ def batch_commands() -> str:
                + subset_commands("ens5_120k_walker2d", preset120k_on(seed_list), seed_list))
     return f"""djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds {seeds} --jobs 2 --train-arg=--batch_size=256
 python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
+python benchmarks/bench_ensemble_cost.py --sizes 1 5 --batch-sizes 128 256 --out docs/results/batch_cost
 """ + subsets
 
 
@@ -2272,6 +2289,115 @@ djfm-bench run $B --out runs/{DEEP_RUN} --steps 60000 --seeds 0 1 2 3 4 --jobs 2
 python benchmarks/archive_bench.py runs/{DEEP_RUN} docs/results/{DEEP_RUN} --no-models
 python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
 {deep_long_commands()}{SC_DEEP_COMMANDS if has_run(SC_DEEP_RUN) else ""}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{batch_commands()}```
+
+"""
+
+
+WARM_T = 0.2
+WARM_PAIRS = (  # (models, the warm start's run, the same models from noise at t = 0): seeds 0-4, same test episodes
+    ("three layers, 120k steps", "ws02_deep_120k_walker2d", DEEP_LONG_RUN),
+    ("three layers, 60k steps", "ws02_deep_60k_walker2d", DEEP_RUN),
+    ("two layers, batch 256, 60k steps", "ws02_b256_60k_walker2d", BATCH_RUN),
+)
+WARM_DOSE_RUNS = (  # warm_start_t on the 120k three-layer models, seeds 0-1
+    ("0: from noise at t = 0 (seeds 0-1 of the run above)", "deep120k_seeds01_walker2d", True, "FM"),
+    ("0.1", "ws01_deep_120k_walker2d", True, "FM"),
+    ("0.2 (seeds 0-1 of the run above)", "ws02_deep120k_seeds01_walker2d", True, "FM"),
+    ("0.3", "ws03_deep_120k_walker2d", True, "FM"),
+    ("0.5", "ws05_deep_120k_walker2d", True, "FM"),
+)
+WARM_ZERO_RUN = "ws02zero_deep_120k_walker2d"  # warm_start_t 0.2 with the guess patched to 0 (a late start alone)
+WARM_PEN_RUN = "ws02_recipe_pen"
+WARM_VERDICT = "(verdict)"
+WARM_DOSE_VERDICT = "(verdict)"
+WARM_PEN_VERDICT = "(verdict)"
+
+
+def warm_findings() -> str:
+    """Each set of models with the warm start against the same models from t = 0, then against the preset."""
+    lines = []
+    for what, warm, cold in WARM_PAIRS:
+        cells = bench_cells(warm)
+        lines.append(f"- **{what[0].upper() + what[1:]}: the warm start gives** {paired_line(warm, cold, 'the same models from t = 0', 'FM', 'euler')}.\n"
+                     f"  Return {min(cells['ret']):,}-{max(cells['ret']):,}.")
+    best = WARM_PAIRS[0][1]
+    lines.append(f"- **Against the 120k preset (two layers, from t = 0), the 120k three-layer models with it give**\n"
+                 f"  {paired_line(best, preset120k_on(bench_cells(best)['seeds']), 'the preset', 'FM', 'euler')}.")
+    return "\n".join(lines) + f"\n- {WARM_VERDICT}\n"
+
+
+def warm_mechanism() -> str:
+    """The late start alone (the guess patched to 0) against the warm start, seeds 0-1, N = 1 and 2."""
+    zero = bench_cells(WARM_ZERO_RUN, n_values=(1, 2))
+    warm, cold = (_pooled(run, zero["seeds"])[:2] for run in (WARM_PAIRS[0][1], WARM_PAIRS[0][2]))
+    return (f"What lifts N = 1, the guess or the later start? With the guess patched to 0 (every action after an episode's\n"
+            f"first starts from the origin at t = {WARM_T:g}: the later, shorter path alone), {seeds_label(zero['seeds'])} give {slash(zero['surv'])}%\n"
+            f"at N = 1 / 2, against {slash(warm)}% with the guess and {slash(cold)}% from t = 0: ")
+
+
+def warm_section() -> str:
+    """warm_start_t, an inference choice, on archived Walker2d ensembles and the pen recipe: no retraining."""
+    if not all(has_run(warm) for _, warm, _ in WARM_PAIRS):
+        return ""
+    rows = [("two layers, 120k steps (the preset), from t = 0", "ens5_120k_walker2d", True, "FM")]
+    for what, warm, cold in WARM_PAIRS:
+        rows += [(f"{what}, from t = 0", cold, True, "FM"), (f"{what}, warm_start_t {WARM_T:g}", warm, True, "FM")]
+    table = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-4 x 100 episodes", rows)
+    dose = method_rows("warm_start_t, 120k three-layer models, seeds 0-1 x 100 episodes", WARM_DOSE_RUNS)
+    pen = method_rows("pen recipe (`configs/pen_recipe.json`), dense-jump, seeds 0-4 x 100 episodes", (
+        ("from t = 0", "recipe_pen_5x100", True), (f"warm_start_t {WARM_T:g}", WARM_PEN_RUN, True)))
+    commands = "\n".join(
+        f"mkdir -p runs/{warm}/train && for s in 0 1 2 3 4; do ln -sfn $(realpath runs/{cold}/train/uniform_seed$s) "
+        f"runs/{warm}/train/uniform_seed$s; done" for _, warm, cold in WARM_PAIRS)
+    return f"""## Starting each action from the last one (`--policy.warm_start_t`)
+
+A Walker2d policy's consecutive actions are close, and every sampler above starts each action from scratch, from
+noise at t = 0. With `warm_start_t` = t_s > 0 the policy remembers its last action a': from an episode's second
+step on, it starts at t_s from the point (1 - t_s) x0 + t_s a' that the straight path from its start noise x0
+(here 0: noise_scale 0) would pass through if the new action were a', and spends its N evaluations on [t_s, 1]
+(`lerobot_djfm/flow/warm_start.py`; SDEdit starts from a noised guess the same way). A correct field still lands
+on the new action: the guess only moves where the path starts. An inference choice, so it is measured on
+archived models, no retraining: the same checkpoints, seeds and test episodes as their runs from t = 0.
+
+{table}
+{warm_findings()}
+{dose}
+- {warm_mechanism()}{WARM_DOSE_VERDICT}
+
+{pen}
+- **Pen: the warm start gives** {paired_line(WARM_PEN_RUN, "recipe_pen_5x100", "the recipe from t = 0", "FM-DJ", "dense_jump")}.
+- {WARM_PEN_VERDICT}
+
+Commands (the variable B of the section "More steps or wider members" above; the models are links to the runs'
+own, so only the new cells are computed):
+
+```bash
+{commands}
+djfm-bench run $B --out runs/ws02_deep_120k_walker2d --steps 120000 --seeds 0 1 2 3 4 \\
+  '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=0.2
+djfm-bench run $B --out runs/ws02_deep_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 \\
+  '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=0.2
+djfm-bench run $B --out runs/ws02_b256_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 \\
+  --train-arg=--batch_size=256 --eval-arg=--policy.warm_start_t=0.2
+# the dose, seeds 0-1 (links to the 120k three-layer models as above, into runs/ws0X_deep_120k_walker2d/train):
+for t in 0.1 0.3 0.5; do
+  djfm-bench run $B --out runs/ws0${{t#0.}}_deep_120k_walker2d --steps 120000 --seeds 0 1 \\
+    '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=$t
+done
+# the late start alone: a copy of the package whose guess is 0 (a check, not an option), seeds 0-1, N = 1 and 2
+mkdir -p /tmp/zero_guess && cp -r lerobot_djfm lerobot_policy_djfm /tmp/zero_guess/
+sed -i 's/^    horizon = previous.shape\\[1\\]$/    return torch.zeros_like(previous)/' /tmp/zero_guess/lerobot_djfm/flow/warm_start.py
+PYTHONPATH=/tmp/zero_guess djfm-bench run $B --out runs/{WARM_ZERO_RUN} --steps 120000 --seeds 0 1 --n-values 1 2 \\
+  '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=0.2
+# pen: the recipe's 5 models (docs/results/recipe_pen_5x100/train, linked into runs/{WARM_PEN_RUN}/train)
+djfm-bench run pen --out runs/{WARM_PEN_RUN} --config-dir runs/recipe_pen_5x100/config --models uniform \\
+  --solvers dense_jump --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/pen_30k/data --episodes 30 \\
+  --eval-arg=--policy.warm_start_t=0.2
+for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws01_deep_120k ws03_deep_120k ws05_deep_120k ws02zero_deep_120k; do
+  python benchmarks/archive_bench.py runs/${{r}}_walker2d docs/results/${{r}}_walker2d --no-models
+done
+python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
+{subset_commands(DEEP_LONG_RUN, "deep120k_seeds01_walker2d", (0, 1))}{subset_commands("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", (0, 1))}```
 
 """
 
@@ -2810,7 +2936,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}
+{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}
 ## Commands
 
 ```bash
