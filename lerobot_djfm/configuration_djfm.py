@@ -46,7 +46,7 @@ class DenseJumpFlowConfig(StateOnlyConfig):
     # sampler starts at t = warm_start_t on the path from its start noise toward the last action (a
     # chunk: the last chunk moved on by n_action_steps), and the N evaluations cover [warm_start_t, 1].
     # 0 = every prediction starts from noise at t = 0 (the paper); `reset()` (each episode start)
-    # forgets the last action. An inference choice: override it at eval time (--policy.warm_start_t=0.5).
+    # forgets the last action. An inference choice: override it at eval time (--policy.warm_start_t=0.2).
     warm_start_t: float = 0.0
 
     # A deep ensemble inside one policy (1 = one network, the paper): K velocity networks, each with

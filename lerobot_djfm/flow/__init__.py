@@ -23,6 +23,7 @@ from lerobot_djfm.flow.time_grids import (
     uniform_grid,
 )
 from lerobot_djfm.flow.time_sampling import TIME_SAMPLERS, sample_time
+from lerobot_djfm.flow.warm_start import scale_grid, shifted_chunk, warm_start_point
 
 __all__ = [
     "LOSS_SPACES",
@@ -36,6 +37,8 @@ __all__ = [
     "make_time_grid",
     "native_loss_space",
     "sample_time",
+    "scale_grid",
+    "shifted_chunk",
     "shortcut_levels",
     "shortcut_target",
     "shortcut_times",
@@ -44,4 +47,5 @@ __all__ = [
     "uniform_grid",
     "velocity_from_action",
     "velocity_from_output",
+    "warm_start_point",
 ]
