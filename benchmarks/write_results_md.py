@@ -2303,13 +2303,20 @@ WARM_DOSE_RUNS = (  # warm_start_t on the 120k three-layer models, seeds 0-1
     ("0: from noise at t = 0 (seeds 0-1 of the run above)", "deep120k_seeds01_walker2d", True, "FM"),
     ("0.1", "ws01_deep_120k_walker2d", True, "FM"),
     ("0.2 (seeds 0-1 of the run above)", "ws02_deep120k_seeds01_walker2d", True, "FM"),
-    ("0.3", "ws03_deep_120k_walker2d", True, "FM"),
     ("0.5", "ws05_deep_120k_walker2d", True, "FM"),
 )
 WARM_ZERO_RUN = "ws02zero_deep_120k_walker2d"  # warm_start_t 0.2 with the guess patched to 0 (a late start alone)
 WARM_PEN_RUN = "ws02_recipe_pen"
-WARM_VERDICT = "(verdict)"
-WARM_DOSE_VERDICT = "(verdict)"
+WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes here.** The warm start lifts N = 1 on all three\n"
+                "  (+5.6 to +10.4 points; beyond chance on both three-layer sets) and costs the large budgets (N = 16-64: -1.8\n"
+                "  to -9.6; beyond chance at N = 16 for three layers at 60k, at 16 and 64 for two layers); N = 2-4 move by up\n"
+                "  to 5 points either way (lower beyond chance only at N = 2 on the 120k models). With it the 60k three-layer\n"
+                "  models are the flattest Walker2d policy measured on 5 seeds, 75.8-82.8% across N: their worst budget is\n"
+                "  17.4 points above the preset's (58.4%, N = 1), but they are 3.6-5.6 points below it at N = 4-64 (beyond\n"
+                "  chance at N = 16), and 15-22 points short of the goal at every N. The presets leave it off (0, the paper); for a budget of one evaluation,\n"
+                "  `--policy.warm_start_t=0.2` at lerobot-eval is the measured choice.")
+WARM_DOSE_VERDICT = ("That suggests the field leans on the last action more, the more of the path the start skips, and a\n"
+                     "  walker that must react to its state cannot afford the lag.")
 WARM_PEN_VERDICT = "(verdict)"
 
 
@@ -2320,19 +2327,33 @@ def warm_findings() -> str:
         cells = bench_cells(warm)
         lines.append(f"- **{what[0].upper() + what[1:]}: the warm start gives** {paired_line(warm, cold, 'the same models from t = 0', 'FM', 'euler')}.\n"
                      f"  Return {min(cells['ret']):,}-{max(cells['ret']):,}.")
-    best = WARM_PAIRS[0][1]
-    lines.append(f"- **Against the 120k preset (two layers, from t = 0), the 120k three-layer models with it give**\n"
-                 f"  {paired_line(best, preset120k_on(bench_cells(best)['seeds']), 'the preset', 'FM', 'euler')}.")
+    for steps, (_, warm, _) in zip(("120k", "60k"), WARM_PAIRS[:2], strict=True):
+        lines.append(f"- **Against the 120k preset (two layers, from t = 0), the {steps} three-layer models with it give**\n"
+                     f"  {paired_line(warm, preset120k_on(bench_cells(warm)['seeds']), 'the preset', 'FM', 'euler')}.")
     return "\n".join(lines) + f"\n- {WARM_VERDICT}\n"
 
 
 def warm_mechanism() -> str:
-    """The late start alone (the guess patched to 0) against the warm start, seeds 0-1, N = 1 and 2."""
+    """The late start alone (the guess patched to 0) against the warm start and the cold start, seeds 0-1, N = 1
+    and 2; then the dose: warm_start_t 0.1 and 0.5 against the cold start on the same seeds."""
     zero = bench_cells(WARM_ZERO_RUN, n_values=(1, 2))
-    warm, cold = (_pooled(run, zero["seeds"])[:2] for run in (WARM_PAIRS[0][1], WARM_PAIRS[0][2]))
-    return (f"What lifts N = 1, the guess or the later start? With the guess patched to 0 (every action after an episode's\n"
-            f"first starts from the origin at t = {WARM_T:g}: the later, shorter path alone), {seeds_label(zero['seeds'])} give {slash(zero['surv'])}%\n"
-            f"at N = 1 / 2, against {slash(warm)}% with the guess and {slash(cold)}% from t = 0: ")
+    cold_run, warm_run = WARM_DOSE_RUNS[0][1], WARM_DOSE_RUNS[2][1]
+    warm, cold = (_pooled(run, zero["seeds"])[:2] for run in (warm_run, cold_run))
+    p_cold = [paired_p(WARM_ZERO_RUN, cold_run, zero["seeds"], f"euler_N{n}") for n in (1, 2)]
+    p_warm = paired_p(WARM_ZERO_RUN, warm_run, zero["seeds"], "euler_N1")
+    low, high = (bench_cells(run) for _, run, *_ in (WARM_DOSE_RUNS[1], WARM_DOSE_RUNS[-1]))
+    base = bench_cells(cold_run)
+    sure = {run: paired_per_n(run, cold_run, bench_cells(run), "euler")[1] for run in (WARM_DOSE_RUNS[1][1], WARM_DOSE_RUNS[-1][1])}
+    beyond = lambda label, ns: f"{label} beyond chance at N = {n_list(ns)}" if ns else f"{label} at no N beyond chance"
+    return f"""- **What lifts N = 1, the guess or the later start?** With the guess patched to 0 (every action after an
+  episode's first starts from the origin at t = {WARM_T:g}: the later, shorter path alone), {seeds_label(zero['seeds'])} give
+  {slash(zero['surv'])}% at N = 1 / 2, against {slash(warm)}% with the guess and {slash(cold)}% from t = 0. Two seeds cannot split
+  it: without a guess N = 1 is {zero['surv'][0] - cold[0]:+.1f} points from t = 0 (p {p_cold[0]:.2g}) and {zero['surv'][0] - warm[0]:+.1f} from the guess (p {p_warm:.2g}), N = 2
+  {zero['surv'][1] - cold[1]:+.1f} from t = 0 (p {p_cold[1]:.2g}).
+- **The dose:** warm_start_t {WARM_DOSE_RUNS[1][0]} gives {slash(low['surv'])}% and {WARM_DOSE_RUNS[-1][0]} gives {slash(high['surv'])}%, against {slash(base['surv'])}%
+  from t = 0 (paired: {'; '.join(beyond(label, sure[run]) for label, run, *_ in (WARM_DOSE_RUNS[1], WARM_DOSE_RUNS[-1]))}).
+  {WARM_DOSE_VERDICT}
+"""
 
 
 def warm_section() -> str:
@@ -2344,14 +2365,18 @@ def warm_section() -> str:
         rows += [(f"{what}, from t = 0", cold, True, "FM"), (f"{what}, warm_start_t {WARM_T:g}", warm, True, "FM")]
     table = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-4 x 100 episodes", rows)
     dose = method_rows("warm_start_t, 120k three-layer models, seeds 0-1 x 100 episodes", WARM_DOSE_RUNS)
-    pen = method_rows("pen recipe (`configs/pen_recipe.json`), dense-jump, seeds 0-4 x 100 episodes", (
-        ("from t = 0", "recipe_pen_5x100", True), (f"warm_start_t {WARM_T:g}", WARM_PEN_RUN, True)))
+    pen = "" if not has_run(WARM_PEN_RUN) else method_rows(
+        "pen recipe (`configs/pen_recipe.json`), dense-jump, seeds 0-4 x 100 episodes",
+        (("from t = 0", "recipe_pen_5x100", True), (f"warm_start_t {WARM_T:g}", WARM_PEN_RUN, True)),
+    ) + f"""- **Pen: the warm start gives** {paired_line(WARM_PEN_RUN, "recipe_pen_5x100", "the recipe from t = 0", "FM-DJ", "dense_jump")}.
+- {WARM_PEN_VERDICT}
+"""
     commands = "\n".join(
         f"mkdir -p runs/{warm}/train && for s in 0 1 2 3 4; do ln -sfn $(realpath runs/{cold}/train/uniform_seed$s) "
         f"runs/{warm}/train/uniform_seed$s; done" for _, warm, cold in WARM_PAIRS)
     return f"""## Starting each action from the last one (`--policy.warm_start_t`)
 
-A Walker2d policy's consecutive actions are close, and every sampler above starts each action from scratch, from
+A controller's consecutive actions are usually close, and every sampler above starts each action from scratch, from
 noise at t = 0. With `warm_start_t` = t_s > 0 the policy remembers its last action a': from an episode's second
 step on, it starts at t_s from the point (1 - t_s) x0 + t_s a' that the straight path from its start noise x0
 (here 0: noise_scale 0) would pass through if the new action were a', and spends its N evaluations on [t_s, 1]
@@ -2362,12 +2387,8 @@ archived models, no retraining: the same checkpoints, seeds and test episodes as
 {table}
 {warm_findings()}
 {dose}
-- {warm_mechanism()}{WARM_DOSE_VERDICT}
-
+{warm_mechanism()}
 {pen}
-- **Pen: the warm start gives** {paired_line(WARM_PEN_RUN, "recipe_pen_5x100", "the recipe from t = 0", "FM-DJ", "dense_jump")}.
-- {WARM_PEN_VERDICT}
-
 Commands (the variable B of the section "More steps or wider members" above; the models are links to the runs'
 own, so only the new cells are computed):
 
@@ -2380,7 +2401,7 @@ djfm-bench run $B --out runs/ws02_deep_60k_walker2d --steps 60000 --seeds 0 1 2 
 djfm-bench run $B --out runs/ws02_b256_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 \\
   --train-arg=--batch_size=256 --eval-arg=--policy.warm_start_t=0.2
 # the dose, seeds 0-1 (links to the 120k three-layer models as above, into runs/ws0X_deep_120k_walker2d/train):
-for t in 0.1 0.3 0.5; do
+for t in 0.1 0.5; do
   djfm-bench run $B --out runs/ws0${{t#0.}}_deep_120k_walker2d --steps 120000 --seeds 0 1 \\
     '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=$t
 done
@@ -2391,9 +2412,8 @@ PYTHONPATH=/tmp/zero_guess djfm-bench run $B --out runs/{WARM_ZERO_RUN} --steps 
   '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=0.2
 # pen: the recipe's 5 models (docs/results/recipe_pen_5x100/train, linked into runs/{WARM_PEN_RUN}/train)
 djfm-bench run pen --out runs/{WARM_PEN_RUN} --config-dir runs/recipe_pen_5x100/config --models uniform \\
-  --solvers dense_jump --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --dataset-root runs/pen_30k/data --episodes 30 \\
-  --eval-arg=--policy.warm_start_t=0.2
-for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws01_deep_120k ws03_deep_120k ws05_deep_120k ws02zero_deep_120k; do
+  --solvers dense_jump --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --episodes 30 --eval-arg=--policy.warm_start_t=0.2
+for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws01_deep_120k ws05_deep_120k ws02zero_deep_120k; do
   python benchmarks/archive_bench.py runs/${{r}}_walker2d docs/results/${{r}}_walker2d --no-models
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
@@ -2762,7 +2782,14 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   / 85.4%, 5 seeds; no N beyond chance).
 - **Batch 256** (5 seeds, 60k steps: 49.4 / 74.4 / 80.4 / 81.0 / 79.2%) is 10 points above batch 128 at the
   same steps at N = 1 (39.4%; beyond chance) and level at N >= 2, and, at the same samples seen, below the
-  120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere; the preset keeps 128.
+  120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere, at 0.70x its training; the preset keeps 128.
+- **A warm start from the last action** (`--policy.warm_start_t=0.2`, an inference choice: from an episode's
+  second step on, each action starts at t = 0.2 on the path toward the previous one; on archived models, 5
+  seeds) trades like the other one-step fixes: N = 1 rises by 5.6-10.4 points on three sets of Walker2d
+  ensembles (beyond chance on the two three-layer ones) and N = 16-64 fall by 1.8-9.6. The 60k three-layer
+  ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
+  budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64; a start at t = 0.5
+  costs 8.5-21.5 points at every N >= 2 (2 seeds). The presets leave it off.
 
 ## What was run, and what was cut
 
