@@ -2317,7 +2317,8 @@ WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes h
                 "  `--policy.warm_start_t=0.2` at lerobot-eval is the measured choice.")
 WARM_DOSE_VERDICT = ("That suggests the field leans on the last action more, the more of the path the start skips, and a\n"
                      "  walker that must react to its state cannot afford the lag.")
-WARM_PEN_VERDICT = "(verdict)"
+WARM_PEN_VERDICT = ("**On pen it does not lift N = 1 and costs the large budgets**, where dense-jump had been rising with N: the\n"
+                    "  pen recipe's N = 1 was not its weak budget. The pen presets leave it off.")
 
 
 def warm_findings() -> str:
@@ -2789,7 +2790,8 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   ensembles (beyond chance on the two three-layer ones) and N = 16-64 fall by 1.8-9.6. The 60k three-layer
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
   budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64; a start at t = 0.5
-  costs 8.5-21.5 points at every N >= 2 (2 seeds). The presets leave it off.
+  costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at N <= 4 and 3.6-3.8
+  points lower at N = 16-64. The presets leave it off.
 
 ## What was run, and what was cut
 
