@@ -2313,8 +2313,8 @@ WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes h
                 "  to 5 points either way (lower beyond chance only at N = 2 on the 120k models). With it the 60k three-layer\n"
                 "  models are the flattest Walker2d policy measured on 5 seeds, 75.8-82.8% across N: their worst budget is\n"
                 "  17.4 points above the preset's (58.4%, N = 1), but they are 3.6-5.6 points below it at N = 4-64 (beyond\n"
-                "  chance at N = 16), and 15-22 points short of the goal at every N. The presets leave it off (0, the paper); for a budget of one evaluation,\n"
-                "  `--policy.warm_start_t=0.2` at lerobot-eval is the measured choice.")
+                "  chance at N = 16), and 15-22 points short of the goal at every N. The presets leave it off (0, the\n"
+                "  paper); for a budget of one evaluation, `--policy.warm_start_t=0.2` at lerobot-eval is the measured choice.")
 WARM_DOSE_VERDICT = ("That suggests the field leans on the last action more, the more of the path the start skips, and a\n"
                      "  walker that must react to its state cannot afford the lag.")
 WARM_PEN_VERDICT = ("**On pen it does not lift N = 1 and costs the large budgets**, where dense-jump had been rising with N: the\n"
@@ -2406,7 +2406,7 @@ for t in 0.1 0.5; do
   djfm-bench run $B --out runs/ws0${{t#0.}}_deep_120k_walker2d --steps 120000 --seeds 0 1 \\
     '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=$t
 done
-# the late start alone: a copy of the package whose guess is 0 (a check, not an option), seeds 0-1, N = 1 and 2
+# the late start alone (links as above): a copy of the package whose guess is 0 (a check, not an option), N = 1, 2
 mkdir -p /tmp/zero_guess && cp -r lerobot_djfm lerobot_policy_djfm /tmp/zero_guess/
 sed -i 's/^    horizon = previous.shape\\[1\\]$/    return torch.zeros_like(previous)/' /tmp/zero_guess/lerobot_djfm/flow/warm_start.py
 PYTHONPATH=/tmp/zero_guess djfm-bench run $B --out runs/{WARM_ZERO_RUN} --steps 120000 --seeds 0 1 --n-values 1 2 \\
