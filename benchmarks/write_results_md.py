@@ -2305,16 +2305,19 @@ WARM_DOSE_RUNS = (  # warm_start_t on the 120k three-layer models, seeds 0-1
     ("0.2 (seeds 0-1 of the run above)", "ws02_deep120k_seeds01_walker2d", True, "FM"),
     ("0.5", "ws05_deep_120k_walker2d", True, "FM"),
 )
+WARM_LONG_RUN = "ws02_240k_walker2d"  # the 240k two-layer models (seeds 0-3), whose N = 1 is level with their other budgets
 WARM_ZERO_RUN = "ws02zero_deep_120k_walker2d"  # warm_start_t 0.2 with the guess patched to 0 (a late start alone)
 WARM_PEN_RUN = "ws02_recipe_pen"
-WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes here.** The warm start lifts N = 1 on all three\n"
-                "  (+5.6 to +10.4 points; beyond chance on both three-layer sets) and costs the large budgets (N = 16-64: -1.8\n"
-                "  to -9.6; beyond chance at N = 16 for three layers at 60k, at 16 and 64 for two layers); N = 2-4 move by up\n"
-                "  to 5 points either way (lower beyond chance only at N = 2 on the 120k models). With it the 60k three-layer\n"
-                "  models are the flattest Walker2d policy measured on 5 seeds, 75.8-82.8% across N: their worst budget is\n"
-                "  17.4 points above the preset's (58.4%, N = 1), but they are 3.6-5.6 points below it at N = 4-64 (beyond\n"
-                "  chance at N = 16), and 15-22 points short of the goal at every N. The presets leave it off (0, the\n"
-                "  paper); for a budget of one evaluation, `--policy.warm_start_t=0.2` at lerobot-eval is the measured choice.")
+WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes here.** Where N = 1 is the weak budget (the\n"
+                "  three 5-seed sets) the warm start lifts it (+5.6 to +10.4 points; beyond chance on both three-layer sets); on\n"
+                "  the 240k models, whose N = 1 is level with their other budgets, it does not (-1.5). It costs the large\n"
+                "  budgets on all four (N = 16: -2.2 to -8.4, beyond chance on three; N = 64: -1.8 to -9.6); N = 2-4 move by\n"
+                "  up to 5 points either way (lower beyond chance only at N = 2 on the 120k three-layer models). With it the\n"
+                "  60k three-layer models are the flattest Walker2d policy measured on 5 seeds, 75.8-82.8% across N: their\n"
+                "  worst budget is 17.4 points above the preset's (58.4%, N = 1), but they are 3.6-5.6 points below it at\n"
+                "  N = 4-64 (beyond chance at N = 16), and 15-22 points short of the goal at every N. The presets leave it off\n"
+                "  (0, the paper); for a budget of one evaluation, `--policy.warm_start_t=0.2` at lerobot-eval is the measured\n"
+                "  choice.")
 WARM_DOSE_VERDICT = ("That suggests the field leans on the last action more, the more of the path the start skips, and a\n"
                      "  walker that must react to its state cannot afford the lag.")
 WARM_PEN_VERDICT = ("**On pen it does not lift N = 1 and costs the large budgets**, where dense-jump had been rising with N: the\n"
@@ -2327,6 +2330,11 @@ def warm_findings() -> str:
     for what, warm, cold in WARM_PAIRS:
         cells = bench_cells(warm)
         lines.append(f"- **{what[0].upper() + what[1:]}: the warm start gives** {paired_line(warm, cold, 'the same models from t = 0', 'FM', 'euler')}.\n"
+                     f"  Return {min(cells['ret']):,}-{max(cells['ret']):,}.")
+    if has_run(WARM_LONG_RUN):
+        cells = bench_cells(WARM_LONG_RUN)
+        lines.append(f"- **Two layers, 240k steps ({seeds_label(cells['seeds'])}; from t = 0 their N = 1 is level with their other budgets): "
+                     f"the warm start gives**\n  {paired_line(WARM_LONG_RUN, LONG_RUN, 'the same models from t = 0', 'FM', 'euler')}.\n"
                      f"  Return {min(cells['ret']):,}-{max(cells['ret']):,}.")
     for steps, (_, warm, _) in zip(("120k", "60k"), WARM_PAIRS[:2], strict=True):
         lines.append(f"- **Against the 120k preset (two layers, from t = 0), the {steps} three-layer models with it give**\n"
@@ -2364,7 +2372,9 @@ def warm_section() -> str:
     rows = [("two layers, 120k steps (the preset), from t = 0", "ens5_120k_walker2d", True, "FM")]
     for what, warm, cold in WARM_PAIRS:
         rows += [(f"{what}, from t = 0", cold, True, "FM"), (f"{what}, warm_start_t {WARM_T:g}", warm, True, "FM")]
-    table = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-4 x 100 episodes", rows)
+    rows += [("two layers, 240k steps, seeds 0-3, from t = 0", LONG_RUN, False, "FM"),
+             (f"two layers, 240k steps, seeds 0-3, warm_start_t {WARM_T:g}", WARM_LONG_RUN, False, "FM")]
+    table = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-4 unless named, x 100 episodes", rows)
     dose = method_rows("warm_start_t, 120k three-layer models, seeds 0-1 x 100 episodes", WARM_DOSE_RUNS)
     pen = "" if not has_run(WARM_PEN_RUN) else method_rows(
         "pen recipe (`configs/pen_recipe.json`), dense-jump, seeds 0-4 x 100 episodes",
@@ -2401,6 +2411,8 @@ djfm-bench run $B --out runs/ws02_deep_60k_walker2d --steps 60000 --seeds 0 1 2 
   '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=0.2
 djfm-bench run $B --out runs/ws02_b256_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 \\
   --train-arg=--batch_size=256 --eval-arg=--policy.warm_start_t=0.2
+# the 240k models' seeds 0-3, linked as above from runs/{LONG_RUN}/train:
+djfm-bench run $B --out runs/{WARM_LONG_RUN} --steps 240000 --seeds 0 1 2 3 --eval-arg=--policy.warm_start_t=0.2
 # the dose, seeds 0-1 (links to the 120k three-layer models as above, into runs/ws0X_deep_120k_walker2d/train):
 for t in 0.1 0.5; do
   djfm-bench run $B --out runs/ws0${{t#0.}}_deep_120k_walker2d --steps 120000 --seeds 0 1 \\
@@ -2414,7 +2426,7 @@ PYTHONPATH=/tmp/zero_guess djfm-bench run $B --out runs/{WARM_ZERO_RUN} --steps 
 # pen: the recipe's 5 models (docs/results/recipe_pen_5x100/train, linked into runs/{WARM_PEN_RUN}/train)
 djfm-bench run pen --out runs/{WARM_PEN_RUN} --config-dir runs/recipe_pen_5x100/config --models uniform \\
   --solvers dense_jump --seeds 0 1 2 3 4 --steps 30000 --eval-episodes 100 --episodes 30 --eval-arg=--policy.warm_start_t=0.2
-for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws01_deep_120k ws05_deep_120k ws02zero_deep_120k; do
+for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws02_240k ws01_deep_120k ws05_deep_120k ws02zero_deep_120k; do
   python benchmarks/archive_bench.py runs/${{r}}_walker2d docs/results/${{r}}_walker2d --no-models
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
@@ -2785,9 +2797,10 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   same steps at N = 1 (39.4%; beyond chance) and level at N >= 2, and, at the same samples seen, below the
   120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere, at 0.70x its training; the preset keeps 128.
 - **A warm start from the last action** (`--policy.warm_start_t=0.2`, an inference choice: from an episode's
-  second step on, each action starts at t = 0.2 on the path toward the previous one; on archived models, 5
+  second step on, each action starts at t = 0.2 on the path toward the previous one; on archived models, 4-5
   seeds) trades like the other one-step fixes: N = 1 rises by 5.6-10.4 points on three sets of Walker2d
-  ensembles (beyond chance on the two three-layer ones) and N = 16-64 fall by 1.8-9.6. The 60k three-layer
+  ensembles (beyond chance on the two three-layer ones; level on a fourth, the 240k one, whose N = 1 was not
+  its weak budget) and N = 16-64 fall by 1.8-9.6 on all four. The 60k three-layer
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
   budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64; a start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at N <= 4 and 3.6-3.8
