@@ -2390,7 +2390,7 @@ def warm_section() -> str:
 A controller's consecutive actions are usually close, and every sampler above starts each action from scratch, from
 noise at t = 0. With `warm_start_t` = t_s > 0 the policy remembers its last action a': from an episode's second
 step on, it starts at t_s from the point (1 - t_s) x0 + t_s a' that the straight path from its start noise x0
-(here 0: noise_scale 0) would pass through if the new action were a', and spends its N evaluations on [t_s, 1]
+(0 on Walker2d, noise_scale 0; N(0, I) on pen) would pass through if the new action were a', and spends its N evaluations on [t_s, 1]
 (`lerobot_djfm/flow/warm_start.py`; SDEdit starts from a noised guess the same way). A correct field still lands
 on the new action: the guess only moves where the path starts. An inference choice, so it is measured on
 archived models, no retraining: the same checkpoints, seeds and test episodes as their runs from t = 0.
