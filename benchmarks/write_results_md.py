@@ -2320,8 +2320,8 @@ WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes h
                 "  choice.")
 WARM_DOSE_VERDICT = ("That suggests the field leans on the last action more, the more of the path the start skips, and a\n"
                      "  walker that must react to its state cannot afford the lag.")
-WARM_PEN_VERDICT = ("**On pen it does not lift N = 1 and costs the large budgets**, where dense-jump had been rising with N: the\n"
-                    "  pen recipe's N = 1 was not its weak budget. The pen presets leave it off.")
+WARM_PEN_VERDICT = ("**On pen it does not lift N = 1 and is lower at N = 16-64** (beyond chance at 16), where dense-jump had\n"
+                    "  been rising with N: the pen recipe's N = 1 was not its weak budget. The pen presets leave it off.")
 
 
 def warm_findings() -> str:
