@@ -2352,7 +2352,8 @@ def warm_mechanism() -> str:
     p_warm = paired_p(WARM_ZERO_RUN, warm_run, zero["seeds"], "euler_N1")
     low, high = (bench_cells(run) for _, run, *_ in (WARM_DOSE_RUNS[1], WARM_DOSE_RUNS[-1]))
     base = bench_cells(cold_run)
-    sure = {run: paired_per_n(run, cold_run, bench_cells(run), "euler")[1] for run in (WARM_DOSE_RUNS[1][1], WARM_DOSE_RUNS[-1][1])}
+    sure = {run: paired_per_n(run, cold_run, cells, "euler")[1]
+            for run, cells in ((WARM_DOSE_RUNS[1][1], low), (WARM_DOSE_RUNS[-1][1], high))}
     beyond = lambda label, ns: f"{label} beyond chance at N = {n_list(ns)}" if ns else f"{label} at no N beyond chance"
     return f"""- **What lifts N = 1, the guess or the later start?** With the guess patched to 0 (every action after an
   episode's first starts from the origin at t = {WARM_T:g}: the later, shorter path alone), {seeds_label(zero['seeds'])} give

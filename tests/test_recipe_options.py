@@ -838,17 +838,18 @@ def test_invalid_noise_scale_is_refused_naming_the_value(value):
         make_config(noise_scale=value)
 
 
-def test_noise_scale_default_is_the_papers_and_old_checkpoints_load_with_it(tmp_path):
+@pytest.mark.parametrize("field, paper", [("noise_scale", 1.0), ("warm_start_t", 0.0)])
+def test_inference_field_default_is_the_papers_and_old_checkpoints_load_with_it(tmp_path, field, paper):
     import json
 
-    assert DenseJumpFlowConfig().noise_scale == 1.0
+    assert getattr(DenseJumpFlowConfig(), field) == paper
     policy = perturbed(make_policy())
     policy.save_pretrained(tmp_path)
     saved = json.loads((tmp_path / "config.json").read_text())
-    assert saved["noise_scale"] == 1.0
-    del saved["noise_scale"]
+    assert saved[field] == paper
+    del saved[field]
     (tmp_path / "config.json").write_text(json.dumps(saved))
-    assert DenseJumpFlowPolicy.from_pretrained(tmp_path, load_processors=False).config.noise_scale == 1.0
+    assert getattr(DenseJumpFlowPolicy.from_pretrained(tmp_path, load_processors=False).config, field) == paper
 
 
 @pytest.mark.parametrize("scale", [0.0, 0.3, 2.0])
@@ -884,19 +885,6 @@ def test_noise_scale_zero_is_a_deterministic_policy_whatever_the_rng():
 def test_invalid_warm_start_t_is_refused_naming_the_value(value):
     with pytest.raises(ValueError, match=r"warm_start_t must lie in \[0, 1\) .*got " + repr(value)):
         make_config(warm_start_t=value)
-
-
-def test_warm_start_default_is_off_and_old_checkpoints_load_with_it(tmp_path):
-    import json
-
-    assert DenseJumpFlowConfig().warm_start_t == 0.0
-    policy = perturbed(make_policy())
-    policy.save_pretrained(tmp_path)
-    saved = json.loads((tmp_path / "config.json").read_text())
-    assert saved["warm_start_t"] == 0.0
-    del saved["warm_start_t"]
-    (tmp_path / "config.json").write_text(json.dumps(saved))
-    assert DenseJumpFlowPolicy.from_pretrained(tmp_path, load_processors=False).config.warm_start_t == 0.0
 
 
 def test_without_warm_start_a_prediction_does_not_depend_on_the_last_one():
