@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from lerobot.configs.policies import PreTrainedConfig
 
+from lerobot_djfm.checks import is_int
 from lerobot_djfm.flow.prediction import LOSS_SPACES, PREDICTIONS
 from lerobot_djfm.flow.shortcut import check_shortcut
 from lerobot_djfm.flow.time_grids import SOLVERS, check_jump_t, check_num_steps
@@ -99,7 +100,7 @@ class DenseJumpFlowConfig(StateOnlyConfig):
                 f"shortcut_fraction > 0 needs prediction='velocity' with the velocity loss (its targets are "
                 f"average velocities), got prediction={self.prediction!r}, loss_space={self.loss_space!r}"
             )
-        if isinstance(self.ensemble_size, bool) or not isinstance(self.ensemble_size, int) or self.ensemble_size < 1:
+        if not is_int(self.ensemble_size) or self.ensemble_size < 1:
             raise ValueError(
                 f"ensemble_size must be an integer >= 1 (1 = one network, the paper), got {self.ensemble_size!r}"
             )

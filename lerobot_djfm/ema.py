@@ -11,19 +11,19 @@ from step 8,990 for 0.999) the decay is constant. The policies call this from `u
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import torch
 from torch import Tensor
+
+from lerobot_djfm.checks import is_real
 
 
 def check_ema_decay(decay) -> None:
     """None (no EMA) or a number in the open interval (0, 1)."""
     if decay is None:
         return
-    ok = isinstance(decay, (int, float)) and not isinstance(decay, bool) and math.isfinite(decay)
-    if not (ok and 0.0 < decay < 1.0):
+    if not (is_real(decay) and 0.0 < decay < 1.0):
         raise ValueError(f"ema_decay must be a number in (0, 1), e.g. 0.999, or null for no EMA; got {decay!r}")
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 import copy
 import json
 import logging
-import math
 import sys
 from collections import deque
 from dataclasses import dataclass, field
@@ -36,6 +35,7 @@ from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from safetensors import SafetensorError
 from torch import Tensor
 
+from lerobot_djfm.checks import is_int, is_real
 from lerobot_djfm.ema import check_ema_decay, ema_decay_at, ema_update_
 from lerobot_djfm.hub import load_eval_results, load_processors_for
 from lerobot_djfm.networks import VelocityEnsemble, VelocityNetwork
@@ -51,7 +51,7 @@ logger = logging.getLogger(__name__)
 
 def check_dims(name: str, dims) -> tuple[int, ...]:
     dims = tuple(dims)
-    if not dims or any(isinstance(d, bool) or not isinstance(d, int) or d < 1 for d in dims):
+    if not dims or any(not is_int(d) or d < 1 for d in dims):
         raise ValueError(f"{name} must be a non-empty list of positive layer widths, e.g. [256, 256]; got {list(dims)}")
     return dims
 
@@ -61,14 +61,8 @@ def check_choice(name: str, value: str, valid: tuple[str, ...]) -> None:
         raise ValueError(f"unknown {name} {value!r}; valid: {', '.join(valid)}")
 
 
-def _is_real(value) -> bool:
-    """A finite int or float (not a bool)."""
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def check_positive(name: str, value, *, allow_zero: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value >= 0 if allow_zero else value > 0)
+    ok = is_real(value) and (value >= 0 if allow_zero else value > 0)
     bound = ">= 0" if allow_zero else "> 0"
     if not ok:
         raise ValueError(f"{name} must be a finite number {bound}, got {value!r}")
@@ -196,11 +190,9 @@ class StateOnlyConfig(PreTrainedConfig):
         self.velocity_dims = check_dims("velocity_dims", self.velocity_dims)
         check_choice("activation", self.activation, ACTIVATIONS)
         check_choice("time_embedding", self.time_embedding, TIME_EMBEDDINGS)
-        if isinstance(self.time_embedding_dim, bool) or not isinstance(self.time_embedding_dim, int) or (
-            self.time_embedding_dim < 2 or self.time_embedding_dim % 2
-        ):
+        if not is_int(self.time_embedding_dim) or self.time_embedding_dim < 2 or self.time_embedding_dim % 2:
             raise ValueError(f"time_embedding_dim must be an even integer >= 2, got {self.time_embedding_dim!r}")
-        if not _is_real(self.dropout) or not 0.0 <= self.dropout < 1.0:
+        if not is_real(self.dropout) or not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be a number in [0, 1) (0 = off, the paper), got {self.dropout!r}")
         if not isinstance(self.layer_norm, bool):
             raise ValueError(f"layer_norm must be true or false, got {self.layer_norm!r}")
@@ -208,7 +200,7 @@ class StateOnlyConfig(PreTrainedConfig):
         check_ema_decay(self.ema_decay)
         for name in ("chunk_size", "n_action_steps"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if not is_int(value) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         if self.n_action_steps > self.chunk_size:
             raise ValueError(
@@ -216,7 +208,7 @@ class StateOnlyConfig(PreTrainedConfig):
                 "only chunk_size actions are predicted per inference"
             )
         if self.temporal_ensemble_coeff is not None:
-            if not _is_real(self.temporal_ensemble_coeff):
+            if not is_real(self.temporal_ensemble_coeff):
                 raise ValueError(
                     f"temporal_ensemble_coeff must be a finite number (e.g. 0.01), or null for no ensembling; "
                     f"got {self.temporal_ensemble_coeff!r}"
@@ -237,7 +229,7 @@ class StateOnlyConfig(PreTrainedConfig):
         check_positive("optimizer_grad_clip_norm", self.optimizer_grad_clip_norm)
         self.check_scheduler_fields()
         betas = tuple(self.optimizer_betas)
-        if len(betas) != 2 or not all(isinstance(b, (int, float)) and 0.0 <= b < 1.0 for b in betas):
+        if len(betas) != 2 or not all(is_real(b) and 0.0 <= b < 1.0 for b in betas):
             raise ValueError(f"optimizer_betas must be two numbers in [0, 1), got {list(betas)}")
         self.optimizer_betas = betas
         if not isinstance(self.in_memory_dataset, bool):
@@ -247,11 +239,11 @@ class StateOnlyConfig(PreTrainedConfig):
     def check_scheduler_fields(self) -> None:
         check_choice("scheduler", self.scheduler, SCHEDULERS)
         warmup, decay, min_lr = self.scheduler_warmup_steps, self.scheduler_decay_steps, self.scheduler_min_lr
-        if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
+        if not is_int(warmup) or warmup < 0:
             raise ValueError(f"scheduler_warmup_steps must be an integer >= 0, got {warmup!r}")
-        if decay is not None and (isinstance(decay, bool) or not isinstance(decay, int) or decay < 1):
+        if decay is not None and (not is_int(decay) or decay < 1):
             raise ValueError(f"scheduler_decay_steps must be an integer >= 1, or null for the run's --steps; got {decay!r}")
-        if not _is_real(min_lr) or not 0.0 <= min_lr <= self.optimizer_lr:
+        if not is_real(min_lr) or not 0.0 <= min_lr <= self.optimizer_lr:
             raise ValueError(
                 f"scheduler_min_lr must be a number in [0, optimizer_lr = {self.optimizer_lr}], got {min_lr!r}"
             )

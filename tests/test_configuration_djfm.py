@@ -46,7 +46,7 @@ def test_chunking_delta_indices():
         ({"jump_t": 1.0}, r"jump_t must lie in the open interval \(0, 1\).*got 1.0"),
         ({"jump_t": 0}, r"jump_t must lie in the open interval"),
         ({"num_inference_steps": 0}, r"num_inference_steps must be an integer >= 1.*got 0"),
-        ({"beta_alpha": 0.0}, r"beta_alpha must be a number > 0.*got 0.0"),
+        ({"beta_alpha": 0.0}, r"beta_alpha must be a finite number > 0.*got 0.0"),
         ({"time_sampling": "logitnormal"}, r"unknown time_sampling 'logitnormal'; valid: uniform, beta"),
         ({"solver": "heun"}, r"unknown solver 'heun'; valid: euler, dense_jump"),
         ({"activation": "swish"}, r"unknown activation 'swish'; valid: relu, gelu, silu, mish, tanh"),
@@ -60,6 +60,12 @@ def test_chunking_delta_indices():
         ({"optimizer_lr": -1e-4}, r"optimizer_lr must be a finite number > 0, got -0.0001"),
         ({"optimizer_weight_decay": -1.0}, r"optimizer_weight_decay must be a finite number >= 0"),
         ({"optimizer_betas": (0.9, 1.0)}, r"optimizer_betas must be two numbers in \[0, 1\)"),
+        ({"optimizer_betas": (False, 0.9)}, r"optimizer_betas must be two numbers in \[0, 1\), got \[False, 0.9\]"),
+        ({"beta_alpha": float("inf")}, r"beta_alpha must be a finite number > 0.*got inf"),
+        ({"beta_alpha": float("nan")}, r"beta_alpha must be a finite number > 0.*got nan"),
+        ({"jump_t": True}, r"jump_t must lie in the open interval \(0, 1\).*got True"),
+        ({"num_inference_steps": 2.0}, r"num_inference_steps must be an integer >= 1.*got 2.0"),
+        ({"ensemble_size": True}, r"ensemble_size must be an integer >= 1.*got True"),
     ],
 )
 def test_invalid_values_are_refused_with_the_value(kwargs, message):

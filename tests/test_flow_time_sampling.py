@@ -47,7 +47,7 @@ def test_reproducible_with_seed():
 def test_errors_name_the_value():
     with pytest.raises(ValueError, match="unknown time sampler 'logit'.*uniform, beta"):
         sample_time("logit", 4)
-    with pytest.raises(ValueError, match="beta_alpha must be a number > 0.*-1"):
+    with pytest.raises(ValueError, match="beta_alpha must be a finite number > 0.*-1"):
         sample_time("beta", 4, alpha=-1)
     with pytest.raises(ValueError, match="batch_size"):
         sample_time("uniform", 0)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from lerobot.configs.policies import PreTrainedConfig
 
+from lerobot_djfm.checks import is_real
 from lerobot_djfm.ddpm.schedule import check_num_inference_steps, check_schedule
 from lerobot_djfm.policy_common import StateOnlyConfig, check_positive
 
@@ -46,7 +47,7 @@ class DDPMBaselineConfig(StateOnlyConfig):
     def check_own_fields(self) -> None:
         check_schedule(self.num_train_timesteps, self.beta_start, self.beta_end)
         check_num_inference_steps(self.num_inference_steps, self.num_train_timesteps)
-        if isinstance(self.eta, bool) or not isinstance(self.eta, (int, float)) or not 0.0 <= self.eta <= 1.0:
+        if not is_real(self.eta) or not 0.0 <= self.eta <= 1.0:
             raise ValueError(f"eta must be a number in [0, 1] (1 = DDPM, 0 = DDIM), got {self.eta!r}")
         if self.clip_sample_range is not None:
             check_positive("clip_sample_range", self.clip_sample_range)

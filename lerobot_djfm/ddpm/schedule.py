@@ -17,6 +17,8 @@ from collections.abc import Callable
 
 import torch
 
+from lerobot_djfm.checks import is_int, is_real
+
 EpsilonFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 
 # The last training step must leave (almost) no signal, or the sampler's pure-noise start is wrong.
@@ -36,10 +38,10 @@ def alpha_bars(betas: torch.Tensor) -> torch.Tensor:
 
 def check_schedule(num_train_timesteps: int, beta_start: float, beta_end: float) -> None:
     """Rejects schedules that are not a valid DDPM chain ending in noise."""
-    if isinstance(num_train_timesteps, bool) or not isinstance(num_train_timesteps, int) or num_train_timesteps < 2:
+    if not is_int(num_train_timesteps) or num_train_timesteps < 2:
         raise ValueError(f"num_train_timesteps must be an integer >= 2, got {num_train_timesteps!r}")
     for name, value in (("beta_start", beta_start), ("beta_end", beta_end)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not 0 < value < 1:
+        if not is_real(value) or not 0 < value < 1:
             raise ValueError(f"{name} must be a number in (0, 1), got {value!r}")
     if beta_end < beta_start:
         raise ValueError(f"beta_end ({beta_end}) must be >= beta_start ({beta_start})")
@@ -56,11 +58,7 @@ def check_schedule(num_train_timesteps: int, beta_start: float, beta_end: float)
 
 
 def check_num_inference_steps(num_inference_steps: int, num_train_timesteps: int) -> None:
-    if (
-        isinstance(num_inference_steps, bool)
-        or not isinstance(num_inference_steps, int)
-        or not 1 <= num_inference_steps <= num_train_timesteps
-    ):
+    if not is_int(num_inference_steps) or not 1 <= num_inference_steps <= num_train_timesteps:
         raise ValueError(
             f"num_inference_steps must be an integer in [1, num_train_timesteps = {num_train_timesteps}] "
             f"(network evaluations per action), got {num_inference_steps!r}"

@@ -15,6 +15,7 @@ from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 from lerobot.utils.constants import ACTION, OBS_STATE
 
+from lerobot_djfm.checks import is_int
 from lerobot_djfm.envs.wrappers import GYM_NAMESPACE, make_state_env, resolve_success_rule
 
 ENTRY_POINT = "lerobot_djfm.envs.wrappers:make_state_env"
@@ -106,13 +107,9 @@ class BenchmarkEnvConfig(EnvConfig):
         resolve_success_rule(family, self.task, self.success)
         for name in ("render_width", "render_height"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 16:
+            if not is_int(value) or value < 16:
                 raise ValueError(f"{name} must be an integer >= 16, got {value!r}")
-        if self.max_episode_steps is not None and (
-            isinstance(self.max_episode_steps, bool)
-            or not isinstance(self.max_episode_steps, int)
-            or self.max_episode_steps < 1
-        ):
+        if self.max_episode_steps is not None and (not is_int(self.max_episode_steps) or self.max_episode_steps < 1):
             raise ValueError(f"max_episode_steps must be a positive integer or None, got {self.max_episode_steps!r}")
         spec = task_spec(family, self.task)
         self.features = {

@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 from lerobot.envs.utils import NEW_ROLLOUT_OPTION
 
+from lerobot_djfm.checks import is_int
 from lerobot_djfm.envs.metrics import EpisodeTracker, goal_reached
 
 # The env-config families and their gym namespace (ids are `lerobot_djfm/<Task>`).
@@ -223,7 +224,7 @@ def make_state_env(
     """
     if family not in FAMILIES:
         raise ValueError(f"unknown env family {family!r}; valid: {', '.join(FAMILIES)}")
-    if horizon is not None and (isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1):
+    if horizon is not None and (not is_int(horizon) or horizon < 1):
         raise ValueError(f"max_episode_steps must be a positive integer or None (the task's own), got {horizon!r}")
     if family == "adroit":
         importlib.import_module("gymnasium_robotics")  # registers the Adroit ids; imported only when needed

@@ -20,23 +20,19 @@ from collections.abc import Callable
 
 import torch
 
+from lerobot_djfm.checks import is_int, is_real
+
 # velocity_fn(x, t, d): the average velocity over [t, t + d] (d = 0: instantaneous)
 StepVelocityFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 
 
 def check_shortcut(fraction: float, max_steps: int) -> None:
     """A fraction of the batch in [0, 1) (0 = off, the paper) and a power-of-two finest level >= 2."""
-    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not 0.0 <= fraction < 1.0:
+    if not is_real(fraction) or not 0.0 <= fraction < 1.0:
         raise ValueError(
             f"shortcut_fraction must lie in [0, 1) (0 = off, the paper; Frans et al. use 0.25), got {fraction!r}"
         )
-    if (
-        isinstance(max_steps, bool)
-        or not isinstance(max_steps, int)
-        or max_steps < 2
-        or max_steps > 2**16
-        or max_steps & (max_steps - 1)
-    ):
+    if not is_int(max_steps) or not 2 <= max_steps <= 2**16 or max_steps & (max_steps - 1):
         raise ValueError(
             f"shortcut_max_steps must be a power of two in [2, 65536] (the finest step is 1 / it), got {max_steps!r}"
         )

@@ -7,25 +7,20 @@ step from 0 to 1, the same as 1-step Euler.
 
 from __future__ import annotations
 
-import math
+from lerobot_djfm.checks import is_int, is_real
 
 SOLVERS = ("euler", "dense_jump")
 
 
 def check_num_steps(num_steps: int) -> None:
-    if isinstance(num_steps, bool) or not isinstance(num_steps, int) or num_steps < 1:
+    if not is_int(num_steps) or num_steps < 1:
         raise ValueError(
             f"num_inference_steps must be an integer >= 1 (velocity evaluations per action), got {num_steps!r}"
         )
 
 
 def check_jump_t(jump_t: float) -> None:
-    if (
-        isinstance(jump_t, bool)
-        or not isinstance(jump_t, (int, float))
-        or not math.isfinite(jump_t)
-        or not 0.0 < jump_t < 1.0
-    ):
+    if not is_real(jump_t) or not 0.0 < jump_t < 1.0:
         raise ValueError(f"jump_t must lie in the open interval (0, 1) (the paper uses 0.5), got {jump_t!r}")
 
 

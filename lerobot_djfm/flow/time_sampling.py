@@ -8,15 +8,15 @@ from __future__ import annotations
 
 import torch
 
+from lerobot_djfm.checks import is_real
+
 TIME_SAMPLERS = ("uniform", "beta")
 
 
 def check_beta_alpha(alpha: float) -> None:
     """Beta(alpha, alpha) exists only for alpha > 0; alpha < 1 makes it U-shaped."""
-    if not isinstance(alpha, (int, float)) or isinstance(alpha, bool) or not alpha > 0:
-        raise ValueError(f"beta_alpha must be a number > 0 (the paper uses 0.2), got {alpha!r}")
-    if alpha != alpha or alpha == float("inf"):
-        raise ValueError(f"beta_alpha must be finite, got {alpha!r}")
+    if not is_real(alpha) or not alpha > 0:
+        raise ValueError(f"beta_alpha must be a finite number > 0 (the paper uses 0.2), got {alpha!r}")
 
 
 def sample_time(

@@ -9,19 +9,14 @@ data, where the field was trained on points that already carry the action (SDEdi
 
 from __future__ import annotations
 
-import math
-
 import torch
 from torch import Tensor
 
+from lerobot_djfm.checks import is_real
+
 
 def check_warm_start_t(t_start: float) -> None:
-    if (
-        isinstance(t_start, bool)
-        or not isinstance(t_start, (int, float))
-        or not math.isfinite(t_start)
-        or not 0.0 <= t_start < 1.0
-    ):
+    if not is_real(t_start) or not 0.0 <= t_start < 1.0:
         raise ValueError(
             f"warm_start_t must lie in [0, 1) (0 = start every action from noise at t = 0, the paper), "
             f"got {t_start!r}"
