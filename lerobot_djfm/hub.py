@@ -96,7 +96,7 @@ def make_model_card(
                      f"(steps down to 1/{config.shortcut_max_steps}); the solver queries {queried} |")
     use = [
         f"lerobot-eval --policy.path={name} --env.type=... --env.task=...",
-        f"# another solver or step budget, same weights:",
+        "# another solver or step budget, same weights:",
         f"lerobot-eval --policy.path={name} --policy.solver=euler --policy.num_inference_steps=16 ...",
     ]
     return render_model_card(

@@ -9,7 +9,6 @@ episodes, seed, env task, extra flags) matches, so an interrupted tune resumes; 
 from __future__ import annotations
 
 import hashlib
-import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
