@@ -2175,39 +2175,60 @@ def deep_long_part() -> str:
 
 
 SC_DEEP_RUN = "ens5_sc025_deep_60k_walker2d"
-SC_DEEP_RUNS = (  # (label, run, required, method): the Walker2d ensemble, seeds 0-1, same test episodes
-    ("three layers, 60k steps (seeds 0-1 of the run above)", "deep60k_seeds01_walker2d", True, "FM"),
-    ("three layers + shortcut 0.25, 60k steps", SC_DEEP_RUN, True, "FM"),
-    ("two layers + shortcut 0.25, 120k steps (the section \"One step where many land\")", "sc025_preset120k_walker2d",
-     True, "FM"),
-    ("two layers, 120k steps (the preset's seeds 0-1)", "preset120k_seeds01_walker2d", True, "FM"),
-)
-SC_DEEP_VERDICT = ("**The shortcut adds nothing to the deeper member.** On two layers it lifts N = 1 (59.0% to 69.5% at 120k\n"
-                   "  steps, these seeds) and costs the larger N; three layers already lift N = 1 at 60k (65.4% against 39.4%\n"
-                   "  for two, 5 seeds), and on them the shortcut moves no N beyond chance (N = 1: -1.5 points). The two fixes\n"
-                   "  of the one-step policy do not add up. A 2-seed screening, not run further; the presets leave it out.")
-SC_DEEP_COMMANDS = f"""djfm-bench run $B --out runs/{SC_DEEP_RUN} --steps 60000 --seeds 0 1 --jobs 2 \\
+SC_TWO_LAYER_RUN = "sc025_preset120k_walker2d"  # the shortcut on the 120k preset (seeds 0-1)
+SC_DEEP_VERDICT = ("**On the deeper member the shortcut costs, even at N = 1.** Over 5 seeds it is 8.0-10.2 points below\n"
+                   "  three layers alone at N = 1-16 (beyond chance) and 2.8 at N = 64 (within chance). Seeds 0-1, a 2-seed\n"
+                   "  screening, had it level (-1.5 to +3.5 points); seeds 2 and 4 fall to 51-66% and 39-76%. On two layers it\n"
+                   "  lifts N = 1 (59.0% to 69.5% at 120k steps, seeds 0-1) and costs the larger N; three layers lift N = 1\n"
+                   "  themselves (65.4% at 60k against 39.4% for two), and with the shortcut on top they lose it again (57.4%).\n"
+                   "  The presets leave it out.")
+
+
+def shortcut_deep_rows(seed_list) -> tuple:
+    """(label, run, required, method) rows on these seeds; the two-layer shortcut run only where its seeds match."""
+    seeds = seeds_label(seed_list)
+    two_layer = [("two layers + shortcut 0.25, 120k steps (the section \"One step where many land\")", SC_TWO_LAYER_RUN,
+                  True, "FM")] if has_run(SC_TWO_LAYER_RUN) and bench_cells(SC_TWO_LAYER_RUN)["seeds"] == list(seed_list) else []
+    return (
+        (f"three layers, 60k steps ({seeds} of the run above)", deep60k_on(seed_list), True, "FM"),
+        ("three layers + shortcut 0.25, 60k steps", SC_DEEP_RUN, True, "FM"),
+        *two_layer,
+        (f"two layers, 120k steps (the preset's {seeds})", preset120k_on(seed_list), True, "FM"),
+    )
+
+
+def shortcut_deep_commands() -> str:
+    """The run's command and the subsets it is set beside (none before it is archived)."""
+    if not has_run(SC_DEEP_RUN):
+        return ""
+    seed_list = bench_cells(SC_DEEP_RUN)["seeds"]
+    return f"""djfm-bench run $B --out runs/{SC_DEEP_RUN} --steps 60000 --seeds {' '.join(map(str, seed_list))} --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]' --train-arg=--policy.shortcut_fraction=0.25
+# (run as seeds 0-1, then 2-4 with --out runs/sc025_deep_60k_s24_walker2d in a later session, pooled with
+#  python benchmarks/pool_seeds.py docs/results/{SC_DEEP_RUN} runs/sc025_deep_60k_s24_walker2d --out runs/{SC_DEEP_RUN})
 python benchmarks/archive_bench.py runs/{SC_DEEP_RUN} docs/results/{SC_DEEP_RUN} --no-models
-""" + subset_commands(DEEP_RUN, "deep60k_seeds01_walker2d", (0, 1))
+""" + subset_commands(DEEP_RUN, deep60k_on(seed_list), seed_list) + subset_commands(
+        "ens5_120k_walker2d", preset120k_on(seed_list), seed_list)
 
 
 def shortcut_deep_part() -> str:
-    """Three layers with the shortcut (a 2-seed screening), where it was run: its table and findings."""
+    """Three layers with the shortcut, where it was run: its table and findings."""
     if not has_run(SC_DEEP_RUN):
         return ""
-    table = method_rows("Walker2d ensemble (5 networks), Euler, noise_scale 0, seeds 0-1 x 100 episodes", SC_DEEP_RUNS)
     new = bench_cells(SC_DEEP_RUN)
-    return f"""**Three layers with the shortcut** (`--policy.shortcut_fraction=0.25` on the 60k three-layer run; a 2-seed
-screening): the shortcut lifts one-step survival and costs the larger N on two layers; does a deeper member, with
-more room, keep both?
+    seed_list = new["seeds"]
+    seeds = seeds_label(seed_list)
+    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds} x 100 episodes",
+                        shortcut_deep_rows(seed_list))
+    deep, preset = deep60k_on(seed_list), preset120k_on(seed_list)
+    return f"""**Three layers with the shortcut** (`--policy.shortcut_fraction=0.25` on the 60k three-layer run, {seeds}):
+the shortcut lifts one-step survival and costs the larger N on two layers; does a deeper member, with more room,
+keep both?
 
 {table}
-- **Against three layers at 60k without it, the shortcut gives** {paired_line(SC_DEEP_RUN, "deep60k_seeds01_walker2d",
-                                                                              "them", "FM", "euler")}.
+- **Against three layers at 60k without it, the shortcut gives** {paired_line(SC_DEEP_RUN, deep, "them", "FM", "euler")}.
   Return {min(new['ret']):,}-{max(new['ret']):,}.
-- **Against the 120k preset on its seeds 0-1, it gives** {paired_line(SC_DEEP_RUN, "preset120k_seeds01_walker2d",
-                                                                   "the preset", "FM", "euler")}.
+- **Against the 120k preset on its {seeds}, it gives** {paired_line(SC_DEEP_RUN, preset, "the preset", "FM", "euler")}.
 - {SC_DEEP_VERDICT}
 
 """
@@ -2288,7 +2309,7 @@ djfm-bench run $B --out runs/{DEEP_RUN} --steps 60000 --seeds 0 1 2 3 4 --jobs 2
   '--train-arg=--policy.velocity_dims=[256,256,256]'
 python benchmarks/archive_bench.py runs/{DEEP_RUN} docs/results/{DEEP_RUN} --no-models
 python benchmarks/bench_ensemble_cost.py --sizes 1 5 --velocity-dims 256,256 256,256,256 --out docs/results/deep_cost
-{deep_long_commands()}{SC_DEEP_COMMANDS if has_run(SC_DEEP_RUN) else ""}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{batch_commands()}```
+{deep_long_commands()}{shortcut_deep_commands()}{PEN_DEEP_COMMANDS if has_run(PEN_DEEP_RUN) else ""}{batch_commands()}```
 
 """
 
@@ -2363,6 +2384,72 @@ def warm_mechanism() -> str:
 - **The dose:** warm_start_t {WARM_DOSE_RUNS[1][0]} gives {slash(low['surv'])}% and {WARM_DOSE_RUNS[-1][0]} gives {slash(high['surv'])}%, against {slash(base['surv'])}%
   from t = 0 (paired: {'; '.join(beyond(label, sure[run]) for label, run, *_ in (WARM_DOSE_RUNS[1], WARM_DOSE_RUNS[-1]))}).
   {WARM_DOSE_VERDICT}
+"""
+
+
+JUMP_ARCHIVE = "sc025_pen_30k"  # the pen shortcut preset as archived (jump_t 0.5)
+JUMP_BASE = "sc025_pen_repro"  # its recipe retrained in a later session (the checkpoints were not kept): the sweep's models
+JUMP_RUNS = tuple((j, f"sc025_jump{j}_pen_30k") for j in ("0.3", "0.7", "0.9"))
+JUMP_VERDICT = "VERDICT"
+
+
+def episode_returns(run: str, seed: int, cell: str) -> list[float]:
+    """One archived cell's per-episode returns, in lerobot-eval's order."""
+    info = json.loads((Path("docs/results") / run / "eval" / f"uniform_seed{seed}" / cell / "eval_info.json").read_text())
+    return info["per_task"][0]["metrics"]["sum_rewards"]
+
+
+def jump_repro_lines() -> str:
+    """The retrained preset against the archived one, and the N = 1 check that the sweep ran on its models."""
+    base = bench_cells(JUMP_BASE, "FM-DJ")
+    same = all(episode_returns(run, seed, "dense_jump_N1") == episode_returns(JUMP_BASE, seed, "dense_jump_N1")
+               for _, run in JUMP_RUNS if has_run(run) for seed in base["seeds"])
+    assert same, "an N = 1 cell of the sweep differs from the retrained preset's: not the same models or episodes"
+    return f"""- **The retrained preset against the archived one** (the same recipe, seeds and test episodes; other weights:
+  the per-episode returns differ) gives {paired_line(JUMP_BASE, JUMP_ARCHIVE, "the archive", "FM-DJ", "dense_jump")}.
+- At N = 1 (one step from 0 to 1 whatever jump_t is) every sweep cell repeats the retrained preset's episodes
+  return for return: the sweep runs on its models and episodes.
+"""
+
+
+def jump_section() -> str:
+    """jump_t, an inference choice, on the pen shortcut preset's models (5 seeds x 100)."""
+    runs = [(j, run) for j, run in JUMP_RUNS if has_run(run)]
+    if not runs or not has_run(JUMP_BASE):
+        return ""
+    rows = (("jump_t 0.5, the preset as archived", JUMP_ARCHIVE, True), ("jump_t 0.5 (the paper's), the preset retrained", JUMP_BASE, True),
+            *((f"jump_t {j}, the same models", run, True) for j, run in runs))
+    table = method_rows("pen shortcut preset, dense-jump, seeds 0-4 x 100 episodes", rows)
+    lines = "\n".join(f"- **jump_t {j} gives** {paired_line(run, JUMP_BASE, 'jump_t 0.5', 'FM-DJ', 'dense_jump')}."
+                       for j, run in runs) + "\n"
+    values = " ".join(j for j, _ in runs)
+    return f"""## Where the dense-jump solver jumps (`--policy.jump_t`), on the pen shortcut preset
+
+The issue asks to sweep the jump point. The single-seed screening (20 episodes, the paper's recipe) had 0.3, 0.7
+and 0.9 at or below 0.5 on both tasks, within a +/-20-point interval. Here the pen shortcut preset, the best pen
+policy and a dense-jump one (Walker2d's presets use Euler), is sampled with other jump points on its 5 seeds and
+test episodes (100 per seed and cell), against jump_t 0.5 on the same models: the preset retrained, as its
+checkpoints were not kept.
+
+{table}
+{jump_repro_lines()}{lines}
+- {JUMP_VERDICT}
+
+Commands (run here as the N = 4 cells first, then the rest; the cells are the same):
+
+```bash
+P="pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
+  --config-dir runs/pen_cfg --train-arg=--policy.shortcut_fraction=0.25"
+djfm-bench run $P --out runs/{JUMP_BASE}
+for j in {values}; do
+  mkdir -p runs/sc025_jump${{j}}_pen_30k/train
+  for s in 0 1 2 3 4; do
+    ln -sfn $(realpath runs/{JUMP_BASE}/train/uniform_seed$s) runs/sc025_jump${{j}}_pen_30k/train/uniform_seed$s; done
+  djfm-bench run $P --out runs/sc025_jump${{j}}_pen_30k --eval-arg=--policy.jump_t=$j
+  python benchmarks/archive_bench.py runs/sc025_jump${{j}}_pen_30k docs/results/sc025_jump${{j}}_pen_30k --no-models
+done
+python benchmarks/archive_bench.py runs/{JUMP_BASE} docs/results/{JUMP_BASE} --no-models
+```
 """
 
 
@@ -2790,8 +2877,9 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   at N = 1, 2 and 4). At the preset's 120k steps (5 seeds) they lift N = 2 alone beyond chance (62.0 / 86.0 /
   83.0 / 79.6 / 81.2% against 58.4 / 75.2 / 86.4 / 81.8 / 83.4%; +10.8 points at N = 2, 2-3 points lower at N
   = 4-64) and are level with three layers at 60k; the preset is unchanged. With the shortcut on top
-  (`shortcut_fraction` 0.25, 60k steps, 2 seeds) no N moves beyond chance (60.0 / 81.0 / 78.5 / 80.5 / 82.0%
-  against 61.5 / 77.5 / 77.0 / 81.0 / 79.5%): its one-step gain does not add to theirs. On the pen shortcut
+  (`shortcut_fraction` 0.25, 60k steps, 5 seeds) they are lower at every N (57.4 / 72.6 / 71.8 / 74.0 / 78.0%
+  against 65.4 / 82.0 / 80.0 / 84.2 / 80.8%; beyond chance at N = 1-16, where seeds 0-1 alone had looked level):
+  the two one-step fixes do not add up, and together they lose N = 1's gain. On the pen shortcut
   preset three layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4
   / 85.4%, 5 seeds; no N beyond chance).
 - **Batch 256** (5 seeds, 60k steps: 49.4 / 74.4 / 80.4 / 81.0 / 79.2%) is 10 points above batch 128 at the
@@ -2979,7 +3067,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}
+{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}
 ## Commands
 
 ```bash
