@@ -2341,8 +2341,12 @@ WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes h
                 "  choice.")
 WARM_DOSE_VERDICT = ("That suggests the field leans on the last action more, the more of the path the start skips, and a\n"
                      "  walker that must react to its state cannot afford the lag.")
-WARM_PEN_VERDICT = ("**On pen it does not lift N = 1 and is lower at N = 16-64** (beyond chance at 16), where dense-jump had\n"
-                    "  been rising with N: the pen recipe's N = 1 was not its weak budget. The pen presets leave it off.")
+WARM_PEN_COLD = "recipe_jump0.5_pen_30k"  # the same models from t = 0, evaluated with the warm start's code
+WARM_PEN_VERDICT = ("**On pen it is level at every N** against the same models from t = 0 evaluated with the same code. Against\n"
+                    "  the archived cells from t = 0 (an older code version; the section \"Where the dense-jump solver jumps\"\n"
+                    "  shows those same weights 5.2 points lower at N = 64 with today's code) it had looked 3.6-3.8 points\n"
+                    "  lower at N = 16-64 (p 0.042 at N = 16): that was the code version, not the warm start. It does not\n"
+                    "  lift N = 1, which was not the pen recipe's weak budget. The pen presets leave it off.")
 
 
 def warm_findings() -> str:
@@ -2387,10 +2391,25 @@ def warm_mechanism() -> str:
 """
 
 
-JUMP_ARCHIVE = "sc025_pen_30k"  # the pen shortcut preset as archived (jump_t 0.5)
-JUMP_BASE = "sc025_pen_repro"  # its recipe retrained in a later session (the checkpoints were not kept): the sweep's models
-JUMP_RUNS = tuple((j, f"sc025_jump{j}_pen_30k") for j in ("0.3", "0.7", "0.9"))
-JUMP_VERDICT = "VERDICT"
+JUMP_VALUES = ("0.3", "0.7", "0.9")
+# (label, the jump_t 0.5 run, the sweep's run names, the archived jump_t 0.5 run, what differs from it): the shortcut
+# preset retrained here (its checkpoints were not kept), and the pen recipe's archived models evaluated again (the
+# start noise is drawn otherwise than when they were archived: the archive's N = 1 episodes differ)
+JUMP_SETS = (
+    ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`), retrained", "sc025_pen_repro", "sc025_jump{}_pen_30k",
+     "sc025_pen_30k", "retrained, an older code version, the same resets"),
+    ("the pen recipe (`configs/pen_recipe.json`), its archived models", "recipe_jump0.5_pen_30k", "recipe_jump{}_pen_30k",
+     "recipe_pen_5x100", "the same weights and resets, an older code version"),
+)
+JUMP_VERDICT = ("**0.5 stays.** On neither preset is another jump point beyond chance above 0.5 at any N (the largest\n"
+                "  gain, +2.2 points, is 0.3 at N = 16 on the shortcut preset, p 0.2); 0.9 is the one that costs, 3.6 points\n"
+                "  at N = 64 on the shortcut preset (p 0.066) and 4.4 on the recipe (p 0.028), as the single-seed screening\n"
+                "  had it. The pen field is flat enough that where the solver jumps hardly matters between 0.3 and 0.7.\n"
+                "  The same recipe weights evaluated with today's code are 0.2-5.2 points below their archived cells\n"
+                "  (beyond chance at N = 64, p 0.001), although the policy's action for a given state and noise is the\n"
+                "  same in both code versions (checked on seed 0's model at N = 1, 4 and 64): something in the evaluation\n"
+                "  around the policy changed, not traced. A pen comparison across code versions can carry this difference;\n"
+                "  the warm start's pen verdict is now paired within one version.")
 
 
 def episode_returns(run: str, seed: int, cell: str) -> list[float]:
@@ -2399,56 +2418,70 @@ def episode_returns(run: str, seed: int, cell: str) -> list[float]:
     return info["per_task"][0]["metrics"]["sum_rewards"]
 
 
-def jump_repro_lines() -> str:
-    """The retrained preset against the archived one, and the N = 1 check that the sweep ran on its models."""
-    base = bench_cells(JUMP_BASE, "FM-DJ")
-    same = all(episode_returns(run, seed, "dense_jump_N1") == episode_returns(JUMP_BASE, seed, "dense_jump_N1")
-               for _, run in JUMP_RUNS if has_run(run) for seed in base["seeds"])
-    assert same, "an N = 1 cell of the sweep differs from the retrained preset's: not the same models or episodes"
-    return f"""- **The retrained preset against the archived one** (the same recipe, seeds and test episodes; other weights:
-  the per-episode returns differ) gives {paired_line(JUMP_BASE, JUMP_ARCHIVE, "the archive", "FM-DJ", "dense_jump")}.
-- At N = 1 (one step from 0 to 1 whatever jump_t is) every sweep cell repeats the retrained preset's episodes
-  return for return: the sweep runs on its models and episodes.
+def jump_runs(pattern: str) -> list[tuple[str, str]]:
+    return [(j, pattern.format(j)) for j in JUMP_VALUES if has_run(pattern.format(j))]
+
+
+def jump_part(label: str, base: str, pattern: str, archive: str, differs: str) -> str:
+    """One model set's jump_t sweep: its table, the N = 1 check that the sweep ran on its models, the paired tests."""
+    runs = jump_runs(pattern)
+    seeds = bench_cells(base, "FM-DJ")["seeds"]
+    assert all(episode_returns(run, seed, "dense_jump_N1") == episode_returns(base, seed, "dense_jump_N1")
+               for _, run in runs for seed in seeds), f"an N = 1 cell of {pattern} differs from {base}'s"
+    rows = ((f"jump_t 0.5, as archived ({differs})", archive, True), ("jump_t 0.5 (the paper's)", base, True),
+            *((f"jump_t {j}", run, True) for j, run in runs))
+    table = method_rows(f"{label}, dense-jump, {seeds_label(seeds)} x 100 episodes", rows)
+    lines = "\n".join(f"- **jump_t {j} gives** {paired_line(run, base, 'jump_t 0.5', 'FM-DJ', 'dense_jump')}."
+                       for j, run in runs)
+    again = paired_line(base, archive, "the archive", "FM-DJ", "dense_jump")
+    return f"""{table}
+{lines}
+- **At jump_t 0.5 against the archive** ({differs}; the same seeds and test episodes): {again}.
 """
 
 
 def jump_section() -> str:
-    """jump_t, an inference choice, on the pen shortcut preset's models (5 seeds x 100)."""
-    runs = [(j, run) for j, run in JUMP_RUNS if has_run(run)]
-    if not runs or not has_run(JUMP_BASE):
+    """jump_t, an inference choice, on the two pen presets' models (5 seeds x 100)."""
+    sets = [one for one in JUMP_SETS if has_run(one[1]) and jump_runs(one[2])]
+    if not sets:
         return ""
-    rows = (("jump_t 0.5, the preset as archived", JUMP_ARCHIVE, True), ("jump_t 0.5 (the paper's), the preset retrained", JUMP_BASE, True),
-            *((f"jump_t {j}, the same models", run, True) for j, run in runs))
-    table = method_rows("pen shortcut preset, dense-jump, seeds 0-4 x 100 episodes", rows)
-    lines = "\n".join(f"- **jump_t {j} gives** {paired_line(run, JUMP_BASE, 'jump_t 0.5', 'FM-DJ', 'dense_jump')}."
-                       for j, run in runs) + "\n"
-    values = " ".join(j for j, _ in runs)
-    return f"""## Where the dense-jump solver jumps (`--policy.jump_t`), on the pen shortcut preset
+    parts = "\n".join(jump_part(*one) for one in sets)
+    values = " ".join(JUMP_VALUES)
+    return f"""## Where the dense-jump solver jumps (`--policy.jump_t`), on the pen presets
 
 The issue asks to sweep the jump point. The single-seed screening (20 episodes, the paper's recipe) had 0.3, 0.7
-and 0.9 at or below 0.5 on both tasks, within a +/-20-point interval. Here the pen shortcut preset, the best pen
-policy and a dense-jump one (Walker2d's presets use Euler), is sampled with other jump points on its 5 seeds and
-test episodes (100 per seed and cell), against jump_t 0.5 on the same models: the preset retrained, as its
-checkpoints were not kept.
+and 0.9 at or below 0.5 on both tasks, within a +/-20-point interval. Here the two pen presets, both dense-jump
+(Walker2d's use Euler), are sampled with other jump points on their 5 seeds and test episodes (100 per seed and
+cell), each against jump_t 0.5 on the same models, evaluated in the same session. N = 1 is one step from 0 to 1
+whatever jump_t is: at N = 1 every sweep cell repeats that jump_t 0.5 run's episodes return for return (checked
+when this page is written), so each sweep runs on the models and episodes it is set beside. The archived jump_t
+0.5 rows do not repeat them. The resets are the same, but the code has changed since they were archived, and with
+a random start noise the episodes move with any change in what draws from the generator (not traced); the
+shortcut preset is, besides, retrained (its checkpoints were not kept).
 
-{table}
-{jump_repro_lines()}{lines}
-- {JUMP_VERDICT}
+{parts}- {JUMP_VERDICT}
 
-Commands (run here as the N = 4 cells first, then the rest; the cells are the same):
+Commands:
 
 ```bash
 P="pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
-  --config-dir runs/pen_cfg --train-arg=--policy.shortcut_fraction=0.25"
-djfm-bench run $P --out runs/{JUMP_BASE}
-for j in {values}; do
+  --config-dir runs/pen_cfg"
+# the shortcut preset retrained (run here as its N = 4 cells first, then the rest; the cells are the same)
+djfm-bench run $P --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_pen_repro
+for j in 0.5 {values}; do  # the recipe's archived models
+  mkdir -p runs/recipe_jump${{j}}_pen_30k/train
+  for s in 0 1 2 3 4; do
+    ln -sfn $(realpath docs/results/recipe_pen_5x100/train/uniform_seed$s) runs/recipe_jump${{j}}_pen_30k/train/uniform_seed$s; done
+  djfm-bench run $P --out runs/recipe_jump${{j}}_pen_30k --eval-arg=--policy.jump_t=$j
+done
+for j in {values}; do  # the retrained shortcut preset's models
   mkdir -p runs/sc025_jump${{j}}_pen_30k/train
   for s in 0 1 2 3 4; do
-    ln -sfn $(realpath runs/{JUMP_BASE}/train/uniform_seed$s) runs/sc025_jump${{j}}_pen_30k/train/uniform_seed$s; done
-  djfm-bench run $P --out runs/sc025_jump${{j}}_pen_30k --eval-arg=--policy.jump_t=$j
-  python benchmarks/archive_bench.py runs/sc025_jump${{j}}_pen_30k docs/results/sc025_jump${{j}}_pen_30k --no-models
+    ln -sfn $(realpath runs/sc025_pen_repro/train/uniform_seed$s) runs/sc025_jump${{j}}_pen_30k/train/uniform_seed$s; done
+  djfm-bench run $P --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_jump${{j}}_pen_30k --eval-arg=--policy.jump_t=$j
 done
-python benchmarks/archive_bench.py runs/{JUMP_BASE} docs/results/{JUMP_BASE} --no-models
+for r in sc025_pen_repro recipe_jump0.5_pen_30k {" ".join(f"sc025_jump{j}_pen_30k recipe_jump{j}_pen_30k" for j in JUMP_VALUES)}; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -2466,8 +2499,9 @@ def warm_section() -> str:
     dose = method_rows("warm_start_t, 120k three-layer models, seeds 0-1 x 100 episodes", WARM_DOSE_RUNS)
     pen = "" if not has_run(WARM_PEN_RUN) else method_rows(
         "pen recipe (`configs/pen_recipe.json`), dense-jump, seeds 0-4 x 100 episodes",
-        (("from t = 0", "recipe_pen_5x100", True), (f"warm_start_t {WARM_T:g}", WARM_PEN_RUN, True)),
-    ) + f"""- **Pen: the warm start gives** {paired_line(WARM_PEN_RUN, "recipe_pen_5x100", "the recipe from t = 0", "FM-DJ", "dense_jump")}.
+        (("from t = 0, as archived (an older code version)", "recipe_pen_5x100", True),
+         ("from t = 0, the same code as the warm start", WARM_PEN_COLD, True), (f"warm_start_t {WARM_T:g}", WARM_PEN_RUN, True)),
+    ) + f"""- **Pen: the warm start gives** {paired_line(WARM_PEN_RUN, WARM_PEN_COLD, "the recipe from t = 0", "FM-DJ", "dense_jump")}.
 - {WARM_PEN_VERDICT}
 """
     commands = "\n".join(
@@ -2892,8 +2926,15 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   its weak budget) and N = 16-64 fall by 1.8-9.6 on all four. The 60k three-layer
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
   budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64; a start at t = 0.5
-  costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at N <= 4 and 3.6-3.8
-  points lower at N = 16-64. The presets leave it off.
+  costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
+  the same models from t = 0 evaluated with the same code (-1.0 to +1.6 points); the archived cells from t = 0,
+  an older code version, had made it look 3.6-3.8 points lower at N = 16-64. The presets leave it off.
+- **The jump point** (`--policy.jump_t` 0.3, 0.7, 0.9 against 0.5; 5 seeds x 100, on both pen presets' models):
+  no jump point is beyond chance above 0.5 at any N (the largest gain: +2.2 points, 0.3 at N = 16 on the shortcut
+  preset); 0.9 is 4.4 points lower at N = 64 on the recipe (p 0.028). The presets keep the paper's 0.5. The same
+  recipe weights evaluated with today's code are 0.2-5.2 points below their archived cells (beyond chance at N =
+  64, p 0.001), while the policy's action for a given state and noise is identical in both code versions (seed
+  0's model, N = 1, 4, 64): a change in the evaluation around it, not traced.
 
 ## What was run, and what was cut
 
