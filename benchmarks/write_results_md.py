@@ -2404,7 +2404,7 @@ JUMP_SETS = (
 JUMP_VERDICT = ("**0.5 stays.** On neither preset is another jump point beyond chance above 0.5 at any N (the largest\n"
                 "  gain, +2.2 points, is 0.3 at N = 16 on the shortcut preset, p 0.2); 0.9 is the one that costs, 3.6 points\n"
                 "  at N = 64 on the shortcut preset (p 0.066) and 4.4 on the recipe (p 0.028), as the single-seed screening\n"
-                "  had it. The pen field is flat enough that where the solver jumps hardly matters between 0.3 and 0.7.\n"
+                "  had it. Between 0.3 and 0.7, where the solver jumps hardly matters on pen.\n"
                 "  The same recipe weights evaluated with today's code are 0.2-5.2 points below their archived cells\n"
                 "  (beyond chance at N = 64, p 0.001), although the policy's action for a given state and noise is the\n"
                 "  same in both code versions (checked on seed 0's model at N = 1, 4 and 64): something in the evaluation\n"
@@ -2455,9 +2455,9 @@ and 0.9 at or below 0.5 on both tasks, within a +/-20-point interval. Here the t
 cell), each against jump_t 0.5 on the same models, evaluated in the same session. N = 1 is one step from 0 to 1
 whatever jump_t is: at N = 1 every sweep cell repeats that jump_t 0.5 run's episodes return for return (checked
 when this page is written), so each sweep runs on the models and episodes it is set beside. The archived jump_t
-0.5 rows do not repeat them. The resets are the same, but the code has changed since they were archived, and with
-a random start noise the episodes move with any change in what draws from the generator (not traced); the
-shortcut preset is, besides, retrained (its checkpoints were not kept).
+0.5 rows do not repeat them: the resets are the same, but the code has changed since they were archived (what
+changed the episodes is not traced; see the verdict), and the shortcut preset is, besides, retrained (its
+checkpoints were not kept).
 
 {parts}- {JUMP_VERDICT}
 
