@@ -1,4 +1,4 @@
-# make setup: a .venv (python3.12) with the project and its test extras.
+# make setup: a .venv (python3.12) with the project and its test extras, on the pinned simulator stack.
 # make test:  setup if needed, then the whole test suite (offline, CPU).
 # make demo:  setup if needed, then train + evaluate on the sample data shipped in examples/.
 SHELL := /bin/bash
@@ -17,12 +17,13 @@ export WANDB_MODE ?= disabled
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml scripts/setup-system.sh
+# constraints.txt pins the simulator stack the results were measured on (MuJoCo's version changes the episodes).
+$(STAMP): pyproject.toml constraints.txt scripts/setup-system.sh
 	@if [ -z "$(PYTHON)" ]; then echo "error: python3.12 not found (lerobot 0.6 needs Python 3.12); set PYTHON=/path/to/python3.12" >&2; exit 1; fi
 	bash scripts/setup-system.sh
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install -q -U pip
-	$(VENV)/bin/python -m pip install -q -e ".[test]"
+	$(VENV)/bin/python -m pip install -q -c constraints.txt -e ".[test]"
 	touch $(STAMP)
 
 test: setup

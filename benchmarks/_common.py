@@ -50,10 +50,14 @@ def machine() -> str:
         load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     except OSError:
         load = "?"
+    from lerobot_djfm.provenance import stack_versions
+
+    sim = stack_versions(("mujoco", "gymnasium", "gymnasium-robotics"))
     gpu = "no GPU" if not torch.cuda.is_available() else torch.cuda.get_device_name(0)
     return (
         f"{cpu}, {os.cpu_count()} cores, {gpu}; Python {platform.python_version()}, torch {torch.__version__}, "
-        f"lerobot {lerobot_version}; load average at start {load}"
+        f"lerobot {lerobot_version}, " + ", ".join(f"{k} {v}" for k, v in sim.items())
+        + f"; load average at start {load}"
     )
 
 

@@ -45,8 +45,10 @@ def pooled_plan(runs: list[Path], plans: list[dict] | None = None) -> dict:
     for run, plan in zip(runs[1:], plans[1:], strict=True):
         for key in sorted(set(first) | set(plan)):
             if key not in POOLED_KEYS and first.get(key) != plan.get(key):
+                why = (" (package versions: the simulator changes the episodes; a plan without them predates "
+                       "their recording)" if key == "versions" else "")
                 raise ValueError(
-                    f"{run} differs from {runs[0]} in its plan's {key!r}: {plan.get(key)!r} against "
+                    f"{run} differs from {runs[0]} in its plan's {key!r}{why}: {plan.get(key)!r} against "
                     f"{first.get(key)!r}; only runs that differ in their seeds can be pooled"
                 )
     seen: dict[int, Path] = {}

@@ -1934,6 +1934,20 @@ def expert_bar_findings() -> str:
 """
 
 
+def expert_short() -> str:
+    """The In short bullet on the expert bar, from its archive."""
+    walker, pen = expert_rate("walker"), expert_rate("pen_stochastic")
+    walker_gap, pen_gap = ([100 * (r["expert_successes"] - r["policy_successes"]) / r["episodes"] for r in rows]
+                           for rows in (expert_bar_rows("ens5_120k_walker2d")[1:], expert_bar_rows("sc025_pen_30k_10seeds")))
+    sure = [r["n"] for r in expert_bar_rows("sc025_pen_30k_10seeds") if r["paired_p"] < 0.05]
+    return f"""- **The bar where the policies are scored** (`benchmarks/expert_bar.py`: the expert actors through
+  lerobot-eval on the same test episodes, 10 seeds x 100, MuJoCo {expert_bar()["meta"]["rollouts"]["machine"].split("mujoco ")[1].split(",")[0]}): the Walker2d expert survives {walker['pc']:.1f}%, below the
+  goal's 98%, and the pen expert reaches {pen['pc']:.1f}% [{pen['ci'][0]}, {pen['ci'][1]}], the README's 87/100 inside that interval. The pen
+  shortcut preset is {min(pen_gap):.1f}-{max(pen_gap):.1f} points below it at every N (paired, beyond chance at N = {n_list(sure)}), the
+  Walker2d ensemble preset {min(walker_gap):.0f}-{max(walker_gap):.0f} points at N >= 2; pen shares hard episodes with its expert, Walker2d does
+  not."""
+
+
 def expert_bar_section() -> str:
     """The experts through lerobot-eval on the bench's test episodes: the goal's bars where the policies are scored."""
     table = Path("docs/results/expert_bar/table.md").read_text()
@@ -1950,6 +1964,178 @@ lerobot-eval loop on the same episodes, and pairs each policy episode with the e
 {expert_bar_findings()}"""
 
 
+ENGINE_PEN = (  # the pen recipe's 5 archived models, the same test episodes, three evaluations
+    ("as archived 2026-12-16 (MuJoCo 4.0.1)", "recipe_pen_5x100", True),
+    ("again, MuJoCo 4.0.1 (2026-12-21, pinned)", "recipe_pen_mujoco401", True),
+    ("again, MuJoCo 4.2.0 (2026-12-21, the jump_t 0.5 cells)", "recipe_jump0.5_pen_30k", True),
+)
+ENGINE_WALKER = (  # the shortcut-on-three-layers Walker2d ensembles' seeds 2-4, trained on 4.2.0's day
+    ("MuJoCo 4.2.0 (as archived)", "sc025_deep_s24_walker2d", True, "FM"),
+    ("MuJoCo 4.0.1", "sc025_deep_s24_mujoco401", True, "FM"),
+)
+ENGINE_REPLAYS = (("pen", "replay_drift_pen"), ("Walker2d", "replay_drift_walker2d"))
+# the sections whose comparisons set runs made on 4.2.0 beside presets made on 4.0.1
+ENGINE_CROSSED = ("Pen beyond the shortcut preset", "The Walker2d ensemble preset at twice its steps (240k)",
+                  "A smooth activation", "A deeper velocity MLP", "Starting each action from the last one")
+
+
+def pooled_paired(new: str, old: str, solver: str) -> tuple[int, int, float]:
+    """Failures only in `new`, only in `old`, and the exact McNemar p, over every seed and N both ran."""
+    a, b = run_cells(new), run_cells(old)
+    pairs = []
+    for key in sorted(set(a) & set(b)):
+        if key[1].startswith(solver):
+            assert a[key].reset_seeds == b[key].reset_seeds, (new, old, key)
+            pairs += list(zip(a[key].fell, b[key].fell))
+    only_new, only_old = sum(x and not y for x, y in pairs), sum(y and not x for x, y in pairs)
+    return only_new, only_old, mcnemar_p(only_new, only_old)
+
+
+def engine_short() -> str:
+    """The In short paragraph on the simulator's version (none before its runs are archived)."""
+    if not engine_section():
+        return ""
+    pen_new, pen_old = bench_cells("recipe_jump0.5_pen_30k", "FM-DJ"), bench_cells("recipe_pen_mujoco401", "FM-DJ")
+    only_new, only_old, p = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump")
+    n42 = sum(v == "4.2.0" for v in json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"].values())
+    return f"""**The simulator moved under the results.** Sessions before 2026-12-20 ran on MuJoCo 4.0.1, on which the shipped
+expert data replay exactly; later ones got 4.2.0 from the package index, on which the pen data drift off within a few
+steps. On 4.2.0 the same pen recipe weights' success changes by {per_n_change(pen_new['surv'], pen_old['surv'])} points
+per N ({only_new} episodes fail only there, {only_old} only on 4.0.1; exact McNemar p {p:.2g}). `constraints.txt` now pins 4.0.1 for `make setup`, and djfm-bench
+records versions and refuses to mix them. {n42} archived runs ran on 4.2.0; the comparisons that set them beside
+4.0.1 runs are marked **across simulators** (section "The physics engine").
+
+"""
+
+
+def engine_section() -> str:
+    """Which MuJoCo the results ran on, and what changing it does to the same weights."""
+    needed = [r for _, r, _ in ENGINE_PEN] + [r for _, r, _, _ in ENGINE_WALKER] + [r for _, r in ENGINE_REPLAYS]
+    if not all((Path("docs/results") / r).is_dir() for r in needed):
+        return ""
+    replay_rows = []
+    for task, run in ENGINE_REPLAYS:
+        for r in json.loads((Path("docs/results") / run / "results.json").read_text())["results"]:
+            drifts = [e["max_drift"] for e in r["episodes"]]
+            replay_rows.append(f"| {task} | {r['mujoco']} | {r['exact_episodes']}/{len(drifts)} | "
+                               f"{r['median_max_drift']:.1e} | {max(drifts):.1e} |")
+    probes = json.loads(Path("docs/results/archive_engines/rows.json").read_text())
+    by_cell: dict = {}
+    for row in probes:
+        by_cell.setdefault((row["archive"], row["seed"], row["n"], " ".join(row["eval_args"])), {})[row["mujoco"]] = row
+    probe_rows = [f"| {a} | {engine(a)} | seed {seed}, N = {n}{' ' + args if args else ''} | "
+                  + " | ".join(f"{v[ver]['same_as_archived']}/{v[ver]['episodes']}" if ver in v else "-"
+                               for ver in ("4.0.1", "4.2.0")) + " |"
+                  for (a, seed, n, args), v in by_cell.items()]
+    pen = method_rows("pen recipe (5 archived models), dense-jump, seeds 0-4 x 100 episodes", ENGINE_PEN)
+    walker = method_rows("Walker2d, shortcut on three-layer ensembles (60k steps), Euler, noise 0, seeds 2-4 x 100",
+                         ENGINE_WALKER, "FM")
+    again = paired_line("recipe_pen_mujoco401", "recipe_pen_5x100", "the archived cells", "FM-DJ", "dense_jump")
+    newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump")
+    w = paired_line("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401", "4.0.1", "FM", "euler")
+    pooled_pen, pooled_w = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump"), \
+        pooled_paired("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401", "euler")
+    old_bar = json.loads(Path("docs/results/expert_bar_mujoco420/results.json").read_text())["summaries"]
+    expert_rows = [f"| {s['expert']} | {100 * s['successes'] / s['episodes']:.1f}% | "
+                   f"{100 * t['successes'] / t['episodes']:.1f}% | {s['episodes']} |"
+                   for s in expert_bar()["summaries"] for t in old_bar if t["expert"] == s["expert"]]
+    crossed = "\n".join(f"  - {name}" for name in ENGINE_CROSSED)
+    n42 = sum(v == "4.2.0" for v in json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"].values())
+    return f"""## The physics engine: which MuJoCo each result ran on
+
+`make setup` installed whatever MuJoCo the package index had newest, through gymnasium's `mujoco` extra: until
+2026-12-18 that was 4.0.1, and from 2026-12-20 on it was 4.2.0. Nothing recorded it. The same weights on the same
+reset seeds then gave other episodes, which the previous session put down to "something in the evaluation
+around the policy". This section traces it to the simulator. `constraints.txt` now pins the simulator stack
+(MuJoCo 4.0.1) for `make setup`, and djfm-bench records the versions in every plan and cell. It refuses to add cells
+made on other versions to a run folder, and `pool_seeds.py` refuses to pool runs made on different versions.
+
+**The data were recorded on 4.0.1.** `benchmarks/replay_drift.py` replays each dataset's actions open loop from the
+episode's reset seed and measures how far the simulated observations drift from the recorded ones (0: the
+simulator that recorded the data):
+
+| dataset | MuJoCo | episodes replayed exactly | median of the episodes' largest drift | largest drift |
+|---|---|---|---|---|
+{chr(10).join(replay_rows)}
+
+On 4.2.0 the pen episodes part from the recording within a few steps. The pen hand's contacts follow other
+dynamics there than in its training data. Walker2d drifts little on any version.
+
+**Which results ran on which version.** `benchmarks/reproduce_cell.py` evaluates one archived cell again under
+each version and counts the episodes that repeat their archived return (pen returns repeat exactly on the same
+physics). The models of the 2026-12-18 and 2026-12-20 runs were retrained from those days' commits (the
+training does not touch MuJoCo). Each of those runs repeats under one version only:
+
+| archived run | labelled | cell | episodes as archived, 4.0.1 | 4.2.0 |
+|---|---|---|---|---|
+{chr(10).join(probe_rows)}
+
+`docs/results/mujoco_versions.json` (`benchmarks/label_engines.py`) labels every archived run by that rule: the
+version of the day it was first archived, and a pooled run takes its sources' version. {n42} runs are labelled 4.2.0.
+
+**The same weights on 4.2.0.**
+
+{pen}
+- MuJoCo 4.0.1 again gives {again}: the archive reproduces.
+- 4.2.0 gives {newer}.
+- Pooled over N, failures only on 4.2.0 against failures only on 4.0.1: {pooled_pen[0]} / {pooled_pen[1]} episodes
+  (exact McNemar p {pooled_pen[2]:.2g}). **The pen policy succeeds less often on 4.2.0**, most of all at N = 16-64.
+
+{walker}
+- Walker2d on 4.2.0 gives {w}.
+- Pooled over N: {pooled_w[0]} / {pooled_w[1]} (p {pooled_w[2]:.2g}).
+
+The experts (10 seeds x 100 test episodes, `benchmarks/expert_bar.py`):
+
+| expert | MuJoCo 4.0.1 | MuJoCo 4.2.0 | episodes |
+|---|---|---|---|
+{chr(10).join(expert_rows)}
+
+**What it changes on this page.** The expert bar below is now the 4.0.1 one. Its 4.2.0 rollouts are kept in
+`docs/results/expert_bar_mujoco420`. Every run it is set beside ran on 4.0.1. Results within one version are
+unaffected: the paper's tables, the recipe, the ensemble, shortcut and data sections (4.0.1), and the jump_t
+sweep (4.2.0 on both sides). These sections set runs made on 4.2.0 beside presets made on 4.0.1:
+{crossed}
+
+Their paired lines say **across simulators**. They compare the physics as well as the change, so their verdicts
+are provisional until the runs are repeated on 4.0.1.
+
+Commands:
+
+```bash
+for d in "djfm/pen/expert-v0 AdroitHandPen-v1 pen" "djfm/walker2d/expert-v0 Walker2d-v5 walker2d"; do set -- $d
+  python benchmarks/replay_drift.py --dataset $1 --env $2 --episodes 10 --mujoco 3.17.0 4.0.1 4.1.0 4.2.0 \\
+    --out docs/results/replay_drift_$3; done
+M=docs/results/recipe_pen_5x100/train; L=checkpoints/030000/pretrained_model; R="--mujoco 4.0.1 4.2.0 --out docs/results/archive_engines/rows.json"
+python benchmarks/reproduce_cell.py --archive docs/results/recipe_pen_noise0 --model $M/uniform_seed0/$L --seed 0 --n 1 --eval-arg=--policy.noise_scale=0 $R
+python benchmarks/reproduce_cell.py --archive docs/results/ws02_recipe_pen --model $M/uniform_seed0/$L --seed 0 --n 1 --eval-arg=--policy.warm_start_t=0.2 $R
+# retrained from the archiving commit: git worktree add /tmp/wt_C C; djfm-bench run pen --seeds S ... --n-values 1
+# --out runs/probe_C under PYTHONPATH=/tmp/wt_C, with the run's config and --train-arg flags
+# (C = e238c54 seed 5: recipe_pen_30k_10seeds; 8913e11 seed 0: sc050_pen_30k; 6364ce7 seed 0: sc025_obsnoise_pen_30k)
+python benchmarks/reproduce_cell.py --archive docs/results/recipe_pen_30k_10seeds --model runs/probe_e238c54/train/uniform_seed5/$L --seed 5 --n 1 $R
+python benchmarks/reproduce_cell.py --archive docs/results/sc050_pen_30k --model runs/probe_8913e11/train/uniform_seed0/$L --seed 0 --n 1 $R
+python benchmarks/reproduce_cell.py --archive docs/results/sc025_obsnoise_pen_30k --model runs/probe_6364ce7/train/uniform_seed0/$L --seed 0 --n 1 $R
+python benchmarks/label_engines.py
+# the pen recipe's models on the pinned 4.0.1 (make setup), links to the models:
+mkdir -p runs/recipe_pen_mujoco401/train; for s in 0 1 2 3 4; do ln -sfn $(realpath $M/uniform_seed$s) runs/recipe_pen_mujoco401/train/uniform_seed$s; done
+djfm-bench run pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
+  --config-dir runs/pen_cfg --out runs/recipe_pen_mujoco401
+# the Walker2d shortcut-on-three-layers models, seeds 2-4 (runs/sc025_deep_60k_s24_walker2d, linked likewise):
+djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
+  --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
+  --train-arg=--policy.velocity_dims=[256,256,256] --train-arg=--policy.shortcut_fraction=0.25 \\
+  --eval-arg=--policy.noise_scale=0.0 --steps 60000 --seeds 2 3 4 --out runs/sc025_deep_s24_mujoco401
+python benchmarks/pool_seeds.py docs/results/ens5_sc025_deep_60k_walker2d --seeds 2 3 4 --out runs/sc025_deep_s24_walker2d
+# the experts on 4.0.1, then the bar's pairing against the runs it names (the 4.2.0 bar moved to expert_bar_mujoco420):
+python benchmarks/expert_bar.py --seeds 0 1 2 3 4 5 6 7 8 9 --episodes 100 --out runs/expert_bar_mujoco401
+python benchmarks/expert_bar.py --experts-from runs/expert_bar_mujoco401/results.json --walker-runs \\
+  docs/results/ens5_120k_walker2d docs/results/recipe_walker2d_euler_noise0 --pen-runs docs/results/sc025_pen_30k_10seeds \\
+  docs/results/recipe_pen_30k_10seeds --out docs/results/expert_bar
+```
+
+"""
+
+
 ACTIVATION_RUNS = (
     ("ReLU (the preset's training at 60k steps), seeds 0-4", "recipe_walker2d_ensemble5_60k", True, "FM"),
     ("Mish, 60k steps, seeds 0-4", "ens5_mish_60k_walker2d", True, "FM"),
@@ -1961,14 +2147,30 @@ PEN_ACTIVATION_RUNS = (
 )
 
 
+def engine(run: str) -> str:
+    """The MuJoCo an archived run was simulated with: its plan's record, else docs/results/mujoco_versions.json
+    (benchmarks/label_engines.py: runs made before versions were recorded)."""
+    plan = json.loads((Path("docs/results") / run / "plan.json").read_text())
+    if "versions" in plan:
+        return plan["versions"]["mujoco"]
+    return json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"][run]
+
+
+def engine_note(new_run: str, old_run: str) -> str:
+    """A warning for a comparison across simulators: it measures the physics as well as the policies."""
+    a, b = engine(new_run), engine(old_run)
+    return "" if a == b else f";\n  **across simulators**: MuJoCo {a} against {b}, see \"The physics engine\""
+
+
 def paired_line(new_run: str, old_run: str, what: str, method: str, solver: str) -> str:
     """One run against another on the same seeds and test episodes: the cells, the change per N, the
-    exact McNemar p per N and the N where it is beyond chance."""
+    exact McNemar p per N and the N where it is beyond chance (and whether they ran on other simulators)."""
     new, old = bench_cells(new_run, method), bench_cells(old_run, method)
     assert new["seeds"] == old["seeds"], (new_run, old_run)
     ps, sure = paired_per_n(new_run, old_run, new, solver)
     return (f"{slash(new['surv'])}% against {slash(old['surv'])}% for {what} ({per_n_change(new['surv'], old['surv'])}\n"
-            f"  points per N; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance at N = {n_list(sure)})")
+            f"  points per N; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance at N = {n_list(sure)}"
+            f"{engine_note(new_run, old_run)})")
 
 
 def activation_findings() -> str:
@@ -2240,8 +2442,8 @@ PEN_DEPTH_RUNS = (
     ("three layers", PEN_DEEP_RUN, True),
 )
 PEN_DEPTH_VERDICT = ("**Level with two layers.** N = 1 is 3.4 points lower (seed 2 alone falls to 71%), within chance, and\n"
-                     "  N = 2-64 are within 1 point. The best cell, 86.0% at N = 2, is the expert's own rate on these episodes and\n"
-                     "  short of the goal's 87%. The pen preset keeps two layers.")
+                     "  N = 2-64 are within 1 point. The best cell, 86.0% at N = 2, is short of the goal's 87%. The pen preset\n"
+                     "  keeps two layers.")
 PEN_DEEP_COMMANDS = f"""djfm-bench run pen --out runs/{PEN_DEEP_RUN} --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]'
@@ -2342,11 +2544,11 @@ WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes h
 WARM_DOSE_VERDICT = ("That suggests the field leans on the last action more, the more of the path the start skips, and a\n"
                      "  walker that must react to its state cannot afford the lag.")
 WARM_PEN_COLD = "recipe_jump0.5_pen_30k"  # the same models from t = 0, evaluated with the warm start's code
-WARM_PEN_VERDICT = ("**On pen it is level at every N** against the same models from t = 0 evaluated with the same code. Against\n"
-                    "  the archived cells from t = 0 (an older code version; the section \"Where the dense-jump solver jumps\"\n"
-                    "  shows those same weights 5.2 points lower at N = 64 with today's code) it had looked 3.6-3.8 points\n"
-                    "  lower at N = 16-64 (p 0.042 at N = 16): that was the code version, not the warm start. It does not\n"
-                    "  lift N = 1, which was not the pen recipe's weak budget. The pen presets leave it off.")
+WARM_PEN_VERDICT = ("**On pen it is level at every N** against the same models from t = 0 on the same simulator (MuJoCo\n"
+                    "  4.2.0). Against the archived cells from t = 0 (MuJoCo 4.0.1, on which the same weights succeed more\n"
+                    "  often: \"The physics engine\") it had looked 3.6-3.8 points lower at N = 16-64 (p 0.042 at N = 16):\n"
+                    "  that was the simulator, not the warm start. It does not lift N = 1, which was not the pen recipe's\n"
+                    "  weak budget. The pen presets leave it off.")
 
 
 def warm_findings() -> str:
@@ -2397,19 +2599,17 @@ JUMP_VALUES = ("0.3", "0.7", "0.9")
 # start noise is drawn otherwise than when they were archived: the archive's N = 1 episodes differ)
 JUMP_SETS = (
     ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`), retrained", "sc025_pen_repro", "sc025_jump{}_pen_30k",
-     "sc025_pen_30k", "retrained, an older code version, the same resets"),
+     "sc025_pen_30k", "retrained, MuJoCo 4.0.1, the same resets"),
     ("the pen recipe (`configs/pen_recipe.json`), its archived models", "recipe_jump0.5_pen_30k", "recipe_jump{}_pen_30k",
-     "recipe_pen_5x100", "the same weights and resets, an older code version"),
+     "recipe_pen_5x100", "the same weights and resets, MuJoCo 4.0.1"),
 )
 JUMP_VERDICT = ("**0.5 stays.** On neither preset is another jump point beyond chance above 0.5 at any N (the largest\n"
                 "  gain, +2.2 points, is 0.3 at N = 16 on the shortcut preset, p 0.2); 0.9 is the one that costs, 3.6 points\n"
                 "  at N = 64 on the shortcut preset (p 0.066) and 4.4 on the recipe (p 0.028), as the single-seed screening\n"
                 "  had it. Between 0.3 and 0.7, where the solver jumps hardly matters on pen.\n"
-                "  The same recipe weights evaluated with today's code are 0.2-5.2 points below their archived cells\n"
-                "  (beyond chance at N = 64, p 0.001), although the policy's action for a given state and noise is the\n"
-                "  same in both code versions (checked on seed 0's model at N = 1, 4 and 64): something in the evaluation\n"
-                "  around the policy changed, not traced. A pen comparison across code versions can carry this difference;\n"
-                "  the warm start's pen verdict is now paired within one version.")
+                "  The sweep ran on MuJoCo 4.2.0, and so did the jump_t 0.5 cells it is paired with. The archived rows\n"
+                "  ran on 4.0.1, where the same recipe weights succeed 0.2-5.2 points more often (\"The physics engine\"):\n"
+                "  the last session had this as an untraced change in the evaluation; it is the simulator.")
 
 
 def episode_returns(run: str, seed: int, cell: str) -> list[float]:
@@ -2455,9 +2655,8 @@ and 0.9 at or below 0.5 on both tasks, within a +/-20-point interval. Here the t
 cell), each against jump_t 0.5 on the same models, evaluated in the same session. N = 1 is one step from 0 to 1
 whatever jump_t is: at N = 1 every sweep cell repeats that jump_t 0.5 run's episodes return for return (checked
 when this page is written), so each sweep runs on the models and episodes it is set beside. The archived jump_t
-0.5 rows do not repeat them: the resets are the same, but the code has changed since they were archived (what
-changed the episodes is not traced; see the verdict), and the shortcut preset is, besides, retrained (its
-checkpoints were not kept).
+0.5 rows do not repeat them: the resets are the same, but they ran on MuJoCo 4.0.1 and the sweep on 4.2.0
+(section "The physics engine"), and the shortcut preset is, besides, retrained (its checkpoints were not kept).
 
 {parts}- {JUMP_VERDICT}
 
@@ -2499,8 +2698,8 @@ def warm_section() -> str:
     dose = method_rows("warm_start_t, 120k three-layer models, seeds 0-1 x 100 episodes", WARM_DOSE_RUNS)
     pen = "" if not has_run(WARM_PEN_RUN) else method_rows(
         "pen recipe (`configs/pen_recipe.json`), dense-jump, seeds 0-4 x 100 episodes",
-        (("from t = 0, as archived (an older code version)", "recipe_pen_5x100", True),
-         ("from t = 0, the same code as the warm start", WARM_PEN_COLD, True), (f"warm_start_t {WARM_T:g}", WARM_PEN_RUN, True)),
+        (("from t = 0, as archived (MuJoCo 4.0.1)", "recipe_pen_5x100", True),
+         ("from t = 0, MuJoCo 4.2.0 as the warm start", WARM_PEN_COLD, True), (f"warm_start_t {WARM_T:g}", WARM_PEN_RUN, True)),
     ) + f"""- **Pen: the warm start gives** {paired_line(WARM_PEN_RUN, WARM_PEN_COLD, "the recipe from t = 0", "FM-DJ", "dense_jump")}.
 - {WARM_PEN_VERDICT}
 """
@@ -2815,7 +3014,7 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
 
 ## In short
 
-At the paper's training length (5,000 epochs), 100 test episodes per seed and cell, last checkpoint:
+{engine_short()}At the paper's training length (5,000 epochs), 100 test episodes per seed and cell, last checkpoint:
 - **Walker2d (5 seeds): every row is 40-64% below the paper's return.** The best is FM at N = 4-64
   (2,389-2,447, 30-31% survival); FM-DJbeta, the paper's best row, is at 1,676-1,809 (12-14%).
 - **Pen (5 seeds): 75.8-84.0% success against the paper's 83-89.2%.** The best row is FM-DJ
@@ -2891,12 +3090,7 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   8.4-11 points at every N (7-13.4 without temporal ensembling, 5 seeds; on the recipe 8.8-14.6), 60k steps
   instead of 30k gives 81.2-82.6% (flat in N, not higher), observation noise 0.05 gives 82.6-86.0% (level),
   and sampling with noise_scale 1.5 is lower at every N.
-- **The bar where the policies are scored** (`benchmarks/expert_bar.py`: the expert actors through
-  lerobot-eval on the same test episodes, 10 seeds x 100): the Walker2d expert survives 97.3%, below the
-  goal's 98%, and the pen expert reaches 86.0% [84, 88], the README's 87/100 inside that interval. The pen
-  shortcut preset is 1.2-4.2 points below it at every N (paired, beyond chance at N = 1 and 4 only), the
-  Walker2d ensemble preset 11-22 points at N >= 2; pen shares hard episodes with its expert, Walker2d does
-  not.
+{expert_short()}
 - **The Walker2d ensemble preset at 240k steps** (twice its training, 4 seeds) trades N = 1 against the rest:
   73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on
   the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1 alone
@@ -2927,16 +3121,13 @@ At the paper's training length (5,000 epochs), 100 test episodes per seed and ce
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
   budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64; a start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
-  the same models from t = 0 evaluated with the same code (-1.0 to +1.6 points); the archived cells from t = 0,
-  an older code version, had made it look 3.6-3.8 points lower at N = 16-64. The presets leave it off.
+  the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
+  on MuJoCo 4.0.1, had made it look 3.6-3.8 points lower at N = 16-64. The presets leave it off.
 - **The jump point** (`--policy.jump_t` 0.3, 0.7, 0.9 against 0.5; 5 seeds x 100, on both pen presets' models):
   no jump point is beyond chance above 0.5 at any N (the largest gain: +2.2 points, 0.3 at N = 16 on the shortcut
-  preset); 0.9 is 4.4 points lower at N = 64 on the recipe (p 0.028). The presets keep the paper's 0.5. The same
-  recipe weights evaluated with today's code are 0.2-5.2 points below their archived cells (beyond chance at N =
-  64, p 0.001), while the policy's action for a given state and noise is identical in both code versions (seed
-  0's model, N = 1, 4, 64): a change in the evaluation around it, not traced.
+  preset); 0.9 is 4.4 points lower at N = 64 on the recipe (p 0.028). The presets keep the paper's 0.5.
 
-## What was run, and what was cut
+{engine_section()}## What was run, and what was cut
 
 Two sets of grids: a first pass at 10-13% of the paper's training, and the paper's training length.
 

@@ -48,7 +48,8 @@ def test_two_runs_become_one_table_of_their_seeds(tmp_path):
 @pytest.mark.parametrize(
     ("change", "message"),
     [({"steps": 200}, "differs from .* in its plan's 'steps': 200 against 100"),
-     ({"train_args": ["--policy.shortcut_fraction=0.25"]}, "in its plan's 'train_args'")],
+     ({"train_args": ["--policy.shortcut_fraction=0.25"]}, "in its plan's 'train_args'"),
+     ({"versions": {"mujoco": "4.2.0"}}, r"'versions' \(package versions: the simulator changes the episodes")],
 )
 def test_runs_that_differ_beyond_their_seeds_are_refused(tmp_path, capsys, change, message):
     a = fake_run(tmp_path / "a", [0], [4])

@@ -86,6 +86,7 @@ def markdown_table(task: str, cells: dict, n_values, plan: dict | None, rows: li
             f"{plan['steps']} steps at batch {plan['batch_size']} (= {plan['epochs']} epochs), {plan.get('checkpoint', 'last checkpoint')}; "
             f"seeds {seeds}; {', '.join(map(str, episodes))} eval episodes per seed and cell "
             "(a cell without ± has one seed so far)."
+            + (f" Simulated with MuJoCo {plan['versions']['mujoco']}." if "versions" in plan else "")
         )
         lines.append("")
     lines.append(

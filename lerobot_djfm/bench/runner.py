@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lerobot_djfm.bench.tasks import DIFFUSION, Task
+from lerobot_djfm.provenance import stack_versions, version_mismatch
 
 log = logging.getLogger("djfm-bench")
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -212,23 +213,40 @@ def run_cell(cmd: list[str], out: Path, log_path: Path, key: str | None = None, 
     return info
 
 
+def check_same_versions(recorded: dict | None, what: str | Path) -> None:
+    """Refuses to add results to `what` when it was made on other package versions: MuJoCo 3.17 and 4.2
+    give different episodes for the same weights, so a table mixing them compares physics, not policies."""
+    changed = version_mismatch(recorded, stack_versions())
+    if changed:
+        raise RuntimeError(
+            f"{what} was made with other package versions ({'; '.join(changed)}): its cells would mix two "
+            "simulators. Install the recorded versions (make setup pins them) or use a new --out."
+        )
+
+
 def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: str, n: int) -> Path:
-    """One test cell of the grid; a finished one is kept as it is."""
+    """One test cell of the grid; a finished one is kept as it is (if made on these package versions)."""
     out = plan.eval_dir(model, seed, solver, n)
-    if finished_cell(out) is None:
+    done = finished_cell(out)
+    if done is not None:
+        check_same_versions(done.get("djfm_bench", {}).get("versions"), out)
+    else:
         cmd = lerobot_eval_command(checkpoint, plan.task, solver_args(model, solver, n), plan.eval_episodes,
                                    plan.eval_batch_size, TEST_SEED_BASE + seed, out, plan.async_envs, plan.videos,
                                    plan.eval_args)
         log.info("eval %s seed %d %s N=%d", model, seed, solver, n)
         # "sampler" is the model kind (the key predates the Diffusion model; finished cells keep it).
         run_cell(cmd, out, plan.out / "logs" / f"eval_{model}_seed{seed}_{solver}_N{n}.log", "djfm_bench",
-                 {"sampler": model, "seed": seed, "solver": solver, "n": n, "checkpoint": str(checkpoint)})
+                 {"sampler": model, "seed": seed, "solver": solver, "n": n, "checkpoint": str(checkpoint),
+                  "versions": stack_versions()})
     return out / "eval_info.json"
 
 
 def run(plan: BenchPlan) -> None:
     """Every step of the plan; finished ones are skipped. Jobs run `plan.jobs` at a time."""
     plan.out.mkdir(parents=True, exist_ok=True)
+    if (plan.out / "plan.json").is_file():
+        check_same_versions(json.loads((plan.out / "plan.json").read_text()).get("versions"), plan.out)
     convert(plan)
     steps, save_freq = train_steps(plan)
     models = [(model, seed) for model in plan.models for seed in plan.seeds]
@@ -249,5 +267,5 @@ def describe(plan: BenchPlan, steps: int, save_freq: int) -> dict:
         "steps": steps, "batch_size": batch, "epochs": round(steps * batch / frames, 1),
         "checkpoint_every_steps": save_freq, "seeds": list(plan.seeds), "models": list(plan.models),
         "solvers": list(plan.solvers), "n_values": list(plan.n_values), "eval_episodes": plan.eval_episodes,
-        "train_args": list(plan.train_args), "eval_args": list(plan.eval_args),
+        "train_args": list(plan.train_args), "eval_args": list(plan.eval_args), "versions": stack_versions(),
     }

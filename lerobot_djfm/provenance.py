@@ -1,0 +1,33 @@
+"""The versions of the packages a rollout's numbers depend on, recorded beside every benchmark result.
+
+The same weights on the same reset seeds give different episodes under MuJoCo 3.17 and 4.2 (pen: 2.2
+points less success pooled, docs/results.md), so a result means little without the simulator it ran on.
+"""
+
+from __future__ import annotations
+
+from importlib import metadata
+
+# what the physics, the policy's arithmetic and the env wrappers come from
+SIMULATION_STACK = ("mujoco", "gymnasium", "gymnasium-robotics", "torch", "numpy", "lerobot")
+NOT_INSTALLED = "not installed"
+
+
+def stack_versions(packages: tuple[str, ...] = SIMULATION_STACK) -> dict[str, str]:
+    """{distribution: version} as this interpreter would import it (the first on sys.path wins)."""
+    versions = {}
+    for name in packages:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = NOT_INSTALLED
+    return versions
+
+
+def version_mismatch(recorded: dict[str, str] | None, current: dict[str, str]) -> list[str]:
+    """'name recorded -> current' for each package whose version differs; none when nothing was recorded
+    (results made before versions were kept)."""
+    if not recorded:
+        return []
+    return [f"{name} {recorded[name]} -> {current.get(name, NOT_INSTALLED)}"
+            for name in sorted(recorded) if recorded[name] != current.get(name, NOT_INSTALLED)]
