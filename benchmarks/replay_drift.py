@@ -97,7 +97,7 @@ def replay_with(version: str, root: Path, dataset_id: str, env_id: str, episodes
     env["PYTHONPATH"] = os.pathsep.join([str(target), str(REPO), *filter(None, [env.get("PYTHONPATH")])])
     code = ("import json, sys; sys.path.insert(0, 'benchmarks'); from replay_drift import replay; "
             f"print('RESULT' + json.dumps(replay({dataset_id!r}, {env_id!r}, {episodes})))")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, check=False)
     lines = [line for line in proc.stdout.splitlines() if line.startswith("RESULT")]
     if proc.returncode != 0 or not lines:
         raise RuntimeError(f"replay under MuJoCo {version} failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}")

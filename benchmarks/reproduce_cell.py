@@ -57,7 +57,7 @@ def evaluate(version: str, root: Path, checkpoint: Path, task: str, solver: str,
     env.setdefault("MUJOCO_GL", "egl")
     cmd = lerobot_eval_command(checkpoint, TASKS[task], solver_args("uniform", solver, n), episodes, 10,
                                TEST_SEED_BASE + seed, out, extra=eval_args)
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise RuntimeError(f"lerobot-eval under MuJoCo {version} failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}")
     return json.loads((out / "eval_info.json").read_text())

@@ -1974,6 +1974,7 @@ ENGINE_WALKER = (  # the shortcut-on-three-layers Walker2d ensembles' seeds 2-4,
     ("MuJoCo 4.0.1", "sc025_deep_s24_mujoco401", True, "FM"),
 )
 ENGINE_REPLAYS = (("pen", "replay_drift_pen"), ("Walker2d", "replay_drift_walker2d"))
+ENGINE_REPLAY_NOTE = "(read once the replays are archived)"
 # the sections whose comparisons set runs made on 4.2.0 beside presets made on 4.0.1
 ENGINE_CROSSED = ("Pen beyond the shortcut preset", "The Walker2d ensemble preset at twice its steps (240k)",
                   "A smooth activation", "A deeper velocity MLP", "Starting each action from the last one")
@@ -2017,8 +2018,10 @@ def engine_section() -> str:
     for task, run in ENGINE_REPLAYS:
         for r in json.loads((Path("docs/results") / run / "results.json").read_text())["results"]:
             drifts = [e["max_drift"] for e in r["episodes"]]
+            parted = sorted(e["first_step_above_1e-6"] for e in r["episodes"] if e["first_step_above_1e-6"])
+            first = f"{parted[len(parted) // 2]} ({len(parted)} episodes)" if parted else "never"
             replay_rows.append(f"| {task} | {r['mujoco']} | {r['exact_episodes']}/{len(drifts)} | "
-                               f"{r['median_max_drift']:.1e} | {max(drifts):.1e} |")
+                               f"{r['median_max_drift']:.1e} | {max(drifts):.1e} | {first} |")
     probes = json.loads(Path("docs/results/archive_engines/rows.json").read_text())
     by_cell: dict = {}
     for row in probes:
@@ -2054,12 +2057,11 @@ made on other versions to a run folder, and `pool_seeds.py` refuses to pool runs
 episode's reset seed and measures how far the simulated observations drift from the recorded ones (0: the
 simulator that recorded the data):
 
-| dataset | MuJoCo | episodes replayed exactly | median of the episodes' largest drift | largest drift |
-|---|---|---|---|---|
+| dataset | MuJoCo | episodes replayed exactly | median of the episodes' largest drift | largest drift | median first step off by > 1e-6 |
+|---|---|---|---|---|---|
 {chr(10).join(replay_rows)}
 
-On 4.2.0 the pen episodes part from the recording within a few steps. The pen hand's contacts follow other
-dynamics there than in its training data. Walker2d drifts little on any version.
+{ENGINE_REPLAY_NOTE}
 
 **Which results ran on which version.** `benchmarks/reproduce_cell.py` evaluates one archived cell again under
 each version and counts the episodes that repeat their archived return (pen returns repeat exactly on the same

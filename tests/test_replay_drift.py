@@ -6,7 +6,6 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from helpers import load_benchmark
 
 replay_drift = load_benchmark("replay_drift")

@@ -3,7 +3,6 @@
 import json
 
 import pytest
-
 from helpers import load_benchmark
 
 reproduce_cell = load_benchmark("reproduce_cell")

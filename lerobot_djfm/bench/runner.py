@@ -246,7 +246,11 @@ def run(plan: BenchPlan) -> None:
     """Every step of the plan; finished ones are skipped. Jobs run `plan.jobs` at a time."""
     plan.out.mkdir(parents=True, exist_ok=True)
     if (plan.out / "plan.json").is_file():
-        check_same_versions(json.loads((plan.out / "plan.json").read_text()).get("versions"), plan.out)
+        recorded = json.loads((plan.out / "plan.json").read_text()).get("versions")
+        if recorded is None:
+            log.warning("%s predates recorded package versions: its finished cells are kept unchecked "
+                        "(docs/results/mujoco_versions.json says which MuJoCo archived runs used)", plan.out)
+        check_same_versions(recorded, plan.out)
     convert(plan)
     steps, save_freq = train_steps(plan)
     models = [(model, seed) for model in plan.models for seed in plan.seeds]
