@@ -1969,10 +1969,10 @@ ENGINE_PEN = (  # the pen recipe's 5 archived models, the same test episodes, th
     ("again, MuJoCo 4.0.1 (2026-12-21, pinned)", "recipe_pen_mujoco401", True),
     ("again, MuJoCo 4.2.0 (2026-12-21, the jump_t 0.5 cells)", "recipe_jump0.5_pen_30k", True),
 )
-ENGINE_WALKER = (  # the shortcut-on-three-layers Walker2d ensembles' seeds 2-4, trained on 4.2.0's day
-    ("MuJoCo 4.2.0 (as archived)", "sc025_deep_s24_walker2d", True, "FM"),
-    ("MuJoCo 4.0.1", "sc025_deep_s24_mujoco401", True, "FM"),
-)
+# the shortcut-on-three-layers Walker2d ensembles' seeds 2-4, trained on 4.2.0's day, again on 4.0.1 at the
+# budgets the session had time for (N = 16 and 64 take 5-15 minutes a cell on the shared cores)
+ENGINE_WALKER = ("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401")
+ENGINE_WALKER_N = (1, 2, 4)
 ENGINE_REPLAYS = (("pen", "replay_drift_pen"), ("Walker2d", "replay_drift_walker2d"))
 ENGINE_REPLAY_NOTE = "(read once the replays are archived)"
 # the sections whose comparisons set runs made on 4.2.0 beside presets made on 4.0.1
@@ -2009,9 +2009,28 @@ records versions and refuses to mix them. {n42} archived runs ran on 4.2.0; the 
 """
 
 
+def engine_walker() -> tuple[str, str]:
+    """The Walker2d pair at ENGINE_WALKER_N: a table of both versions and the per-N paired line."""
+    newer, pinned = ENGINE_WALKER
+    seeds = bench_cells(pinned, "FM", ENGINE_WALKER_N)["seeds"]
+    surv = {}
+    for run in ENGINE_WALKER:
+        cells = run_cells(run)
+        surv[run] = [100 * sum(not f for s in seeds for f in cells[(s, f"euler_N{n}")].fell)
+                     / sum(len(cells[(s, f"euler_N{n}")].fell) for s in seeds) for n in ENGINE_WALKER_N]
+    head = ("| Walker2d, shortcut on three-layer ensembles (60k steps), Euler, noise 0, seeds "
+            f"{seeds_label(seeds)} x 100: survival | " + " | ".join(f"N={n}" for n in ENGINE_WALKER_N) + " |\n"
+            + "|---|" + "---|" * len(ENGINE_WALKER_N))
+    rows = [f"| MuJoCo {engine(run)} | " + " | ".join(f"{x:.1f}%" for x in surv[run]) + " |" for run in ENGINE_WALKER]
+    ps = [paired_p(newer, pinned, seeds, f"euler_N{n}") for n in ENGINE_WALKER_N]
+    line = (f"{slash(surv[newer])}% against {slash(surv[pinned])}% at N = {n_list(ENGINE_WALKER_N)} "
+            f"({per_n_change(surv[newer], surv[pinned])} points; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)})")
+    return head + "\n" + "\n".join(rows) + "\n", line
+
+
 def engine_section() -> str:
     """Which MuJoCo the results ran on, and what changing it does to the same weights."""
-    needed = [r for _, r, _ in ENGINE_PEN] + [r for _, r, _, _ in ENGINE_WALKER] + [r for _, r in ENGINE_REPLAYS]
+    needed = [r for _, r, _ in ENGINE_PEN] + list(ENGINE_WALKER) + [r for _, r in ENGINE_REPLAYS]
     if not all((Path("docs/results") / r).is_dir() for r in needed):
         return ""
     replay_rows = []
@@ -2031,13 +2050,11 @@ def engine_section() -> str:
                                for ver in ("4.0.1", "4.2.0")) + " |"
                   for (a, seed, n, args), v in by_cell.items()]
     pen = method_rows("pen recipe (5 archived models), dense-jump, seeds 0-4 x 100 episodes", ENGINE_PEN)
-    walker = method_rows("Walker2d, shortcut on three-layer ensembles (60k steps), Euler, noise 0, seeds 2-4 x 100",
-                         ENGINE_WALKER, "FM")
+    walker, w = engine_walker()
     again = paired_line("recipe_pen_mujoco401", "recipe_pen_5x100", "the archived cells", "FM-DJ", "dense_jump")
     newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump")
-    w = paired_line("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401", "4.0.1", "FM", "euler")
     pooled_pen, pooled_w = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump"), \
-        pooled_paired("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401", "euler")
+        pooled_paired(*ENGINE_WALKER, "euler")
     old_bar = json.loads(Path("docs/results/expert_bar_mujoco420/results.json").read_text())["summaries"]
     expert_rows = [f"| {s['expert']} | {100 * s['successes'] / s['episodes']:.1f}% | "
                    f"{100 * t['successes'] / t['episodes']:.1f}% | {s['episodes']} |"
@@ -2084,8 +2101,8 @@ version of the day it was first archived, and a pooled run takes its sources' ve
   (exact McNemar p {pooled_pen[2]:.2g}). **The pen policy succeeds less often on 4.2.0**, most of all at N = 16-64.
 
 {walker}
-- Walker2d on 4.2.0 gives {w}.
-- Pooled over N: {pooled_w[0]} / {pooled_w[1]} (p {pooled_w[2]:.2g}).
+- Walker2d on 4.2.0 against 4.0.1: {w}.
+- Pooled over these N, failures only on 4.2.0 against only on 4.0.1: {pooled_w[0]} / {pooled_w[1]} (p {pooled_w[2]:.2g}).
 
 The experts (10 seeds x 100 test episodes, `benchmarks/expert_bar.py`):
 
@@ -2126,7 +2143,7 @@ djfm-bench run pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eva
 djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
   --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
   --train-arg=--policy.velocity_dims=[256,256,256] --train-arg=--policy.shortcut_fraction=0.25 \\
-  --eval-arg=--policy.noise_scale=0.0 --steps 60000 --seeds 2 3 4 --out runs/sc025_deep_s24_mujoco401
+  --eval-arg=--policy.noise_scale=0.0 --steps 60000 --seeds 2 3 4 --n-values 1 2 4 --out runs/sc025_deep_s24_mujoco401
 python benchmarks/pool_seeds.py docs/results/ens5_sc025_deep_60k_walker2d --seeds 2 3 4 --out runs/sc025_deep_s24_walker2d
 # the experts on 4.0.1, then the bar's pairing against the runs it names (the 4.2.0 bar moved to expert_bar_mujoco420):
 python benchmarks/expert_bar.py --seeds 0 1 2 3 4 5 6 7 8 9 --episodes 100 --out runs/expert_bar_mujoco401
