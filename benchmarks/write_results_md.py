@@ -1974,7 +1974,10 @@ ENGINE_PEN = (  # the pen recipe's 5 archived models, the same test episodes, th
 ENGINE_WALKER = ("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401")
 ENGINE_WALKER_N = (1, 2, 4)
 ENGINE_REPLAYS = (("pen", "replay_drift_pen"), ("Walker2d", "replay_drift_walker2d"))
-ENGINE_REPLAY_NOTE = "(read once the replays are archived)"
+ENGINE_REPLAY_NOTE = """Both datasets replay exactly on 4.0.1 and on no other version. On the others the pen episodes part from
+the recording at steps 8-31 (median 10-11). On 4.2.0 they end far from it: the median largest drift is 0.63,
+against 1e-4 on 4.1.0 and 2e-3 on 3.17.0. The pen hand's contacts follow other dynamics on 4.2.0 than in its
+training data. Walker2d parts only late (from step 656 on) and by less than 1e-3."""
 # the sections whose comparisons set runs made on 4.2.0 beside presets made on 4.0.1
 ENGINE_CROSSED = ("Pen beyond the shortcut preset", "The Walker2d ensemble preset at twice its steps (240k)",
                   "A smooth activation", "A deeper velocity MLP", "Starting each action from the last one")
@@ -2041,6 +2044,12 @@ def engine_section() -> str:
             first = f"{parted[len(parted) // 2]} ({len(parted)} episodes)" if parted else "never"
             replay_rows.append(f"| {task} | {r['mujoco']} | {r['exact_episodes']}/{len(drifts)} | "
                                f"{r['median_max_drift']:.1e} | {max(drifts):.1e} | {first} |")
+    replays = {(task, r["mujoco"]): r for task, run in ENGINE_REPLAYS
+               for r in json.loads((Path("docs/results") / run / "results.json").read_text())["results"]}
+    assert all(r["exact_episodes"] == len(r["episodes"]) for (_, v), r in replays.items() if v == "4.0.1")
+    assert replays[("pen", "4.2.0")]["median_max_drift"] > 0.1 > replays[("pen", "4.1.0")]["median_max_drift"]
+    assert max(e["max_drift"] for (t, _), r in replays.items() if t == "Walker2d" for e in r["episodes"]) < 1e-3, \
+        "reword ENGINE_REPLAY_NOTE"
     probes = json.loads(Path("docs/results/archive_engines/rows.json").read_text())
     by_cell: dict = {}
     for row in probes:
