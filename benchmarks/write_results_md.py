@@ -2003,8 +2003,8 @@ def engine_short() -> str:
     only_new, only_old, p = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump")
     n42 = sum(v == "4.2.0" for v in json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"].values())
     return f"""**The simulator moved under the results.** Sessions before 2026-12-20 ran on MuJoCo 4.0.1, on which the shipped
-expert data replay exactly; later ones got 4.2.0 from the package index, on which the pen data drift off within a few
-steps. On 4.2.0 the same pen recipe weights' success changes by {per_n_change(pen_new['surv'], pen_old['surv'])} points
+expert data replay exactly; later ones got 4.2.0 from the package index, on which the pen data part from the recording
+by step 8-31 and end far from it. On 4.2.0 the same pen recipe weights' success changes by {per_n_change(pen_new['surv'], pen_old['surv'])} points
 per N ({only_new} episodes fail only there, {only_old} only on 4.0.1; exact McNemar p {p:.2g}). `constraints.txt` now pins 4.0.1 for `make setup`, and djfm-bench
 records versions and refuses to mix them. {n42} archived runs ran on 4.2.0; the comparisons that set them beside
 4.0.1 runs are marked **across simulators** (section "The physics engine").
@@ -2021,7 +2021,7 @@ def engine_walker() -> tuple[str, str]:
         cells = run_cells(run)
         surv[run] = [100 * sum(not f for s in seeds for f in cells[(s, f"euler_N{n}")].fell)
                      / sum(len(cells[(s, f"euler_N{n}")].fell) for s in seeds) for n in ENGINE_WALKER_N]
-    head = ("| Walker2d, shortcut on three-layer ensembles (60k steps), Euler, noise 0, seeds "
+    head = ("| Walker2d, shortcut on three-layer ensembles (60k steps), Euler, noise 0, "
             f"{seeds_label(seeds)} x 100: survival | " + " | ".join(f"N={n}" for n in ENGINE_WALKER_N) + " |\n"
             + "|---|" + "---|" * len(ENGINE_WALKER_N))
     rows = [f"| MuJoCo {engine(run)} | " + " | ".join(f"{x:.1f}%" for x in surv[run]) + " |" for run in ENGINE_WALKER]
@@ -2061,7 +2061,8 @@ def engine_section() -> str:
     pen = method_rows("pen recipe (5 archived models), dense-jump, seeds 0-4 x 100 episodes", ENGINE_PEN)
     walker, w = engine_walker()
     again = paired_line("recipe_pen_mujoco401", "recipe_pen_5x100", "the archived cells", "FM-DJ", "dense_jump")
-    newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump")
+    newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump").replace(
+        engine_note("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401"), "")  # this section is that note
     pooled_pen, pooled_w = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump"), \
         pooled_paired(*ENGINE_WALKER, "euler")
     old_bar = json.loads(Path("docs/results/expert_bar_mujoco420/results.json").read_text())["summaries"]
@@ -2112,6 +2113,9 @@ version of the day it was first archived, and a pooled run takes its sources' ve
 {walker}
 - Walker2d on 4.2.0 against 4.0.1: {w}.
 - Pooled over these N, failures only on 4.2.0 against only on 4.0.1: {pooled_w[0]} / {pooled_w[1]} (p {pooled_w[2]:.2g}).
+  **Walker2d is level across the two versions** at these budgets, as its late, small replay drift suggests. The
+  Walker2d sections' comparisons across simulators are likely less affected than pen's; N = 16 and 64 were not
+  measured.
 
 The experts (10 seeds x 100 test episodes, `benchmarks/expert_bar.py`):
 
