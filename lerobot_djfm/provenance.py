@@ -1,7 +1,8 @@
 """The versions of the packages a rollout's numbers depend on, recorded beside every benchmark result.
 
-The same weights on the same reset seeds give different episodes under MuJoCo 3.17 and 4.2 (pen: 2.2
-points less success pooled, docs/results.md), so a result means little without the simulator it ran on.
+The same weights on the same reset seeds give different episodes under MuJoCo 4.0.1 and 4.2.0 (the pen
+recipe: 1.2-4.8 points less success per N on 4.2.0; docs/results.md, "The physics engine"), so a result
+means little without the simulator it ran on.
 """
 
 from __future__ import annotations

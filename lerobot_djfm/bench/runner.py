@@ -214,7 +214,7 @@ def run_cell(cmd: list[str], out: Path, log_path: Path, key: str | None = None, 
 
 
 def check_same_versions(recorded: dict | None, what: str | Path) -> None:
-    """Refuses to add results to `what` when it was made on other package versions: MuJoCo 3.17 and 4.2
+    """Refuses to add results to `what` when it was made on other package versions: MuJoCo 4.0.1 and 4.2.0
     give different episodes for the same weights, so a table mixing them compares physics, not policies."""
     changed = version_mismatch(recorded, stack_versions())
     if changed:
