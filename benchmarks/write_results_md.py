@@ -2061,6 +2061,13 @@ def engine_section() -> str:
     pen = method_rows("pen recipe (5 archived models), dense-jump, seeds 0-4 x 100 episodes", ENGINE_PEN)
     walker, w = engine_walker()
     again = paired_line("recipe_pen_mujoco401", "recipe_pen_5x100", "the archived cells", "FM-DJ", "dense_jump")
+    same = [sum(abs(x - y) < 1e-9 for x, y in zip(episode_returns("recipe_pen_mujoco401", seed, f"dense_jump_N{n}"),
+                                                   episode_returns("recipe_pen_5x100", seed, f"dense_jump_N{n}")))
+            for seed in range(5) for n in N_VALUES]
+    repeats = (f"{sum(k >= 95 for k in same)} of its {len(same)} cells repeat at least 95 of their 100 episodes return\n"
+               f"  for return ({100 * sum(same) / (100 * len(same)):.0f}% of all episodes). In the others one episode changes\n"
+               "  and the batches after it draw other noise; what changes that first episode is not traced (on one\n"
+               "  machine and version every episode repeats).")
     newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump").replace(
         engine_note("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401"), "")  # this section is that note
     pooled_pen, pooled_w = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump"), \
@@ -2105,7 +2112,7 @@ version of the day it was first archived, and a pooled run takes its sources' ve
 **The same weights on 4.2.0.**
 
 {pen}
-- MuJoCo 4.0.1 again gives {again}: the archive reproduces.
+- MuJoCo 4.0.1 again gives {again}: the archive reproduces. {repeats}
 - 4.2.0 gives {newer}.
 - Pooled over N, failures only on 4.2.0 against failures only on 4.0.1: {pooled_pen[0]} / {pooled_pen[1]} episodes
   (exact McNemar p {pooled_pen[2]:.2g}). **The pen policy succeeds less often on 4.2.0**, most of all at N = 16-64.
