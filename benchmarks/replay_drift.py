@@ -90,11 +90,16 @@ def install(version: str, root: Path) -> Path:
     return target
 
 
+def env_with_mujoco(version: str, root: Path) -> dict[str, str]:
+    """os.environ for a child process that imports MuJoCo `version` (installed if missing) and this repo."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(install(version, root)), str(REPO), *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
 def replay_with(version: str, root: Path, dataset_id: str, env_id: str, episodes: int) -> dict:
     """replay() in a child interpreter whose MuJoCo is `version` (its folder first on PYTHONPATH)."""
-    target = install(version, root)
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(target), str(REPO), *filter(None, [env.get("PYTHONPATH")])])
+    env = env_with_mujoco(version, root)
     code = ("import json, sys; sys.path.insert(0, 'benchmarks'); from replay_drift import replay; "
             f"print('RESULT' + json.dumps(replay({dataset_id!r}, {env_id!r}, {episodes})))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, check=False)

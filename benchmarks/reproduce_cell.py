@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -25,7 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import REPO
-from replay_drift import install
+from replay_drift import env_with_mujoco
 
 from lerobot_djfm.bench.runner import TEST_SEED_BASE, lerobot_eval_command, solver_args
 from lerobot_djfm.bench.tasks import TASKS
@@ -52,8 +51,7 @@ def same_episodes(a: list[float], b: list[float], tol: float = 1e-9) -> int:
 def evaluate(version: str, root: Path, checkpoint: Path, task: str, solver: str, n: int, seed: int, episodes: int,
              eval_args: list[str], out: Path) -> dict:
     """lerobot-eval of the checkpoint with MuJoCo `version` first on PYTHONPATH; its eval_info.json."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(install(version, root)), str(REPO), *filter(None, [env.get("PYTHONPATH")])])
+    env = env_with_mujoco(version, root)
     env.setdefault("MUJOCO_GL", "egl")
     cmd = lerobot_eval_command(checkpoint, TASKS[task], solver_args("uniform", solver, n), episodes, 10,
                                TEST_SEED_BASE + seed, out, extra=eval_args)

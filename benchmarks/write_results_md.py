@@ -1751,13 +1751,19 @@ def run_cells(run: str) -> dict:
     return {(c.seed, f"{c.solver}_N{c.n}"): c for c in load_cells(Path("docs/results") / run)}
 
 
+def fail_pairs(new: str, old: str, keys) -> list[tuple[bool, bool]]:
+    """(new failed, old failed) per test episode of two archived runs over (seed, cell) keys, on the same resets."""
+    pairs = []
+    for key in keys:
+        a, b = run_cells(new)[key], run_cells(old)[key]
+        assert a.reset_seeds == b.reset_seeds, (new, old, key)
+        pairs += list(zip(a.fell, b.fell))
+    return pairs
+
+
 def paired_p(new: str, old: str, seeds, cell: str) -> float:
     """Exact McNemar p of two archived runs' cell over the same seeds' test episodes (the same reset seeds)."""
-    pairs = []
-    for seed in seeds:
-        a, b = run_cells(new)[(seed, cell)], run_cells(old)[(seed, cell)]
-        assert a.reset_seeds == b.reset_seeds, (new, old, seed, cell)
-        pairs += list(zip(a.fell, b.fell))
+    pairs = fail_pairs(new, old, [(seed, cell) for seed in seeds])
     return mcnemar_p(sum(b and not a for a, b in pairs), sum(a and not b for a, b in pairs))
 
 
@@ -1985,23 +1991,25 @@ ENGINE_CROSSED = ("Pen beyond the shortcut preset", "The Walker2d ensemble prese
 
 def pooled_paired(new: str, old: str, solver: str) -> tuple[int, int, float]:
     """Failures only in `new`, only in `old`, and the exact McNemar p, over every seed and N both ran."""
-    a, b = run_cells(new), run_cells(old)
-    pairs = []
-    for key in sorted(set(a) & set(b)):
-        if key[1].startswith(solver):
-            assert a[key].reset_seeds == b[key].reset_seeds, (new, old, key)
-            pairs += list(zip(a[key].fell, b[key].fell))
+    pairs = fail_pairs(new, old, [key for key in sorted(set(run_cells(new)) & set(run_cells(old)))
+                                  if key[1].startswith(solver)])
     only_new, only_old = sum(x and not y for x, y in pairs), sum(y and not x for x, y in pairs)
     return only_new, only_old, mcnemar_p(only_new, only_old)
 
 
+def engine_archived() -> bool:
+    """Whether every run the physics-engine section reads is archived."""
+    needed = [r for _, r, _ in ENGINE_PEN] + list(ENGINE_WALKER) + [r for _, r in ENGINE_REPLAYS]
+    return all((Path("docs/results") / r).is_dir() for r in needed)
+
+
 def engine_short() -> str:
     """The In short paragraph on the simulator's version (none before its runs are archived)."""
-    if not engine_section():
+    if not engine_archived():
         return ""
     pen_new, pen_old = bench_cells("recipe_jump0.5_pen_30k", "FM-DJ"), bench_cells("recipe_pen_mujoco401", "FM-DJ")
     only_new, only_old, p = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump")
-    n42 = sum(v == "4.2.0" for v in json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"].values())
+    n42 = sum(v == "4.2.0" for v in mujoco_versions().values())
     return f"""**The simulator moved under the results.** Sessions before 2026-12-20 ran on MuJoCo 4.0.1, on which the shipped
 expert data replay exactly; later ones got 4.2.0 from the package index, on which the pen data part from the recording
 by step 8-31 and end far from it. On 4.2.0 the same pen recipe weights' success changes by {per_n_change(pen_new['surv'], pen_old['surv'])} points
@@ -2033,19 +2041,17 @@ def engine_walker() -> tuple[str, str]:
 
 def engine_section() -> str:
     """Which MuJoCo the results ran on, and what changing it does to the same weights."""
-    needed = [r for _, r, _ in ENGINE_PEN] + list(ENGINE_WALKER) + [r for _, r in ENGINE_REPLAYS]
-    if not all((Path("docs/results") / r).is_dir() for r in needed):
+    if not engine_archived():
         return ""
-    replay_rows = []
-    for task, run in ENGINE_REPLAYS:
-        for r in json.loads((Path("docs/results") / run / "results.json").read_text())["results"]:
-            drifts = [e["max_drift"] for e in r["episodes"]]
-            parted = sorted(e["first_step_above_1e-6"] for e in r["episodes"] if e["first_step_above_1e-6"])
-            first = f"{parted[len(parted) // 2]} ({len(parted)} episodes)" if parted else "never"
-            replay_rows.append(f"| {task} | {r['mujoco']} | {r['exact_episodes']}/{len(drifts)} | "
-                               f"{r['median_max_drift']:.1e} | {max(drifts):.1e} | {first} |")
     replays = {(task, r["mujoco"]): r for task, run in ENGINE_REPLAYS
                for r in json.loads((Path("docs/results") / run / "results.json").read_text())["results"]}
+    replay_rows = []
+    for (task, version), r in replays.items():
+        drifts = [e["max_drift"] for e in r["episodes"]]
+        parted = sorted(e["first_step_above_1e-6"] for e in r["episodes"] if e["first_step_above_1e-6"])
+        first = f"{parted[len(parted) // 2]} ({len(parted)} episodes)" if parted else "never"
+        replay_rows.append(f"| {task} | {version} | {r['exact_episodes']}/{len(drifts)} | "
+                           f"{r['median_max_drift']:.1e} | {max(drifts):.1e} | {first} |")
     assert all(r["exact_episodes"] == len(r["episodes"]) for (_, v), r in replays.items() if v == "4.0.1")
     assert replays[("pen", "4.2.0")]["median_max_drift"] > 0.1 > replays[("pen", "4.1.0")]["median_max_drift"]
     assert max(e["max_drift"] for (t, _), r in replays.items() if t == "Walker2d" for e in r["episodes"]) < 1e-3, \
@@ -2077,7 +2083,7 @@ def engine_section() -> str:
                    f"{100 * t['successes'] / t['episodes']:.1f}% | {s['episodes']} |"
                    for s in expert_bar()["summaries"] for t in old_bar if t["expert"] == s["expert"]]
     crossed = "\n".join(f"  - {name}" for name in ENGINE_CROSSED)
-    n42 = sum(v == "4.2.0" for v in json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"].values())
+    n42 = sum(v == "4.2.0" for v in mujoco_versions().values())
     return f"""## The physics engine: which MuJoCo each result ran on
 
 `make setup` installed whatever MuJoCo the package index had newest, through gymnasium's `mujoco` extra: until
@@ -2186,13 +2192,19 @@ PEN_ACTIVATION_RUNS = (
 )
 
 
+@cache
+def mujoco_versions() -> dict[str, str]:
+    """docs/results/mujoco_versions.json's labels (benchmarks/label_engines.py), read once."""
+    return json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"]
+
+
 def engine(run: str) -> str:
     """The MuJoCo an archived run was simulated with: its plan's record, else docs/results/mujoco_versions.json
     (benchmarks/label_engines.py: runs made before versions were recorded)."""
     plan = json.loads((Path("docs/results") / run / "plan.json").read_text())
     if "versions" in plan:
         return plan["versions"]["mujoco"]
-    return json.loads(Path("docs/results/mujoco_versions.json").read_text())["runs"][run]
+    return mujoco_versions()[run]
 
 
 def engine_note(new_run: str, old_run: str) -> str:
@@ -2634,8 +2646,8 @@ def warm_mechanism() -> str:
 
 JUMP_VALUES = ("0.3", "0.7", "0.9")
 # (label, the jump_t 0.5 run, the sweep's run names, the archived jump_t 0.5 run, what differs from it): the shortcut
-# preset retrained here (its checkpoints were not kept), and the pen recipe's archived models evaluated again (the
-# start noise is drawn otherwise than when they were archived: the archive's N = 1 episodes differ)
+# preset retrained here (its checkpoints were not kept), and the pen recipe's archived models evaluated again (on
+# MuJoCo 4.2.0; the archived rows ran on 4.0.1, so their episodes differ: "The physics engine")
 JUMP_SETS = (
     ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`), retrained", "sc025_pen_repro", "sc025_jump{}_pen_30k",
      "sc025_pen_30k", "retrained, MuJoCo 4.0.1, the same resets"),
