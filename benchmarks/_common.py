@@ -30,15 +30,9 @@ def quiet_env(threads: int | None = 1, **extra: str) -> dict[str, str]:
 
 
 def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     import torch
+
+    from lerobot_djfm.provenance import cpu_model, stack_versions
 
     try:
         import lerobot
@@ -50,12 +44,10 @@ def machine() -> str:
         load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     except OSError:
         load = "?"
-    from lerobot_djfm.provenance import stack_versions
-
     sim = stack_versions(("mujoco", "gymnasium", "gymnasium-robotics"))
     gpu = "no GPU" if not torch.cuda.is_available() else torch.cuda.get_device_name(0)
     return (
-        f"{cpu}, {os.cpu_count()} cores, {gpu}; Python {platform.python_version()}, torch {torch.__version__}, "
+        f"{cpu_model()}, {os.cpu_count()} cores, {gpu}; Python {platform.python_version()}, torch {torch.__version__}, "
         f"lerobot {lerobot_version}, " + ", ".join(f"{k} {v}" for k, v in sim.items())
         + f"; load average at start {load}"
     )

@@ -28,6 +28,7 @@ from replay_drift import env_with_mujoco
 
 from lerobot_djfm.bench.runner import TEST_SEED_BASE, lerobot_eval_command, solver_args
 from lerobot_djfm.bench.tasks import TASKS
+from lerobot_djfm.provenance import cpu_model
 
 
 def archived_cell(archive: Path, seed: int, solver: str, n: int, model: str = "uniform") -> dict:
@@ -79,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     task = json.loads(plan_path.read_text())["task"]
     if not (args.model / "config.json").is_file():
         parser.error(f"--model {args.model} is not a saved policy (no config.json)")
-    archived = episode_returns(archived_cell(args.archive, args.seed, args.solver, args.n))
+    cell = archived_cell(args.archive, args.seed, args.solver, args.n)
+    archived = episode_returns(cell)
     rows = []
     for version in args.mujoco:
         with tempfile.TemporaryDirectory() as tmp:
@@ -89,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"archive": args.archive.name, "seed": args.seed, "solver": args.solver, "n": args.n,
                      "eval_args": args.eval_arg, "mujoco": version, "episodes": len(archived),
                      "same_as_archived": same_episodes(returns, archived),
-                     "success": sum(e["success"] for e in info["per_task"][0]["metrics"]["djfm_episodes"])})
+                     "success": sum(e["success"] for e in info["per_task"][0]["metrics"]["djfm_episodes"]),
+                     "cpu": cpu_model(), "archived_cpu": cell.get("djfm_bench", {}).get("cpu")})
         print(f"{args.archive.name} seed {args.seed} {args.solver} N={args.n} under MuJoCo {version}: "
               f"{rows[-1]['same_as_archived']}/{len(archived)} episodes as archived", flush=True)
     if args.out is not None:

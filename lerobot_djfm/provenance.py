@@ -2,12 +2,16 @@
 
 The same weights on the same reset seeds give different episodes under MuJoCo 4.0.1 and 4.2.0 (the pen
 recipe: 1.2-4.8 points less success per N on 4.2.0; docs/results.md, "The physics engine"), so a result
-means little without the simulator it ran on.
+means little without the simulator it ran on. The processor is recorded too: pen cells made on an AMD EPYC
+repeat there episode for episode, while cells archived on an Intel Xeon repeat on the AMD only in part, even
+with their own code, weights and MuJoCo ("The physics engine"); the statistics stay comparable.
 """
 
 from __future__ import annotations
 
+import platform
 from importlib import metadata
+from pathlib import Path
 
 # what the physics, the policy's arithmetic and the env wrappers come from
 SIMULATION_STACK = ("mujoco", "gymnasium", "gymnasium-robotics", "torch", "numpy", "lerobot")
@@ -23,6 +27,17 @@ def stack_versions(packages: tuple[str, ...] = SIMULATION_STACK) -> dict[str, st
         except metadata.PackageNotFoundError:
             versions[name] = NOT_INSTALLED
     return versions
+
+
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The processor's model name (/proc/cpuinfo's first "model name"; else what platform knows)."""
+    try:
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
 
 
 def version_mismatch(recorded: dict[str, str] | None, current: dict[str, str]) -> list[str]:

@@ -1,12 +1,13 @@
 """Package versions recorded beside results, and the bench runner's refusal to mix cells made on others."""
 
 import json
+import platform
 from importlib import metadata
 
 import pytest
 
 from lerobot_djfm.bench import runner
-from lerobot_djfm.provenance import NOT_INSTALLED, SIMULATION_STACK, stack_versions, version_mismatch
+from lerobot_djfm.provenance import NOT_INSTALLED, SIMULATION_STACK, cpu_model, stack_versions, version_mismatch
 
 
 def test_stack_versions_are_the_installed_ones():
@@ -66,3 +67,39 @@ def test_a_run_folder_planned_on_other_versions_is_refused_before_any_step(plan,
     (plan.out / "plan.json").write_text(json.dumps({"versions": {**stack_versions(), "numpy": "0.0-other"}}))
     with pytest.raises(RuntimeError, match=rf"{plan.out} was made with other package versions \(numpy 0\.0-other ->"):
         runner.run(plan)
+
+
+def test_cpu_model_is_cpuinfos_model_name(tmp_path):
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC 9B14\n\nprocessor\t: 1\n"
+                    "model name\t: AMD EPYC 9B14\n")
+    assert cpu_model(info) == "AMD EPYC 9B14"
+    assert cpu_model(tmp_path / "missing") == (platform.processor() or "unknown CPU")
+
+
+def test_a_new_cell_records_the_versions_and_the_cpu(plan, monkeypatch):
+    stamps = []
+    monkeypatch.setattr(runner, "run_cell", lambda cmd, out, log, key, stamp: stamps.append(stamp))
+    runner.eval_one(plan, plan.out / "ckpt", "uniform", 0, "dense_jump", 1)
+    assert stamps[0]["versions"] == stack_versions() and stamps[0]["cpu"] == cpu_model()
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_a_run_folder_made_on_another_cpu_warns_and_goes_on(plan, monkeypatch, caplog):
+    def stop(*_):
+        raise _Stop  # the checks passed: the run would go on to convert
+
+    monkeypatch.setattr(runner, "convert", stop)
+    plan.out.mkdir(parents=True)
+    (plan.out / "plan.json").write_text(json.dumps({"versions": stack_versions(), "cpu": "Some Other CPU"}))
+    with pytest.raises(_Stop):
+        runner.run(plan)
+    assert f"was made on a Some Other CPU, this is a {cpu_model()}" in caplog.text
+    caplog.clear()
+    (plan.out / "plan.json").write_text(json.dumps({"versions": stack_versions(), "cpu": cpu_model()}))
+    with pytest.raises(_Stop):
+        runner.run(plan)
+    assert "was made on a" not in caplog.text

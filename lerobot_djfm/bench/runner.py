@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lerobot_djfm.bench.tasks import DIFFUSION, Task
-from lerobot_djfm.provenance import stack_versions, version_mismatch
+from lerobot_djfm.provenance import cpu_model, stack_versions, version_mismatch
 
 log = logging.getLogger("djfm-bench")
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -238,7 +238,7 @@ def eval_one(plan: BenchPlan, checkpoint: Path, model: str, seed: int, solver: s
         # "sampler" is the model kind (the key predates the Diffusion model; finished cells keep it).
         run_cell(cmd, out, plan.out / "logs" / f"eval_{model}_seed{seed}_{solver}_N{n}.log", "djfm_bench",
                  {"sampler": model, "seed": seed, "solver": solver, "n": n, "checkpoint": str(checkpoint),
-                  "versions": stack_versions()})
+                  "versions": stack_versions(), "cpu": cpu_model()})
     return out / "eval_info.json"
 
 
@@ -246,7 +246,11 @@ def run(plan: BenchPlan) -> None:
     """Every step of the plan; finished ones are skipped. Jobs run `plan.jobs` at a time."""
     plan.out.mkdir(parents=True, exist_ok=True)
     if (plan.out / "plan.json").is_file():
-        recorded = json.loads((plan.out / "plan.json").read_text()).get("versions")
+        before = json.loads((plan.out / "plan.json").read_text())
+        recorded = before.get("versions")
+        if before.get("cpu", cpu_model()) != cpu_model():
+            log.warning("%s was made on a %s, this is a %s: new cells are comparable, but episodes of a cell made "
+                        "on one kind of CPU do not all repeat on the other", plan.out, before["cpu"], cpu_model())
         if recorded is None:
             log.warning("%s predates recorded package versions: its finished cells are kept unchecked "
                         "(docs/results/mujoco_versions.json says which MuJoCo archived runs used)", plan.out)
@@ -272,4 +276,5 @@ def describe(plan: BenchPlan, steps: int, save_freq: int) -> dict:
         "checkpoint_every_steps": save_freq, "seeds": list(plan.seeds), "models": list(plan.models),
         "solvers": list(plan.solvers), "n_values": list(plan.n_values), "eval_episodes": plan.eval_episodes,
         "train_args": list(plan.train_args), "eval_args": list(plan.eval_args), "versions": stack_versions(),
+        "cpu": cpu_model(),
     }
