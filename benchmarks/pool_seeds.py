@@ -27,8 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from lerobot_djfm.bench.report import write_report  # noqa: E402
 
-# plan keys that may differ between pooled runs: the seeds (pooled) and where each run's data lay
-POOLED_KEYS = ("seeds", "dataset")
+# plan keys that may differ between pooled runs: the seeds (pooled), where each run's data lay and the CPU
+# (its episodes would not all repeat on another kind; the statistics are comparable)
+POOLED_KEYS = ("seeds", "dataset", "cpu")
 
 
 def read_plan(run: Path) -> dict:
@@ -57,7 +58,9 @@ def pooled_plan(runs: list[Path], plans: list[dict] | None = None) -> dict:
             if seed in seen:
                 raise ValueError(f"seed {seed} is in both {seen[seed]} and {run}; each seed must come from one run")
             seen[seed] = run
-    return {**first, "seeds": sorted(seen), "pooled_from": [str(run) for run in runs]}
+    cpus = sorted({plan["cpu"] for plan in plans if "cpu" in plan})
+    return {**first, "seeds": sorted(seen), "pooled_from": [str(run) for run in runs],
+            **({"cpu": " + ".join(cpus)} if cpus else {})}
 
 
 def kept_seeds(runs: list[Path], plans: list[dict], seeds: list[int]) -> list[dict]:

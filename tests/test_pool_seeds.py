@@ -45,6 +45,13 @@ def test_two_runs_become_one_table_of_their_seeds(tmp_path):
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
+def test_runs_made_on_two_cpus_pool_and_the_plan_names_both(tmp_path):
+    a = fake_run(tmp_path / "a", [0], [4], cpu="Intel(R) Xeon(R) Processor")
+    b = fake_run(tmp_path / "b", [1], [4], cpu="AMD EPYC")
+    assert pool_seeds.pooled_plan([a, b])["cpu"] == "AMD EPYC + Intel(R) Xeon(R) Processor"
+    assert "cpu" not in pool_seeds.pooled_plan([fake_run(tmp_path / "c", [2], [4])])
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [({"steps": 200}, "differs from .* in its plan's 'steps': 200 against 100"),
