@@ -9,13 +9,21 @@ repeat only bit for bit: a cell of it says little across machines.)
         --model docs/results/recipe_pen_5x100/train/uniform_seed0/checkpoints/030000/pretrained_model \
         --seed 0 --n 1 --eval-arg=--policy.noise_scale=0 --mujoco 4.0.1 4.2.0
 
-MuJoCo versions are installed as in replay_drift.py (pip --target under runs/mujoco/<v>).
+MuJoCo versions are installed as in replay_drift.py (pip --target under runs/mujoco/<v>). `--code COMMIT`
+evaluates with that commit's lerobot_djfm instead of the working tree's, `--env NAME=VALUE` sets the child's
+environment (e.g. ATEN_CPU_CAPABILITY=avx2, MKL_CBWR=AVX2), and `--episodes K` compares the first K episodes
+only (a multiple of the eval batch, so the batches are the archived ones):
+
+    python benchmarks/reproduce_cell.py --archive docs/results/recipe_pen_5x100 \
+        --model docs/results/recipe_pen_5x100/train/uniform_seed0/checkpoints/030000/pretrained_model \
+        --seed 0 --n 64 --episodes 20 --code a8032cd --mujoco 4.0.1
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -49,12 +57,29 @@ def same_episodes(a: list[float], b: list[float], tol: float = 1e-9) -> int:
     return sum(abs(x - y) < tol for x, y in zip(a, b))
 
 
+EVAL_BATCH = 10  # djfm-bench's default --eval-batch-size, which the archived cells used
+
+
+def code_tree(commit: str, dest: Path) -> Path:
+    """`commit`'s lerobot_djfm package extracted under dest (git archive), to import instead of the working tree's."""
+    listed = subprocess.run(["git", "archive", commit, "lerobot_djfm"], cwd=REPO, capture_output=True, check=False)
+    if listed.returncode != 0:
+        raise ValueError(f"--code {commit}: git archive failed: {listed.stderr.decode().strip()}")
+    dest.mkdir(parents=True, exist_ok=True)
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=listed.stdout, check=True)
+    return dest
+
+
 def evaluate(version: str, root: Path, checkpoint: Path, task: str, solver: str, n: int, seed: int, episodes: int,
-             eval_args: list[str], out: Path) -> dict:
-    """lerobot-eval of the checkpoint with MuJoCo `version` first on PYTHONPATH; its eval_info.json."""
+             eval_args: list[str], out: Path, code: Path | None = None, extra_env: dict | None = None) -> dict:
+    """lerobot-eval of the checkpoint with MuJoCo `version` first on PYTHONPATH (and `code`'s lerobot_djfm before
+    the working tree's); its eval_info.json."""
     env = env_with_mujoco(version, root)
+    if code is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(code), env["PYTHONPATH"]])
     env.setdefault("MUJOCO_GL", "egl")
-    cmd = lerobot_eval_command(checkpoint, TASKS[task], solver_args("uniform", solver, n), episodes, 10,
+    env.update(extra_env or {})
+    cmd = lerobot_eval_command(checkpoint, TASKS[task], solver_args("uniform", solver, n), episodes, EVAL_BATCH,
                                TEST_SEED_BASE + seed, out, extra=eval_args)
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
@@ -72,8 +97,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-arg", action="append", default=[], help="the run's own eval flags")
     parser.add_argument("--mujoco", nargs="+", required=True)
     parser.add_argument("--install-root", type=Path, default=REPO / "runs" / "mujoco")
+    parser.add_argument("--episodes", type=int, help=f"compare the first K episodes only (a multiple of {EVAL_BATCH})")
+    parser.add_argument("--code", help="a commit whose lerobot_djfm evaluates (default: the working tree's)")
+    parser.add_argument("--env", action="append", default=[], metavar="NAME=VALUE", help="the child's environment")
     parser.add_argument("--out", type=Path, help="a JSON file for the rows (appended to when it exists)")
     args = parser.parse_args(argv)
+    if args.episodes is not None and (args.episodes <= 0 or args.episodes % EVAL_BATCH):
+        parser.error(f"--episodes {args.episodes}: expected a positive multiple of {EVAL_BATCH} (the eval batch)")
+    bad_env = [item for item in args.env if "=" not in item or item.startswith("=")]
+    if bad_env:
+        parser.error(f"--env {bad_env[0]!r}: expected NAME=VALUE")
+    extra_env = dict(item.split("=", 1) for item in args.env)
     plan_path = args.archive / "plan.json"
     if not plan_path.is_file():
         parser.error(f"--archive {args.archive} has no plan.json: not a djfm-bench run folder")
@@ -81,19 +115,22 @@ def main(argv: list[str] | None = None) -> int:
     if not (args.model / "config.json").is_file():
         parser.error(f"--model {args.model} is not a saved policy (no config.json)")
     cell = archived_cell(args.archive, args.seed, args.solver, args.n)
-    archived = episode_returns(cell)
+    archived = episode_returns(cell)[:args.episodes]
     rows = []
     for version in args.mujoco:
         with tempfile.TemporaryDirectory() as tmp:
+            code = code_tree(args.code, Path(tmp) / "code") if args.code else None
             info = evaluate(version, args.install_root, args.model, task, args.solver, args.n, args.seed,
-                            len(archived), args.eval_arg, Path(tmp) / "cell")
+                            len(archived), args.eval_arg, Path(tmp) / "cell", code, extra_env)
         returns = episode_returns(info)
         rows.append({"archive": args.archive.name, "seed": args.seed, "solver": args.solver, "n": args.n,
                      "eval_args": args.eval_arg, "mujoco": version, "episodes": len(archived),
                      "same_as_archived": same_episodes(returns, archived),
                      "success": sum(e["success"] for e in info["per_task"][0]["metrics"]["djfm_episodes"]),
-                     "cpu": cpu_model(), "archived_cpu": cell.get("djfm_bench", {}).get("cpu")})
-        print(f"{args.archive.name} seed {args.seed} {args.solver} N={args.n} under MuJoCo {version}: "
+                     "cpu": cpu_model(), "archived_cpu": cell.get("djfm_bench", {}).get("cpu"),
+                     "code": args.code or "working tree", "env": extra_env})
+        print(f"{args.archive.name} seed {args.seed} {args.solver} N={args.n} under MuJoCo {version}, "
+              f"code {rows[-1]['code']}{''.join(f', {k}={v}' for k, v in extra_env.items())}: "
               f"{rows[-1]['same_as_archived']}/{len(archived)} episodes as archived", flush=True)
     if args.out is not None:
         previous = json.loads(args.out.read_text()) if args.out.is_file() else []

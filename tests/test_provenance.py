@@ -7,7 +7,13 @@ from importlib import metadata
 import pytest
 
 from lerobot_djfm.bench import runner
-from lerobot_djfm.provenance import NOT_INSTALLED, SIMULATION_STACK, cpu_model, stack_versions, version_mismatch
+from lerobot_djfm.provenance import (
+    NOT_INSTALLED,
+    SIMULATION_STACK,
+    cpu_model,
+    stack_versions,
+    version_mismatch,
+)
 
 
 def test_stack_versions_are_the_installed_ones():

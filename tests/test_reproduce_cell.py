@@ -36,3 +36,20 @@ def test_a_missing_archive_model_or_cell_is_named(tmp_path, capsys):
     (model / "config.json").write_text("{}")
     with pytest.raises(FileNotFoundError, match=r"has no cell uniform seed 0 dense_jump N=1"):
         reproduce_cell.main(["--archive", str(archive), *base])
+
+
+def test_code_tree_extracts_a_commits_package_and_names_a_bad_commit(tmp_path):
+    tree = reproduce_cell.code_tree("HEAD", tmp_path / "code")
+    assert (tree / "lerobot_djfm" / "__init__.py").is_file() and (tree / "lerobot_djfm" / "provenance.py").is_file()
+    with pytest.raises(ValueError, match=r"--code no-such-commit-djfm: git archive failed"):
+        reproduce_cell.code_tree("no-such-commit-djfm", tmp_path / "other")
+
+
+@pytest.mark.parametrize(("flags", "message"), [(["--episodes", "15"], "--episodes 15: expected a positive multiple of 10"),
+                                                (["--episodes", "0"], "--episodes 0: expected a positive multiple"),
+                                                (["--env", "MKL_CBWR"], "--env 'MKL_CBWR': expected NAME=VALUE")])
+def test_bad_episodes_or_env_are_refused(tmp_path, capsys, flags, message):
+    with pytest.raises(SystemExit):
+        reproduce_cell.main(["--archive", str(tmp_path), "--model", str(tmp_path), "--seed", "0", "--n", "1",
+                             "--mujoco", "4.0.1", *flags])
+    assert message in capsys.readouterr().err
