@@ -80,6 +80,8 @@ def install(version: str, root: Path) -> Path:
     MuJoCo 4 is three packages that must match."""
     target = root / version
     if not (target / f"mujoco-{version}.dist-info").is_dir():
+        if target.exists():
+            raise FileExistsError(f"{target} exists but holds no MuJoCo {version} install; pass another --install-root")
         packages = [f"mujoco=={version}"]
         if int(version.split(".")[0]) >= 4:
             packages += [f"mujoco-core=={version}", f"mujoco-studio=={version}"]

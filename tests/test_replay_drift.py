@@ -62,3 +62,10 @@ def test_other_dynamics_drift_from_the_first_step(minari_root, monkeypatch):
     assert row["reset_gap"] == 0.0 and row["max_drift"] > 1e-4 and row["first_step_above_1e-6"] == 1
     with pytest.raises(ValueError, match="--episodes 4: test/walker2d/replay-v0 has only 3 episodes"):
         replay_drift.replay(DATASET, "Walker2d-v5", 4)
+
+
+def test_an_install_root_holding_something_else_is_refused(tmp_path):
+    (tmp_path / "4.0.1").mkdir()  # e.g. another tool's output of that name
+    with pytest.raises(FileExistsError, match=r"4\.0\.1 exists but holds no MuJoCo 4\.0\.1 install"):
+        replay_drift.install("4.0.1", tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["4.0.1"]  # nothing half-installed beside it
