@@ -1625,8 +1625,31 @@ for r in sc025_lr1e3_30k_walker2d sc025_inst_lr1e3_30k_walker2d sc025_lr1e3_60k_
 """
 
 
-PEN_PUSH_RUNS = (
-    ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k", True),
+# The pen shortcut preset's seeds 0-4 retrained on 2026-12-21 and evaluated on each MuJoCo: what a pen change is
+# paired with on its own simulator (engine(run) picks it)
+PEN_PRESET_ON = {"4.0.1": "sc025_pen_repro_mujoco401", "4.2.0": "sc025_pen_repro"}
+# the pen recipe's archived models (2026-12-16) on each MuJoCo
+PEN_RECIPE_ON = {"4.0.1": "recipe_pen_5x100", "4.2.0": "recipe_jump0.5_pen_30k"}
+PEN_OBSNOISE_VERDICT = ("On 4.2.0 it had looked higher at N = 1 and 2; on 4.0.1, beside the preset retrained with the same\n"
+                        "  code, it is level at every N. The preset stays without it.")
+PEN_DEPTH_VERDICT = ("**Higher at N >= 2 and lower at N = 1 on both simulators, beyond chance at no N.** The 4.2.0 and 4.0.1\n"
+                     "  models were trained by the same code from the same seeds (likely the same weights), so the two rows\n"
+                     "  are one sample seen on two simulators, not two. The pen preset keeps two layers.")
+PEN_REPRO_401_COMMANDS = """mkdir -p runs/sc025_pen_repro_mujoco401/train
+for s in 0 1 2 3 4; do
+  ln -sfn $(realpath runs/sc025_pen_repro/train/uniform_seed$s) runs/sc025_pen_repro_mujoco401/train/uniform_seed$s; done
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 \\
+  --out runs/sc025_pen_repro_mujoco401
+for r in sc025_obsnoise_pen_mujoco401 sc025_pen_repro_mujoco401; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+"""
+PEN_PUSH_401_RUNS = (
+    ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`), as archived (2026-12-18)", "sc025_pen_30k", True),
+    ("the preset retrained (2026-12-21)", PEN_PRESET_ON["4.0.1"], True),
+    ("+ observation noise, std 0.05 (training only), retrained 2026-12-22", "sc025_obsnoise_pen_mujoco401", False),
+)
+PEN_PUSH_420_RUNS = (
+    ("the preset retrained (2026-12-21)", PEN_PRESET_ON["4.2.0"], True),
     ("+ chunks of 4, temporal ensembling (coeff 0.01), a new chunk every step", "sc025_chunk4_pen_30k", True),
     ("the same models, each chunk's first action (no ensembling)", "sc025_chunk4_first_pen_30k", True),
     ("the same models, each chunk's 4 actions open loop", "sc025_chunk4_open4_pen_30k", True),
@@ -1636,29 +1659,45 @@ PEN_PUSH_RUNS = (
     ("observation noise, sampled with noise_scale 1.5 (the same models)", "sc025_obsnoise_pen_30k_noise1.5", False),
 )
 PEN_RECIPE_CHUNK_RUNS = (
-    ("the pen recipe (`configs/pen_recipe.json`, no shortcut)", "recipe_pen_5x100", True),
+    ("the pen recipe (`configs/pen_recipe.json`, no shortcut), its archived models", PEN_RECIPE_ON["4.2.0"], True),
     ("+ chunks of 4, temporal ensembling (coeff 0.01)", "recipe_chunk4_pen_30k", False),
 )
 
 
-def against(new: dict, old: dict, what: str) -> str:
-    """One row's comparison with a baseline as the pen findings word it."""
-    apart = apart_at(new, old)
-    return (f"{slash(new['surv'])}% against {slash(old['surv'])}% for {what} ({per_n_change(new['surv'], old['surv'])}\n"
-            f"  points per N; lower in {cells_lower(new, old)} of the {len(new['seeds']) * len(new['n'])} seed cells; "
-            + (f"the intervals apart at N = {n_list(apart)})" if apart else "every interval overlaps)"))
+def pen_retrain_note() -> str:
+    """How much retraining alone moves the pen preset's cells on one simulator (other rounding, other weights)."""
+    again, archived = bench_cells(PEN_PRESET_ON["4.0.1"], "FM-DJ"), bench_cells("sc025_pen_30k", "FM-DJ")
+    only_new, only_old, p = pooled_paired(PEN_PRESET_ON["4.0.1"], "sc025_pen_30k", "dense_jump")
+    return f"""Retraining moves the cells by itself. Since 30a2dc7 AdamW takes torch's fused CPU kernel, and the EMA is one
+`_foreach_lerp_` pass: other rounding, so other weights from the same seeds. The preset retrained on 2026-12-21 gives
+{slash(again['surv'])}% on 4.0.1 against the archived {slash(archived['surv'])}% ({per_n_change(again['surv'], archived['surv'])} points per N;
+over all N, {only_new} episodes fail only for the retrained models and {only_old} only for the archived ones, exact McNemar
+p {p:.2g}). Differences of that size are what retraining alone gives."""
+
+
+def base_on(run: str, bases: dict) -> str:
+    """The baseline of `bases` (by MuJoCo version) that ran on the simulator `run` ran on."""
+    return bases[engine(run)]
+
+
+def on_own_engine(run: str, what: str, bases: dict = PEN_PRESET_ON) -> str:
+    """A pen run paired, episode by episode, with the baseline of `bases` that ran on its simulator."""
+    base = base_on(run, bases)
+    new, old = bench_cells(run, "FM-DJ"), bench_cells(base, "FM-DJ")
+    return (paired_line(run, base, f"{what} on MuJoCo {engine(run)}", "FM-DJ", "dense_jump")
+            + f"; lower in {cells_lower(new, old)} of the {len(new['seeds']) * len(new['n'])} seed cells")
 
 
 def pen_push_findings() -> str:
     """What the pen rows beyond the shortcut preset say (rows not run yet are left out)."""
-    base = bench_cells("sc025_pen_30k", "FM-DJ")
+    base = bench_cells(PEN_PRESET_ON["4.2.0"], "FM-DJ")
     te, first, open4 = (bench_cells(run, "FM-DJ") for run in
                         ("sc025_chunk4_pen_30k", "sc025_chunk4_first_pen_30k", "sc025_chunk4_open4_pen_30k"))
     lows = [min(r["surv"]) for r in (te, first, open4)]
     highs = [max(r["surv"]) for r in (te, first, open4)]
     lines = [(
         f"- **Action chunks cost the pen preset {loss_range(te['surv'], base['surv'], range(5))} points at every N:**\n"
-        f"  {against(te, base, 'the preset')}.\n"
+        f"  {on_own_engine('sc025_chunk4_pen_30k', 'the retrained preset')}.\n"
         f"  Executing them otherwise does not help: each chunk's first action gives {slash(first['surv'])}%, its 4\n"
         f"  actions open loop {slash(open4['surv'])}%; all three are at {min(lows):g}-{max(highs):g}%. So what costs is\n"
         "  training the network to predict 4 actions at once, not the temporal ensembling, which neither\n"
@@ -1666,25 +1705,22 @@ def pen_push_findings() -> str:
         "  episodes); on the preset they are lower, and stay out."),
     ]
     if has_run("recipe_chunk4_pen_30k"):
-        rec, rec_chunk = bench_cells("recipe_pen_5x100", "FM-DJ"), bench_cells("recipe_chunk4_pen_30k", "FM-DJ")
         lines.append(
-            f"- **On the recipe without the shortcut, chunks of 4 give** {against(rec_chunk, rec, 'the recipe')}.\n"
+            f"- **On the recipe without the shortcut, chunks of 4 give** "
+            f"{on_own_engine('recipe_chunk4_pen_30k', "the recipe's archived models", PEN_RECIPE_ON)}.\n"
             "  So chunks hurt pen with and without the shortcut. The screening's 84% was one seed and 20 episodes\n"
             "  against a paper-recipe seed at 74%, within the +/-20-point interval such a cell has.")
     if has_run("sc025_pen_60k"):
         long = bench_cells("sc025_pen_60k", "FM-DJ")
         lines.append(
-            f"- **Twice the training (60k steps) gives** {against(long, base, 'the 30k preset')}.\n"
+            f"- **Twice the training (60k steps) gives** {on_own_engine('sc025_pen_60k', 'the retrained 30k preset')}.\n"
             f"  It stays flat in N ({min(long['surv']):g}-{max(long['surv']):g}%), where the recipe without the shortcut fell\n"
             "  with N at 100k steps (the ablation above), but it is not higher: the preset keeps 30k steps.")
-    if has_run("sc025_obsnoise_pen_30k"):
-        noisy = bench_cells("sc025_obsnoise_pen_30k", "FM-DJ")
-        up = [n for n, a, b in zip(noisy["n"], noisy["surv"], base["surv"]) if a > b]
-        down = [n for n, a, b in zip(noisy["n"], noisy["surv"], base["surv"]) if a < b]
-        lines.append(
-            f"- **Observation noise (std 0.05 in normalised units) gives** {against(noisy, base, 'the preset')}.\n"
-            f"  Higher at N = {n_list(up)}, lower at N = {n_list(down)}: it does not lift the preset to the expert,\n"
-            "  and the preset stays without it.")
+    noisy = [run for run in ("sc025_obsnoise_pen_30k", "sc025_obsnoise_pen_mujoco401") if has_run(run)]
+    if noisy:
+        lines.append("- **Observation noise (std 0.05 in normalised units) gives** "
+                     + ";\n  retrained and run again on 4.0.1, ".join(on_own_engine(run, "the retrained preset") for run in noisy)
+                     + f".\n  {PEN_OBSNOISE_VERDICT}")
     wide = [(label, bench_cells(f"{run}_noise1.5", "FM-DJ")["surv"], bench_cells(run, "FM-DJ")["surv"])
             for label, run in (("60k", "sc025_pen_60k"), ("observation-noise", "sc025_obsnoise_pen_30k"))
             if has_run(f"{run}_noise1.5")]
@@ -1700,8 +1736,11 @@ def pen_push_findings() -> str:
 
 def pen_push_section() -> str:
     """Pen beyond the shortcut preset: action chunks, longer training, observation noise (5 seeds x 100)."""
-    rows = method_rows("pen, dense-jump, seeds 0-4 x 100 episodes, noise_scale 1 unless the row says", PEN_PUSH_RUNS)
-    recipe_rows_ = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes", PEN_RECIPE_CHUNK_RUNS)
+    first = "pen, dense-jump, seeds 0-4 x 100 episodes, noise_scale 1 unless the row says"
+    rows_401 = method_rows(f"{first}; MuJoCo 4.0.1", PEN_PUSH_401_RUNS)
+    rows_420 = method_rows(f"{first}; MuJoCo 4.2.0", PEN_PUSH_420_RUNS)
+    recipe_rows_ = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes; MuJoCo 4.2.0",
+                               PEN_RECIPE_CHUNK_RUNS)
     short = [87 - x for x in bench_cells("sc025_pen_30k", "FM-DJ")["surv"]]
     return f"""## Pen beyond the shortcut preset: action chunks, longer training, observation noise
 
@@ -1713,7 +1752,13 @@ new chunk every step, and the same models were also run without it, taking each 
 all 4 open loop), 60k training steps, and observation noise in training; the last two were also sampled
 with noise_scale 1.5.
 
-{rows}
+These ran on MuJoCo 4.2.0 (the section "The physics engine"), and each is paired with the preset
+retrained and run on the same simulator. Observation noise, the one change that had looked higher there,
+was retrained and run again on 4.0.1, the simulator that recorded the data, beside the same retrained preset.
+{pen_retrain_note()}
+
+{rows_401}
+{rows_420}
 {recipe_rows_}
 {pen_push_findings()}
 Commands:
@@ -1740,7 +1785,9 @@ djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--polic
   --eval-arg=--policy.noise_scale=1.5 --out runs/sc025_obsnoise_pen_30k_noise1.5
 for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_30k sc025_pen_60k \\
   sc025_obsnoise_pen_30k recipe_chunk4_pen_30k sc025_pen_60k_noise1.5 sc025_obsnoise_pen_30k_noise1.5; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
-```
+# on MuJoCo 4.0.1 (constraints.txt; 2026-12-22): observation noise retrained, the retrained preset's models again
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.obs_noise_std=0.05 --out runs/sc025_obsnoise_pen_mujoco401
+{PEN_REPRO_401_COMMANDS}```
 """
 
 
@@ -1985,8 +2032,8 @@ the recording at steps 8-31 (median 10-11). On 4.2.0 they end far from it: the m
 against 1e-4 on 4.1.0 and 2e-3 on 3.17.0. The pen hand's contacts follow other dynamics on 4.2.0 than in its
 training data. Walker2d parts only late (from step 656 on) and by less than 1e-3."""
 # the sections whose comparisons set runs made on 4.2.0 beside presets made on 4.0.1
-ENGINE_CROSSED = ("Pen beyond the shortcut preset", "The Walker2d ensemble preset at twice its steps (240k)",
-                  "A smooth activation", "A deeper velocity MLP", "Starting each action from the last one")
+ENGINE_CROSSED = ("The Walker2d ensemble preset at twice its steps (240k)", "A smooth activation (its Walker2d part)",
+                  "A deeper velocity MLP (its Walker2d parts)", "Starting each action from the last one (Walker2d)")
 
 
 def pooled_paired(new: str, old: str, solver: str) -> tuple[int, int, float]:
@@ -2039,6 +2086,61 @@ def engine_walker() -> tuple[str, str]:
     return head + "\n" + "\n".join(rows) + "\n", line
 
 
+# where the archived cells of docs/results/archive_cpu were made: the day they were archived (git) and the CPU
+# that day's benchmark outputs name (docs/results/best_recipe_pen/selection.md, 2026-12-16; fall_analysis, 2026-12-18)
+ARCHIVE_CPU = {"recipe_pen_5x100": ("2026-12-16", "Intel Xeon"), "recipe_pen_noise0": ("2026-12-16", "Intel Xeon"),
+               "sc050_pen_30k": ("2026-12-18", "AMD EPYC")}
+
+
+def cpu_part() -> str:
+    """What repeats a 2026-12-16 pen cell on this machine: its own code, kernel settings, the CPU it was made on."""
+    path = Path("docs/results/archive_cpu/rows.json")
+    if not path.is_file():
+        return ""
+    rows = json.loads(path.read_text())
+    lines = [f"| {r['archive']} ({', '.join(ARCHIVE_CPU[r['archive']])}) | seed {r['seed']}, N = {r['n']}"
+             f"{' ' + ' '.join(r['eval_args']) if r['eval_args'] else ''} | {r['code']} | "
+             f"{', '.join(f'{k}={v}' for k, v in r['env'].items()) or '-'} | {r['same_as_archived']}/{r['episodes']} |"
+             for r in rows]
+    here = {r["cpu"] for r in rows}
+    assert here == {"AMD EPYC"}, "reword: the rows ran on another CPU"
+    base = [r for r in rows if r["archive"] == "recipe_pen_5x100" and not r["eval_args"]]
+    assert len({r["same_as_archived"] for r in base}) == 1, "reword: a setting changed the episodes"
+    same = base[0]["same_as_archived"]
+    amd = next(r for r in rows if r["archive"] == "sc050_pen_30k")
+    return f"""**What else differs: the processor.** The cells that repeat least are 2026-12-16's (the table above: seed 0 at
+N = 64 repeats 34 of 100). `benchmarks/reproduce_cell.py` ran that cell's first 20 episodes again on MuJoCo 4.0.1,
+with the archive's own commit and with kernel settings changed (`--code`, `--env`):
+
+| archived cell (day, CPU it was made on) | cell | code | environment | same as archived |
+|---|---|---|---|---|
+{chr(10).join(lines)}
+
+- **The code is not it.** The archive's own commit gives the same {same} of 20 as today's code, episode for episode.
+- Nothing set on this machine moves it either: torch's AVX2 kernels instead of AVX-512, MKL's AVX2 branch and two
+  threads give the same {same} episodes.
+- The processor is the difference left. The 2026-12-16 cells were made on an Intel Xeon; this session runs on an AMD EPYC.
+  A 2026-12-18 cell made on an AMD EPYC repeats {amd['same_as_archived']} of 20 at N = 64 (its model retrained from
+  the archiving commit). This fits the CPU's floating-point kernels, but it is not a proof: no Intel machine was
+  at hand to run the cell again. djfm-bench now records the CPU in plan.json and in every cell, and warns when a run
+  folder made on another CPU goes on. The statistics are unaffected: the 4.0.1 re-run is level with the
+  archive at every N (above).
+"""
+
+
+def shortcut_across_line() -> str:
+    """The retrained pen shortcut preset's same weights on both versions (where both are archived)."""
+    if not all(has_run(run) for run in PEN_PRESET_ON.values()):
+        return ""
+    new, old = PEN_PRESET_ON["4.2.0"], PEN_PRESET_ON["4.0.1"]
+    only_new, only_old, p = pooled_paired(new, old, "dense_jump")
+    line = paired_line(new, old, "4.0.1", "FM-DJ", "dense_jump").replace(engine_note(new, old), "")
+    return (f"- Not every policy moves the same way. The pen shortcut preset retrained on 2026-12-21 gives, on 4.2.0, {line};\n"
+            f"  pooled, {only_new} / {only_old} episodes fail on one version only (p {p:.2g}). Its same weights are level across\n"
+            "  the versions, where the recipe's lose: the simulator's effect depends on the policy, so a comparison\n"
+            "  across simulators cannot be corrected by a fixed offset.\n")
+
+
 def engine_section() -> str:
     """Which MuJoCo the results ran on, and what changing it does to the same weights."""
     if not engine_archived():
@@ -2072,8 +2174,7 @@ def engine_section() -> str:
             for seed in range(5) for n in N_VALUES]
     repeats = (f"{sum(k >= 95 for k in same)} of its {len(same)} cells repeat at least 95 of their 100 episodes return\n"
                f"  for return ({100 * sum(same) / (100 * len(same)):.0f}% of all episodes). In the others one episode changes\n"
-               "  and the batches after it draw other noise; what changes that first episode is not traced (on one\n"
-               "  machine and version every episode repeats).")
+               "  and the batches after it draw other noise (what changes it: the next paragraph).")
     newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump").replace(
         engine_note("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401"), "")  # this section is that note
     pooled_pen, pooled_w = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump"), \
@@ -2121,8 +2222,9 @@ version of the day it was first archived, and a pooled run takes its sources' ve
 - MuJoCo 4.0.1 again gives {again}: the archive reproduces. {repeats}
 - 4.2.0 gives {newer}.
 - Pooled over N, failures only on 4.2.0 against failures only on 4.0.1: {pooled_pen[0]} / {pooled_pen[1]} episodes
-  (exact McNemar p {pooled_pen[2]:.2g}). **The pen policy succeeds less often on 4.2.0**, most of all at N = 16-64.
-
+  (exact McNemar p {pooled_pen[2]:.2g}). **The pen recipe succeeds less often on 4.2.0**, most of all at N = 16-64.
+{shortcut_across_line()}
+{cpu_part()}
 {walker}
 - Walker2d on 4.2.0 against 4.0.1: {w}.
 - Pooled over these N, failures only on 4.2.0 against only on 4.0.1: {pooled_w[0]} / {pooled_w[1]} (p {pooled_w[2]:.2g}).
@@ -2143,7 +2245,9 @@ sweep (4.2.0 on both sides). These sections set runs made on 4.2.0 beside preset
 {crossed}
 
 Their paired lines say **across simulators**. They compare the physics as well as the change, so their verdicts
-are provisional until the runs are repeated on 4.0.1.
+are provisional until the runs are repeated on 4.0.1. The pen runs made on 4.2.0 (chunks, 60k steps, observation
+noise, Mish, three layers) are paired with the pen shortcut preset retrained and run on the same 4.2.0, and the two
+that had looked higher there, observation noise and three layers, were retrained and run again on 4.0.1 (2026-12-22).
 
 Commands:
 
@@ -2161,6 +2265,14 @@ python benchmarks/reproduce_cell.py --archive docs/results/recipe_pen_30k_10seed
 python benchmarks/reproduce_cell.py --archive docs/results/sc050_pen_30k --model runs/probe_8913e11/train/uniform_seed0/$L --seed 0 --n 1 $R
 python benchmarks/reproduce_cell.py --archive docs/results/sc025_obsnoise_pen_30k --model runs/probe_6364ce7/train/uniform_seed0/$L --seed 0 --n 1 $R
 python benchmarks/label_engines.py
+# the 2026-12-16 cell's first 20 episodes with its own code and other kernel settings (2026-12-22):
+C="--archive docs/results/recipe_pen_5x100 --model $M/uniform_seed0/$L --seed 0 --n 64 --episodes 20 --mujoco 4.0.1"
+C="$C --out docs/results/archive_cpu/rows.json"
+python benchmarks/reproduce_cell.py $C; python benchmarks/reproduce_cell.py $C --code a8032cd
+for e in ATEN_CPU_CAPABILITY=avx2 MKL_CBWR=AVX2 "OMP_NUM_THREADS=2 --env MKL_NUM_THREADS=2"; do
+  python benchmarks/reproduce_cell.py $C --env $e; done
+python benchmarks/reproduce_cell.py $C --archive docs/results/recipe_pen_noise0 --eval-arg=--policy.noise_scale=0
+python benchmarks/reproduce_cell.py $C --archive docs/results/sc050_pen_30k --model runs/probe_8913e11/train/uniform_seed0/$L
 # the pen recipe's models on the pinned 4.0.1 (make setup), links to the models:
 mkdir -p runs/recipe_pen_mujoco401/train; for s in 0 1 2 3 4; do ln -sfn $(realpath $M/uniform_seed$s) runs/recipe_pen_mujoco401/train/uniform_seed$s; done
 djfm-bench run pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
@@ -2187,8 +2299,9 @@ ACTIVATION_RUNS = (
     ("ReLU, 120k steps (the preset), seeds 0-4", "ens5_120k_walker2d", True, "FM"),
 )
 PEN_ACTIVATION_RUNS = (
-    ("ReLU (the pen shortcut preset, `configs/pen_recipe_shortcut.json`)", "sc025_pen_30k", True),
-    ("Mish", "sc025_mish_pen_30k", True),
+    ("ReLU (the pen shortcut preset, `configs/pen_recipe_shortcut.json`), as archived (MuJoCo 4.0.1)", "sc025_pen_30k", True),
+    ("ReLU, the preset retrained (MuJoCo 4.2.0)", PEN_PRESET_ON["4.2.0"], True),
+    ("Mish (MuJoCo 4.2.0)", "sc025_mish_pen_30k", True),
 )
 
 
@@ -2229,17 +2342,15 @@ def activation_findings() -> str:
     mish, relu = bench_cells("ens5_mish_60k_walker2d"), bench_cells("recipe_walker2d_ensemble5_60k")
     long = bench_cells("ens5_120k_walker2d")
     first = [sum(run["per_seed"][s][2] for s in (0, 1)) / 2 for run in (mish, relu)]
-    pen, pen_relu = bench_cells("sc025_mish_pen_30k", "FM-DJ"), bench_cells("sc025_pen_30k", "FM-DJ")
     return f"""- **Walker2d, 60k steps: Mish gives** {paired_line("ens5_mish_60k_walker2d", "recipe_walker2d_ensemble5_60k",
                                                         "ReLU", "FM", "euler")}.
   Return {min(mish['ret']):,}-{max(mish['ret']):,}. Level with ReLU, and below the 120k ReLU preset (twice the training, the
   same seeds and episodes) by {loss_range(mish['surv'], long['surv'], range(5))} points per N. Seeds 0-1, run first, looked like a gain at N = 4
   ({first[0]:.1f}% against {first[1]:.1f}%); seeds 2-4 took it back: one more 2-seed hint that 5 seeds did not confirm.
-- **Pen, the shortcut preset: Mish gives** {paired_line("sc025_mish_pen_30k", "sc025_pen_30k", "ReLU", "FM-DJ",
-                                                        "dense_jump")},
-  lower in {cells_lower(pen, pen_relu)} of the {len(pen['seeds']) * len(pen['n'])} seed cells; no cell reaches the goal's 87%
+- **Pen, the shortcut preset: Mish gives** {on_own_engine("sc025_mish_pen_30k", "ReLU, retrained")};
+  no cell reaches the goal's 87%
   (the expert: {expert_rate("pen_stochastic")["pc"]:.1f}% on these episodes).
-- **Both presets keep ReLU.** A smooth activation does not lower the Walker2d hazard, and on pen it is a little lower, within chance.
+- **Both presets keep ReLU.** A smooth activation does not lower the Walker2d hazard, and on pen it is level with ReLU.
 """
 
 
@@ -2487,18 +2598,28 @@ keep both?
 """
 
 
-PEN_DEEP_RUN = "sc025_deep_pen_30k"
+PEN_DEEP_RUN = "sc025_deep_pen_30k"  # MuJoCo 4.2.0
+PEN_DEEP_401_RUN = "sc025_deep_pen_mujoco401"  # the same flags retrained and run on 4.0.1
+PEN_DEEP_NOISE_RUN = "sc025_deep_obsnoise_pen_30k"  # three layers and observation noise 0.05, on 4.0.1
 PEN_DEPTH_RUNS = (
-    ("two layers (the pen shortcut preset, `configs/pen_recipe_shortcut.json`)", "sc025_pen_30k", True),
-    ("three layers", PEN_DEEP_RUN, True),
+    ("two layers (the pen shortcut preset, `configs/pen_recipe_shortcut.json`), as archived; MuJoCo 4.0.1",
+     "sc025_pen_30k", True),
+    ("two layers, the preset retrained; MuJoCo 4.0.1", PEN_PRESET_ON["4.0.1"], True),
+    ("three layers; MuJoCo 4.0.1", PEN_DEEP_401_RUN, False),
+    ("three layers + observation noise (std 0.05); MuJoCo 4.0.1", PEN_DEEP_NOISE_RUN, False),
+    ("two layers, the preset retrained; MuJoCo 4.2.0", PEN_PRESET_ON["4.2.0"], True),
+    ("three layers; MuJoCo 4.2.0", PEN_DEEP_RUN, True),
 )
-PEN_DEPTH_VERDICT = ("**Level with two layers.** N = 1 is 3.4 points lower (seed 2 alone falls to 71%), within chance, and\n"
-                     "  N = 2-64 are within 1 point. The best cell, 86.0% at N = 2, is short of the goal's 87%. The pen preset\n"
-                     "  keeps two layers.")
 PEN_DEEP_COMMANDS = f"""djfm-bench run pen --out runs/{PEN_DEEP_RUN} --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]'
-python benchmarks/archive_bench.py runs/{PEN_DEEP_RUN} docs/results/{PEN_DEEP_RUN} --no-models
+# on MuJoCo 4.0.1 (constraints.txt; 2026-12-22), with $P of the section "Pen beyond the shortcut preset":
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg '--train-arg=--policy.velocity_dims=[256,256,256]' \\
+  --out runs/{PEN_DEEP_401_RUN}
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg '--train-arg=--policy.velocity_dims=[256,256,256]' \\
+  --train-arg=--policy.obs_noise_std=0.05 --out runs/{PEN_DEEP_NOISE_RUN}
+for r in {PEN_DEEP_RUN} {PEN_DEEP_401_RUN} {PEN_DEEP_NOISE_RUN}; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 """
 
 
@@ -2507,14 +2628,19 @@ def pen_depth_part() -> str:
     if not has_run(PEN_DEEP_RUN):
         return ""
     table = method_rows("pen, dense-jump, seeds 0-4 x 100 episodes", PEN_DEPTH_RUNS)
-    pen, base = bench_cells(PEN_DEEP_RUN, "FM-DJ"), bench_cells("sc025_pen_30k", "FM-DJ")
-    return f"""**Pen: three layers on the shortcut preset** (30k steps, its seeds and test episodes):
+    runs = [(run, what) for run, what in ((PEN_DEEP_RUN, "Three layers give"),
+                                          (PEN_DEEP_401_RUN, "Retrained and run on 4.0.1, three layers give"),
+                                          (PEN_DEEP_NOISE_RUN, "Three layers with observation noise give"))
+            if has_run(run)]
+    best = max(max(bench_cells(run, "FM-DJ")["surv"]) for run, _ in runs)
+    lines = "\n".join(f"- **{what}** {on_own_engine(run, 'two layers, retrained')}." for run, what in runs)
+    return f"""**Pen: three layers on the shortcut preset** (30k steps, its seeds and test episodes, each paired with the
+preset retrained and run on the same MuJoCo):
 
 {table}
-- **Three layers give** {paired_line(PEN_DEEP_RUN, "sc025_pen_30k", "two", "FM-DJ", "dense_jump")},
-  lower in {cells_lower(pen, base)} of the {len(pen['seeds']) * len(pen['n'])} seed cells; the best cell is {max(pen['surv']):.1f}% (the goal: 87%; the
-  expert: {expert_rate("pen_stochastic")["pc"]:.1f}% on these episodes).
-- {PEN_DEPTH_VERDICT}
+{lines}
+- The best cell is {best:.1f}% (the goal: 87%; the expert: {expert_rate("pen_stochastic")["pc"]:.1f}% on these episodes).
+  {PEN_DEPTH_VERDICT}
 
 """
 
@@ -3137,18 +3263,20 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   them back (56-68% at N >= 2, 60k), and on the 120k preset it trades the same way (N = 1 59.0% to 69.5%, N =
   2-16 9-16 points lower, N = 64 level); on pen it is above the recipe at every N over 10 seeds x 100 episodes
   (81.8-84.8% against 76.5-83.6%; +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
-  `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset, action chunks of 4 cost
-  8.4-11 points at every N (7-13.4 without temporal ensembling, 5 seeds; on the recipe 8.8-14.6), 60k steps
-  instead of 30k gives 81.2-82.6% (flat in N, not higher), observation noise 0.05 gives 82.6-86.0% (level),
-  and sampling with noise_scale 1.5 is lower at every N.
+  `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset (each change paired with the
+  preset retrained and run on its own simulator), action chunks of 4 cost 6.8-8.8 points at every N (4.6-11.2
+  without temporal ensembling, 5 seeds; on the recipe 7.2-13.0), 60k steps instead of 30k give 81.2-82.6% (flat
+  in N, not higher), observation noise 0.05 is level (on MuJoCo 4.0.1 82.6-84.8%; its lift at N = 1-2 on 4.2.0 did
+  not repeat), and sampling with noise_scale 1.5 is lower at every N. Retraining the preset alone, with other
+  rounding, moves its cells by +0.2 to -2.2 points.
 {expert_short()}
 - **The Walker2d ensemble preset at 240k steps** (twice its training, 4 seeds) trades N = 1 against the rest:
   73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on
   the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1 alone
   had looked flat and level at N >= 4; the preset stays at 120k steps.
 - **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble
-  at 60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and 0.2-3.2
-  points lower on the pen preset (within chance); the presets keep ReLU.
+  at 60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and level with it on
+  the pen preset (-0.8 to +1.0 points, both on MuJoCo 4.2.0); the presets keep ReLU.
 - **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5
   seeds, 60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0
   / 84.2 / 80.8% survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two
