@@ -2,9 +2,9 @@
 
 The same weights on the same reset seeds give different episodes under MuJoCo 4.0.1 and 4.2.0 (the pen
 recipe: 1.2-4.8 points less success per N on 4.2.0; docs/results.md, "The physics engine"), so a result
-means little without the simulator it ran on. The processor is recorded too: pen cells made on an AMD EPYC
-repeat there episode for episode, while cells archived on an Intel Xeon repeat on the AMD only in part, even
-with their own code, weights and MuJoCo ("The physics engine"); the statistics stay comparable.
+means little without the simulator it ran on. The processor is recorded too: a pen cell archived on an Intel
+Xeon repeats 13 of its first 20 episodes on an AMD EPYC, even with its own commit's code, weights and MuJoCo
+("The physics engine"); the statistics stay comparable.
 """
 
 from __future__ import annotations
