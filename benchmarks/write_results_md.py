@@ -1634,7 +1634,7 @@ PEN_OBSNOISE_VERDICT = ("On 4.2.0 it had looked higher at N = 1 and 2; on 4.0.1,
                         "  code, it is level at every N. The preset stays without it.")
 PEN_DEPTH_VERDICT = ("**Higher at N >= 2 and lower at N = 1 on both simulators, beyond chance at no N.** The 4.2.0 and 4.0.1\n"
                      "  models were trained by the same code from the same seeds (likely the same weights), so the two rows\n"
-                     "  are one sample seen on two simulators, not two. The pen preset keeps two layers.")
+                     "  are one sample seen on two simulators, not two. Fresh seeds test it (below).")
 PEN_REPRO_401_COMMANDS = """mkdir -p runs/sc025_pen_repro_mujoco401/train
 for s in 0 1 2 3 4; do
   ln -sfn $(realpath runs/sc025_pen_repro/train/uniform_seed$s) runs/sc025_pen_repro_mujoco401/train/uniform_seed$s; done
@@ -2601,6 +2601,10 @@ keep both?
 PEN_DEEP_RUN = "sc025_deep_pen_30k"  # MuJoCo 4.2.0
 PEN_DEEP_401_RUN = "sc025_deep_pen_mujoco401"  # the same flags retrained and run on 4.0.1
 PEN_DEEP_NOISE_RUN = "sc025_deep_obsnoise_pen_30k"  # three layers and observation noise 0.05, on 4.0.1
+PEN_DEEP_S59_RUN = "sc025_deep_pen_s59"  # three layers, seeds 5-9, on 4.0.1 (2026-12-22)
+PEN_DEEP_10_RUN = "sc025_deep_pen_10seeds"  # pool_seeds of the 4.0.1 seeds 0-4 and 5-9
+PEN_PRESET_10_RUN = "sc025_pen_30k_10seeds"  # the preset's 10 archived seeds (4.0.1)
+PEN_PRESET_S59_RUN = "sc025_pen_30k_s59"  # pool_seeds --seeds 5-9 of it
 PEN_DEPTH_RUNS = (
     ("two layers (the pen shortcut preset, `configs/pen_recipe_shortcut.json`), as archived; MuJoCo 4.0.1",
      "sc025_pen_30k", True),
@@ -2610,6 +2614,9 @@ PEN_DEPTH_RUNS = (
     ("two layers, the preset retrained; MuJoCo 4.2.0", PEN_PRESET_ON["4.2.0"], True),
     ("three layers; MuJoCo 4.2.0", PEN_DEEP_RUN, True),
 )
+PEN_DEPTH_10_VERDICT = ("**Level at N >= 2, lower at N = 1.** Seeds 5-9 do not repeat the lift seeds 0-4 showed at N >= 2,\n"
+                        "  and over 10 seeds N = 1 is beyond chance lower. No cell comes near the goal's 87%. The pen preset\n"
+                        "  keeps two layers.")
 PEN_DEEP_COMMANDS = f"""djfm-bench run pen --out runs/{PEN_DEEP_RUN} --seeds 0 1 2 3 4 --models uniform --solvers dense_jump \\
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]'
@@ -2618,8 +2625,14 @@ djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg '--train-arg=--poli
   --out runs/{PEN_DEEP_401_RUN}
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg '--train-arg=--policy.velocity_dims=[256,256,256]' \\
   --train-arg=--policy.obs_noise_std=0.05 --out runs/{PEN_DEEP_NOISE_RUN}
-for r in {PEN_DEEP_RUN} {PEN_DEEP_401_RUN} {PEN_DEEP_NOISE_RUN}; do
+djfm-bench run pen --seeds 5 6 7 8 9 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 \\
+  --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 '--train-arg=--policy.velocity_dims=[256,256,256]' \\
+  --out runs/{PEN_DEEP_S59_RUN}
+for r in {PEN_DEEP_RUN} {PEN_DEEP_401_RUN} {PEN_DEEP_NOISE_RUN} {PEN_DEEP_S59_RUN}; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+python benchmarks/pool_seeds.py docs/results/{PEN_DEEP_401_RUN} docs/results/{PEN_DEEP_S59_RUN} --out runs/{PEN_DEEP_10_RUN}
+python benchmarks/pool_seeds.py docs/results/{PEN_PRESET_10_RUN} --seeds 5 6 7 8 9 --out runs/{PEN_PRESET_S59_RUN}
+for r in {PEN_DEEP_10_RUN} {PEN_PRESET_S59_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 """
 
 
@@ -2641,7 +2654,31 @@ preset retrained and run on the same MuJoCo):
 {lines}
 - The best cell is {best:.1f}% (the goal: 87%; the expert: {expert_rate("pen_stochastic")["pc"]:.1f}% on these episodes).
   {PEN_DEPTH_VERDICT}
+{pen_depth_10_part()}
+"""
 
+
+def pen_depth_10_part() -> str:
+    """Three layers on pen over 10 seeds (seeds 5-9 added on 4.0.1) against the preset's 10 archived seeds."""
+    if not (has_run(PEN_DEEP_10_RUN) and has_run(PEN_PRESET_S59_RUN)):
+        return ""
+    table = method_rows("pen, dense-jump, 100 episodes per seed and cell, MuJoCo 4.0.1", (
+        ("two layers (the preset), seeds 5-9", PEN_PRESET_S59_RUN, True),
+        ("three layers, seeds 5-9", PEN_DEEP_S59_RUN, True),
+        ("two layers (the preset), seeds 0-9", PEN_PRESET_10_RUN, True),
+        ("three layers, seeds 0-9", PEN_DEEP_10_RUN, True)))
+    new = bench_cells(PEN_DEEP_10_RUN, "FM-DJ")
+    only_new, only_old, p = pooled_paired(PEN_DEEP_10_RUN, PEN_PRESET_10_RUN, "dense_jump")
+    return f"""
+**Seeds 5-9, trained on 2026-12-22:** new seeds are fresh samples, where the 4.2.0 and 4.0.1 rows above likely share
+their models. They are set beside the preset's archived seeds 5-9 (2026-12-18, MuJoCo 4.0.1):
+
+{table}
+- **Seeds 5-9: three layers give** {paired_line(PEN_DEEP_S59_RUN, PEN_PRESET_S59_RUN, "two", "FM-DJ", "dense_jump")}.
+- **Seeds 0-9: three layers give** {paired_line(PEN_DEEP_10_RUN, PEN_PRESET_10_RUN, "two", "FM-DJ", "dense_jump")};
+  over all N, {only_new} episodes fail only with three layers and {only_old} only with two (exact McNemar p {p:.2g}).
+  The best cell is {max(new['surv']):.1f}%.
+- {PEN_DEPTH_10_VERDICT}
 """
 
 
@@ -3287,8 +3324,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   (`shortcut_fraction` 0.25, 60k steps, 5 seeds) they are lower at every N (57.4 / 72.6 / 71.8 / 74.0 / 78.0%
   against 65.4 / 82.0 / 80.0 / 84.2 / 80.8%; beyond chance at N = 1-16, where seeds 0-1 alone had looked level):
   the two one-step fixes do not add up, and together they lose N = 1's gain. On the pen shortcut
-  preset three layers are level with two (79.6 / 86.0 / 83.6 / 85.0 / 85.2% against 83.0 / 85.2 / 83.4 / 84.4
-  / 85.4%, 5 seeds; no N beyond chance).
+  preset three layers are level with two at N >= 2 and lower at N = 1 (10 seeds on MuJoCo 4.0.1: 78.7 / 83.9 /
+  83.6 / 84.1 / 83.2% against 81.8 / 83.2 / 82.2 / 84.8 / 84.2%; N = 1 beyond chance, p 0.045). Seeds 0-4 alone
+  had looked 1.6-3.6 points higher at N >= 2 on both simulators; seeds 5-9 did not repeat it.
 - **Batch 256** (5 seeds, 60k steps: 49.4 / 74.4 / 80.4 / 81.0 / 79.2%) is 10 points above batch 128 at the
   same steps at N = 1 (39.4%; beyond chance) and level at N >= 2, and, at the same samples seen, below the
   120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere, at 0.70x its training; the preset keeps 128.
