@@ -2108,6 +2108,7 @@ def cpu_part() -> str:
     assert len({r["same_as_archived"] for r in base}) == 1, "reword: a setting changed the episodes"
     same = base[0]["same_as_archived"]
     amd = next(r for r in rows if r["archive"] == "sc050_pen_30k")
+    noise0 = next(r for r in rows if r["archive"] == "recipe_pen_noise0")
     return f"""**What else differs: the processor.** The cells that repeat least are 2026-12-16's (the table above: seed 0 at
 N = 64 repeats 34 of 100). `benchmarks/reproduce_cell.py` ran that cell's first 20 episodes again on MuJoCo 4.0.1,
 with the archive's own commit and with kernel settings changed (`--code`, `--env`):
@@ -2116,9 +2117,10 @@ with the archive's own commit and with kernel settings changed (`--code`, `--env
 |---|---|---|---|---|
 {chr(10).join(lines)}
 
-- **The code is not it.** The archive's own commit gives the same {same} of 20 as today's code, episode for episode.
+- **The code is not it.** The archive's own commit repeats {same} of 20, as today's code does.
 - Nothing set on this machine moves it either: torch's AVX2 kernels instead of AVX-512, MKL's AVX2 branch and two
-  threads give the same {same} episodes.
+  threads repeat {same} of 20 too. Without sampled noise (noise_scale 0) {noise0['same_as_archived']} of 20 repeat: the
+  arithmetic differs, not only the draws.
 - The processor is the difference left. The 2026-12-16 cells were made on an Intel Xeon; this session runs on an AMD EPYC.
   A 2026-12-18 cell made on an AMD EPYC repeats {amd['same_as_archived']} of 20 at N = 64 (its model retrained from
   the archiving commit). This fits the CPU's floating-point kernels, but it is not a proof: no Intel machine was
