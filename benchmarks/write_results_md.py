@@ -2025,7 +2025,7 @@ ENGINE_PEN = (  # the pen recipe's 5 archived models, the same test episodes, th
 # the shortcut-on-three-layers Walker2d ensembles' seeds 2-4, trained on 4.2.0's day, again on 4.0.1 at the
 # budgets the session had time for (N = 16 and 64 take 5-15 minutes a cell on the shared cores)
 ENGINE_WALKER = ("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401")
-ENGINE_WALKER_N = (1, 2, 4)
+ENGINE_WALKER_N = (1, 2, 4, 16)  # N = 64 was not run on 4.0.1
 ENGINE_REPLAYS = (("pen", "replay_drift_pen"), ("Walker2d", "replay_drift_walker2d"))
 ENGINE_REPLAY_NOTE = """Both datasets replay exactly on 4.0.1 and on no other version. On the others the pen episodes part from
 the recording at steps 8-31 (median 10-11). On 4.2.0 they end far from it: the median largest drift is 0.63,
@@ -2231,7 +2231,7 @@ version of the day it was first archived, and a pooled run takes its sources' ve
 - Walker2d on 4.2.0 against 4.0.1: {w}.
 - Pooled over these N, failures only on 4.2.0 against only on 4.0.1: {pooled_w[0]} / {pooled_w[1]} (p {pooled_w[2]:.2g}).
   **Walker2d is level across the two versions** at these budgets, as its late, small replay drift suggests. The
-  Walker2d sections' comparisons across simulators are likely less affected than pen's; N = 16 and 64 were not
+  Walker2d sections' comparisons across simulators are likely less affected than pen's; N = 64 was not
   measured.
 
 The experts (10 seeds x 100 test episodes, `benchmarks/expert_bar.py`):
