@@ -2025,7 +2025,7 @@ ENGINE_PEN = (  # the pen recipe's 5 archived models, the same test episodes, th
 # the shortcut-on-three-layers Walker2d ensembles' seeds 2-4, trained on 4.2.0's day, again on 4.0.1 at the
 # budgets the session had time for (N = 16 and 64 take 5-15 minutes a cell on the shared cores)
 ENGINE_WALKER = ("sc025_deep_s24_walker2d", "sc025_deep_s24_mujoco401")
-ENGINE_WALKER_N = (1, 2, 4, 16)  # N = 64 was not run on 4.0.1
+ENGINE_WALKER_N = N_VALUES
 ENGINE_REPLAYS = (("pen", "replay_drift_pen"), ("Walker2d", "replay_drift_walker2d"))
 ENGINE_REPLAY_NOTE = """Both datasets replay exactly on 4.0.1 and on no other version. On the others the pen episodes part from
 the recording at steps 8-31 (median 10-11). On 4.2.0 they end far from it: the median largest drift is 0.63,
@@ -2231,8 +2231,7 @@ version of the day it was first archived, and a pooled run takes its sources' ve
 - Walker2d on 4.2.0 against 4.0.1: {w}.
 - Pooled over these N, failures only on 4.2.0 against only on 4.0.1: {pooled_w[0]} / {pooled_w[1]} (p {pooled_w[2]:.2g}).
   **Walker2d is level across the two versions** at these budgets, as its late, small replay drift suggests. The
-  Walker2d sections' comparisons across simulators are likely less affected than pen's; N = 64 was not
-  measured.
+  Walker2d sections' comparisons across simulators are likely less affected than pen's.
 
 The experts (10 seeds x 100 test episodes, `benchmarks/expert_bar.py`):
 
@@ -2283,7 +2282,7 @@ djfm-bench run pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eva
 djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
   --dataset-root runs/walker2d_8ep/data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
   --train-arg=--policy.velocity_dims=[256,256,256] --train-arg=--policy.shortcut_fraction=0.25 \\
-  --eval-arg=--policy.noise_scale=0.0 --steps 60000 --seeds 2 3 4 --n-values 1 2 4 --out runs/sc025_deep_s24_mujoco401
+  --eval-arg=--policy.noise_scale=0.0 --steps 60000 --seeds 2 3 4 --n-values 1 2 4 16 64 --out runs/sc025_deep_s24_mujoco401
 python benchmarks/pool_seeds.py docs/results/ens5_sc025_deep_60k_walker2d --seeds 2 3 4 --out runs/sc025_deep_s24_walker2d
 # the experts on 4.0.1, then the bar's pairing against the runs it names (the 4.2.0 bar moved to expert_bar_mujoco420):
 python benchmarks/expert_bar.py --seeds 0 1 2 3 4 5 6 7 8 9 --episodes 100 --out runs/expert_bar_mujoco401
