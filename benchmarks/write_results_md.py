@@ -2109,8 +2109,8 @@ def cpu_part() -> str:
     same = base[0]["same_as_archived"]
     amd = next(r for r in rows if r["archive"] == "sc050_pen_30k")
     noise0 = next(r for r in rows if r["archive"] == "recipe_pen_noise0")
-    return f"""**What else differs: the processor.** The cells that repeat least are 2026-12-16's (the table above: seed 0 at
-N = 64 repeats 34 of 100). `benchmarks/reproduce_cell.py` ran that cell's first 20 episodes again on MuJoCo 4.0.1,
+    return f"""**What else differs: the processor.** Of the 2026-12-16 cells, seed 0 at N = 64 repeats least (34 of its 100
+episodes). `benchmarks/reproduce_cell.py` ran that cell's first 20 episodes again on MuJoCo 4.0.1,
 with the archive's own commit and with kernel settings changed (`--code`, `--env`):
 
 | archived cell (day, CPU it was made on) | cell | code | environment | same as archived |
