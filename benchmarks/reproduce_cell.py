@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import REPO
 from replay_drift import env_with_mujoco
 
-from lerobot_djfm.bench.runner import TEST_SEED_BASE, lerobot_eval_command, solver_args
+from lerobot_djfm.bench.runner import EVAL_BATCH_SIZE, TEST_SEED_BASE, lerobot_eval_command, solver_args
 from lerobot_djfm.bench.tasks import TASKS
 from lerobot_djfm.provenance import cpu_model
 
@@ -57,9 +57,6 @@ def same_episodes(a: list[float], b: list[float], tol: float = 1e-9) -> int:
     return sum(abs(x - y) < tol for x, y in zip(a, b))
 
 
-EVAL_BATCH = 10  # djfm-bench's default --eval-batch-size, which the archived cells used
-
-
 def code_tree(commit: str, dest: Path) -> Path:
     """`commit`'s lerobot_djfm package extracted under dest (git archive), to import instead of the working tree's."""
     listed = subprocess.run(["git", "archive", commit, "lerobot_djfm"], cwd=REPO, capture_output=True, check=False)
@@ -79,12 +76,23 @@ def evaluate(version: str, root: Path, checkpoint: Path, task: str, solver: str,
         env["PYTHONPATH"] = os.pathsep.join([str(code), env["PYTHONPATH"]])
     env.setdefault("MUJOCO_GL", "egl")
     env.update(extra_env or {})
-    cmd = lerobot_eval_command(checkpoint, TASKS[task], solver_args("uniform", solver, n), episodes, EVAL_BATCH,
+    cmd = lerobot_eval_command(checkpoint, TASKS[task], solver_args("uniform", solver, n), episodes, EVAL_BATCH_SIZE,
                                TEST_SEED_BASE + seed, out, extra=eval_args)
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise RuntimeError(f"lerobot-eval under MuJoCo {version} failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}")
     return json.loads((out / "eval_info.json").read_text())
+
+
+def cell_row(args: argparse.Namespace, version: str, archived: list[float], info: dict, cell: dict,
+             extra_env: dict) -> dict:
+    """One evaluation against the archived cell, as the --out rows record it."""
+    return {"archive": args.archive.name, "seed": args.seed, "solver": args.solver, "n": args.n,
+            "eval_args": args.eval_arg, "mujoco": version, "episodes": len(archived),
+            "same_as_archived": same_episodes(episode_returns(info), archived),
+            "success": sum(e["success"] for e in info["per_task"][0]["metrics"]["djfm_episodes"]),
+            "cpu": cpu_model(), "archived_cpu": cell.get("djfm_bench", {}).get("cpu"),
+            "code": args.code or "working tree", "env": extra_env}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,13 +105,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-arg", action="append", default=[], help="the run's own eval flags")
     parser.add_argument("--mujoco", nargs="+", required=True)
     parser.add_argument("--install-root", type=Path, default=REPO / "runs" / "mujoco")
-    parser.add_argument("--episodes", type=int, help=f"compare the first K episodes only (a multiple of {EVAL_BATCH})")
+    parser.add_argument("--episodes", type=int, help=f"compare the first K episodes only (a multiple of {EVAL_BATCH_SIZE})")
     parser.add_argument("--code", help="a commit whose lerobot_djfm evaluates (default: the working tree's)")
     parser.add_argument("--env", action="append", default=[], metavar="NAME=VALUE", help="the child's environment")
     parser.add_argument("--out", type=Path, help="a JSON file for the rows (appended to when it exists)")
     args = parser.parse_args(argv)
-    if args.episodes is not None and (args.episodes <= 0 or args.episodes % EVAL_BATCH):
-        parser.error(f"--episodes {args.episodes}: expected a positive multiple of {EVAL_BATCH} (the eval batch)")
+    if args.episodes is not None and (args.episodes <= 0 or args.episodes % EVAL_BATCH_SIZE):
+        parser.error(f"--episodes {args.episodes}: expected a positive multiple of {EVAL_BATCH_SIZE} (the eval batch)")
     bad_env = [item for item in args.env if "=" not in item or item.startswith("=")]
     if bad_env:
         parser.error(f"--env {bad_env[0]!r}: expected NAME=VALUE")
@@ -117,21 +125,16 @@ def main(argv: list[str] | None = None) -> int:
     cell = archived_cell(args.archive, args.seed, args.solver, args.n)
     archived = episode_returns(cell)[:args.episodes]
     rows = []
-    for version in args.mujoco:
-        with tempfile.TemporaryDirectory() as tmp:
-            code = code_tree(args.code, Path(tmp) / "code") if args.code else None
-            info = evaluate(version, args.install_root, args.model, task, args.solver, args.n, args.seed,
-                            len(archived), args.eval_arg, Path(tmp) / "cell", code, extra_env)
-        returns = episode_returns(info)
-        rows.append({"archive": args.archive.name, "seed": args.seed, "solver": args.solver, "n": args.n,
-                     "eval_args": args.eval_arg, "mujoco": version, "episodes": len(archived),
-                     "same_as_archived": same_episodes(returns, archived),
-                     "success": sum(e["success"] for e in info["per_task"][0]["metrics"]["djfm_episodes"]),
-                     "cpu": cpu_model(), "archived_cpu": cell.get("djfm_bench", {}).get("cpu"),
-                     "code": args.code or "working tree", "env": extra_env})
-        print(f"{args.archive.name} seed {args.seed} {args.solver} N={args.n} under MuJoCo {version}, "
-              f"code {rows[-1]['code']}{''.join(f', {k}={v}' for k, v in extra_env.items())}: "
-              f"{rows[-1]['same_as_archived']}/{len(archived)} episodes as archived", flush=True)
+    with tempfile.TemporaryDirectory() as code_dir:
+        code = code_tree(args.code, Path(code_dir)) if args.code else None  # one extraction for every version
+        for version in args.mujoco:
+            with tempfile.TemporaryDirectory() as tmp:
+                info = evaluate(version, args.install_root, args.model, task, args.solver, args.n, args.seed,
+                                len(archived), args.eval_arg, Path(tmp) / "cell", code, extra_env)
+            rows.append(cell_row(args, version, archived, info, cell, extra_env))
+            print(f"{args.archive.name} seed {args.seed} {args.solver} N={args.n} under MuJoCo {version}, "
+                  f"code {rows[-1]['code']}{''.join(f', {k}={v}' for k, v in extra_env.items())}: "
+                  f"{rows[-1]['same_as_archived']}/{len(archived)} episodes as archived", flush=True)
     if args.out is not None:
         previous = json.loads(args.out.read_text()) if args.out.is_file() else []
         tmp = args.out.with_name(args.out.name + ".partial")

@@ -2136,7 +2136,7 @@ def shortcut_across_line() -> str:
         return ""
     new, old = PEN_PRESET_ON["4.2.0"], PEN_PRESET_ON["4.0.1"]
     only_new, only_old, p = pooled_paired(new, old, "dense_jump")
-    line = paired_line(new, old, "4.0.1", "FM-DJ", "dense_jump").replace(engine_note(new, old), "")
+    line = paired_line(new, old, "4.0.1", "FM-DJ", "dense_jump", across_note=False)
     return (f"- Not every policy moves the same way. The pen shortcut preset retrained on 2026-12-21 gives, on 4.2.0, {line};\n"
             f"  pooled, {only_new} / {only_old} episodes fail on one version only (p {p:.2g}). Its same weights are level across\n"
             "  the versions, where the recipe's lose: the simulator's effect depends on the policy, so a comparison\n"
@@ -2177,8 +2177,8 @@ def engine_section() -> str:
     repeats = (f"{sum(k >= 95 for k in same)} of its {len(same)} cells repeat at least 95 of their 100 episodes return\n"
                f"  for return ({100 * sum(same) / (100 * len(same)):.0f}% of all episodes). In the others one episode changes\n"
                "  and the batches after it draw other noise (what changes it: the next paragraph).")
-    newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump").replace(
-        engine_note("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401"), "")  # this section is that note
+    newer = paired_line("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "4.0.1", "FM-DJ", "dense_jump",
+                        across_note=False)  # this section is that note
     pooled_pen, pooled_w = pooled_paired("recipe_jump0.5_pen_30k", "recipe_pen_mujoco401", "dense_jump"), \
         pooled_paired(*ENGINE_WALKER, "euler")
     old_bar = json.loads(Path("docs/results/expert_bar_mujoco420/results.json").read_text())["summaries"]
@@ -2327,15 +2327,16 @@ def engine_note(new_run: str, old_run: str) -> str:
     return "" if a == b else f";\n  **across simulators**: MuJoCo {a} against {b}, see \"The physics engine\""
 
 
-def paired_line(new_run: str, old_run: str, what: str, method: str, solver: str) -> str:
+def paired_line(new_run: str, old_run: str, what: str, method: str, solver: str, across_note: bool = True) -> str:
     """One run against another on the same seeds and test episodes: the cells, the change per N, the
-    exact McNemar p per N and the N where it is beyond chance (and whether they ran on other simulators)."""
+    exact McNemar p per N and the N where it is beyond chance (and, unless `across_note` is off where the
+    text is itself about the simulators, whether they ran on other simulators)."""
     new, old = bench_cells(new_run, method), bench_cells(old_run, method)
     assert new["seeds"] == old["seeds"], (new_run, old_run)
     ps, sure = paired_per_n(new_run, old_run, new, solver)
     return (f"{slash(new['surv'])}% against {slash(old['surv'])}% for {what} ({per_n_change(new['surv'], old['surv'])}\n"
             f"  points per N; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance at N = {n_list(sure)}"
-            f"{engine_note(new_run, old_run)})")
+            f"{engine_note(new_run, old_run) if across_note else ''})")
 
 
 def activation_findings() -> str:

@@ -14,7 +14,7 @@ import logging
 import sys
 from pathlib import Path
 
-from lerobot_djfm.bench.runner import BenchPlan, run
+from lerobot_djfm.bench.runner import EVAL_BATCH_SIZE, BenchPlan, run
 from lerobot_djfm.bench.report import write_report
 from lerobot_djfm.bench.tasks import MODEL_KINDS, N_VALUES, SAMPLERS, SOLVERS, TASKS
 
@@ -32,7 +32,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--solvers", nargs="+", choices=SOLVERS, default=list(SOLVERS))
     r.add_argument("--n-values", type=int, nargs="+", default=list(N_VALUES))
     r.add_argument("--eval-episodes", type=int, default=100)
-    r.add_argument("--eval-batch-size", type=int, default=10, help="envs per lerobot-eval vector env")
+    r.add_argument("--eval-batch-size", type=int, default=EVAL_BATCH_SIZE, help="envs per lerobot-eval vector env")
     r.add_argument("--async-envs", action="store_true", help="lerobot-eval's AsyncVectorEnv")
     r.add_argument("--videos", action="store_true", help="let lerobot-eval render its videos (slow on CPU)")
     budget = r.add_mutually_exclusive_group()

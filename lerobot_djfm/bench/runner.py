@@ -21,6 +21,7 @@ from lerobot_djfm.bench.tasks import DIFFUSION, Task
 from lerobot_djfm.provenance import cpu_model, stack_versions, version_mismatch
 
 log = logging.getLogger("djfm-bench")
+EVAL_BATCH_SIZE = 10  # envs per lerobot-eval vector env, unless a plan says otherwise; the archived cells used it
 REPO_ROOT = Path(__file__).resolve().parents[2]
 # lerobot-eval always writes 10 videos: with these its frames are tiny black images (docs/performance.md).
 NO_VIDEO_ARGS = ("--env.render=false", "--env.render_width=16", "--env.render_height=16")
@@ -44,7 +45,7 @@ class BenchPlan:
     epochs: float | None = None
     batch_size: int | None = None
     save_every_steps: int | None = None
-    eval_batch_size: int = 10
+    eval_batch_size: int = EVAL_BATCH_SIZE
     async_envs: bool = False
     videos: bool = False  # lerobot-eval renders 10 episodes per cell by default: slow on a CPU
     jobs: int = 1
@@ -248,9 +249,10 @@ def run(plan: BenchPlan) -> None:
     if (plan.out / "plan.json").is_file():
         before = json.loads((plan.out / "plan.json").read_text())
         recorded = before.get("versions")
-        if before.get("cpu", cpu_model()) != cpu_model():
+        cpu = cpu_model()
+        if before.get("cpu", cpu) != cpu:
             log.warning("%s was made on a %s, this is a %s: new cells are comparable, but episodes of a cell made "
-                        "on one kind of CPU do not all repeat on the other", plan.out, before["cpu"], cpu_model())
+                        "on one kind of CPU do not all repeat on the other", plan.out, before["cpu"], cpu)
         if recorded is None:
             log.warning("%s predates recorded package versions: its finished cells are kept unchecked "
                         "(docs/results/mujoco_versions.json says which MuJoCo archived runs used)", plan.out)
