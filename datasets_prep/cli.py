@@ -16,6 +16,7 @@ from pathlib import Path
 
 from datasets_prep import __version__
 from datasets_prep.errors import DatasetPrepError
+from datasets_prep.rollouts import DEFAULT_SEED as DEFAULT_ROLLOUT_SEED
 
 EXIT_USER_ERROR = 2
 EXIT_PUSH_FAILED = 1
@@ -87,6 +88,19 @@ def _add_common(p: argparse.ArgumentParser, env_required: bool) -> None:
         help="with --corrective: steps ahead of the expert state the correction aims at (default 8)",
     )
     p.add_argument("--corrective-seed", type=int, help="with --corrective: perturbation seed (default 0)")
+    p.add_argument(
+        "--rollouts",
+        nargs=2,
+        metavar=("CHECKPOINT", "K"),
+        help="append the successful ones of K rollouts of a trained djfm policy (its pretrained_model folder, "
+        "with the solver, N and noise_scale saved there) in the env, by the task's success rule: one round "
+        "of filtered self-imitation; recorded in meta/djfm_source.json",
+    )
+    p.add_argument(
+        "--rollouts-seed",
+        type=int,
+        help=f"with --rollouts: the first reset seed (default {DEFAULT_ROLLOUT_SEED}; the others follow it)",
+    )
     p.add_argument("--task", help="task string stored with every frame (default: the env id)")
     p.add_argument(
         "--mirror",
@@ -148,6 +162,23 @@ def _corrective(args: argparse.Namespace):
     return Corrective(copies, noise, **given)
 
 
+def _rollouts(args: argparse.Namespace):
+    """The --rollouts settings, checked before any source is opened; None without --rollouts."""
+    from datasets_prep.rollouts import Rollouts
+
+    if args.rollouts is None:
+        if args.rollouts_seed is not None:
+            raise DatasetPrepError("--rollouts-seed only makes sense with --rollouts")
+        return None
+    path, count = args.rollouts
+    try:
+        count = int(count)
+    except ValueError as exc:
+        raise DatasetPrepError(f"--rollouts {path} {count}; expected a checkpoint folder and an integer count") from exc
+    seed = {} if args.rollouts_seed is None else {"seed": args.rollouts_seed}
+    return Rollouts(Path(path), count, **seed)
+
+
 def run(args: argparse.Namespace) -> int:
     """Converts, prints a one-line summary, and pushes when asked."""
     from datasets_prep.writer import convert, push_to_hub
@@ -155,6 +186,7 @@ def run(args: argparse.Namespace) -> int:
     if args.private and not args.push_to_hub:
         raise DatasetPrepError("--private only makes sense with --push-to-hub")
     corrective = _corrective(args)
+    rollouts = _rollouts(args)
     source = _open_source(args)
     if args.env and source.env_id and args.env != source.env_id:
         print(
@@ -176,6 +208,7 @@ def run(args: argparse.Namespace) -> int:
         trim_failed=args.trim_failed,
         repeat_failed=tuple(args.repeat_failed) if args.repeat_failed else None,
         corrective=corrective,
+        rollouts=rollouts,
     )
     if result.dropped:
         print(
@@ -202,6 +235,13 @@ def run(args: argparse.Namespace) -> int:
             f"--corrective {c['copies']} {c['noise']:g}: {c['labels']} labels in {c['num_episodes']} episode(s) "
             f"({c['recovered']} of {c['steps']} steps recovered; mean |correction| {c['mean_abs_change']:.3f}, "
             f"error left {c['mean_error_ratio']:.0%})",
+            file=sys.stderr,
+        )
+    if result.rollouts:
+        r = result.rollouts
+        print(
+            f"--rollouts: {r['succeeded']} of {r['rollouts']} episodes succeeded ({r['solver']}, N = "
+            f"{r['num_inference_steps']}, noise_scale {r['noise_scale']:g}); appended as {r['episodes']}",
             file=sys.stderr,
         )
     print(

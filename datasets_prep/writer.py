@@ -43,6 +43,7 @@ from datasets_prep.episodes import (
 from datasets_prep.errors import DatasetPrepError
 from datasets_prep.metadata import write_source_metadata
 from datasets_prep.mirror import Mirror, mirror_for, mirror_frames
+from datasets_prep.rollouts import Rollouts, env_family, policy_rollouts
 
 METHODS = ("episodes", "frames")
 
@@ -75,6 +76,7 @@ class ConversionResult:
     trimmed: tuple[int, ...] = ()  # source ids --trim-failed cut short
     repeated: tuple[int, ...] = ()  # source ids whose last steps --repeat-failed appended
     corrective: dict | None = None  # --corrective: its settings and what the labelling did
+    rollouts: dict | None = None  # --rollouts: the policy, its settings and what was kept
 
     @property
     def frames_per_second(self) -> float:
@@ -375,6 +377,7 @@ def _record(
     with_success: bool,
     mirror: Mirror | None = None,
     corrective: dict | None = None,
+    rollouts: dict | None = None,
 ) -> dict:
     """The provenance record written to meta/djfm_source.json."""
     k = len(selection.source_ids)
@@ -394,6 +397,7 @@ def _record(
         "features": sorted(lerobot_features(env, with_success)),
         "mirrored": mirrored,
         "corrective": corrective,
+        "rollouts": rollouts,
     }
 
 
@@ -414,6 +418,7 @@ def convert(
     trim_failed: int | None = None,
     repeat_failed: tuple[int, int] | None = None,
     corrective: Corrective | None = None,
+    rollouts: Rollouts | None = None,
 ) -> ConversionResult:
     """Converts the selected episodes of `source` into a LeRobotDataset at `output`, atomically.
 
@@ -423,7 +428,8 @@ def convert(
     `min_return` keeps only the selected episodes whose return reaches it (`filter_by_return`);
     `trim_failed` then drops the last steps of those that ended in a termination (`trim_failures`);
     `repeat_failed` (K, C) instead appends C copies of those last K steps, after the mirrors;
-    `corrective` appends simulator-labelled copies of the kept episodes last (datasets_prep/corrective.py).
+    `corrective` appends simulator-labelled copies of the kept episodes (datasets_prep/corrective.py);
+    `rollouts` appends a trained policy's successful episodes last (datasets_prep/rollouts.py).
     """
     if method not in METHODS:
         raise DatasetPrepError(f"method {method!r}; expected one of {METHODS}")
@@ -436,6 +442,8 @@ def convert(
     mirror_map = mirror_for(env.env_id) if mirror else None
     if corrective is not None:
         layout_for(env.env_id)  # refuse an env without a known state layout before reading anything
+    if rollouts is not None:
+        env_family(env.env_id)  # refuse an env the rollouts cannot step before reading anything
     selection = select_episodes(
         source.episode_ids, source.episode_lengths, episodes=episodes, max_frames=max_frames
     )
@@ -454,6 +462,9 @@ def convert(
     corrective_frames, corrective_record = [], None
     if corrective is not None:  # labelled in memory first: every refusal comes before anything is written
         corrective_frames, corrective_record = _corrective_copies(source, selection, env, corrective, progress)
+    rollout_frames, rollout_record = [], None
+    if rollouts is not None:  # run in memory first: a refusal or a failure comes before anything is written
+        rollout_frames, rollout_record = _rollout_episodes(source, selection, env, rollouts, progress)
     repo_id = repo_id or f"local/{output.name}"
     task = task or env_id
 
@@ -469,18 +480,23 @@ def convert(
             frames_iter, copies = chain(frames_iter, (mirror_frames(f, mirror_map) for f in again)), 2
         if selection.repeated:  # after the originals and mirrors, so those keep their indices
             frames_iter = chain(frames_iter, _repeated_tails(source, selection, env))
-        if corrective_frames:  # last, so every other episode keeps its index
-            repeats = selection.repeat_failed[1] * len(selection.repeated) if selection.repeated else 0
+        repeats = selection.repeat_failed[1] * len(selection.repeated) if selection.repeated else 0
+        if corrective_frames:  # after the originals, mirrors and repeats, so those keep their indices
             first = len(selection.source_ids) * copies + repeats
             corrective_record["episodes"] = f"episodes {first}..{first + len(corrective_frames) - 1}"
             frames_iter = chain(frames_iter, corrective_frames)
+        if rollout_frames:  # after everything else, so every other episode keeps its index
+            first = len(selection.source_ids) * copies + repeats + len(corrective_frames)
+            rollout_record["episodes"] = f"episodes {first}..{first + len(rollout_frames) - 1}"
+            frames_iter = chain(frames_iter, rollout_frames)
         total = copies * selection.num_frames + selection.repeated_frames
-        total += sum(len(f) for f in corrective_frames)
+        total += sum(len(f) for f in corrective_frames) + sum(len(f) for f in rollout_frames)
         with _progress(total, progress) as bar:
             n_episodes = _write_all(frames_iter, staging, repo_id, env, task, method, bar, opened)
         with_success = "next.success" in opened[0].meta.features
         record = _record(
-            source, env, selection, repo_id, task, method, with_success, mirror_map, corrective_record
+            source, env, selection, repo_id, task, method, with_success, mirror_map, corrective_record,
+            rollout_record,
         )
         write_source_metadata(staging, record)
         _publish(staging, output, overwrite)
@@ -491,7 +507,8 @@ def convert(
     dropped = tuple(sid for sid, _ in selection.dropped)
     trimmed = tuple(sid for sid, _ in selection.trimmed)
     return ConversionResult(
-        output, repo_id, n_episodes, total, seconds, dropped, trimmed, selection.repeated, corrective_record
+        output, repo_id, n_episodes, total, seconds, dropped, trimmed, selection.repeated, corrective_record,
+        rollout_record,
     )
 
 
@@ -507,6 +524,20 @@ def _corrective_copies(
         labelled, stats = corrective_episodes(episodes, env.env_id, config, bar)
     frames = [validate_episode(ep, env) for ep in labelled]
     return frames, {**config.to_dict(), **stats.to_dict(), "num_episodes": len(frames)}
+
+
+def _rollout_episodes(
+    source: EpisodeSource, selection: Selection, env: EnvInfo, config: Rollouts, progress: bool
+) -> tuple[list[Frames], dict]:
+    """`--rollouts`: the policy's successful episodes, validated, recording success where the source does."""
+    from tqdm import tqdm
+
+    first = next(iter_selected(source, selection), None)
+    with_success = first is not None and first.successes is not None
+    with tqdm(total=config.episodes, unit="episode", desc="rollouts", file=sys.stderr, disable=not progress) as bar:
+        kept, record = policy_rollouts(config, env.env_id, env.observation_shape, env.action_shape, bar)
+    frames = [validate_episode(ep if with_success else replace(ep, successes=None), env) for ep in kept]
+    return frames, {**record, "num_episodes": len(frames)}
 
 
 def _repeated_tails(source: EpisodeSource, selection: Selection, env: EnvInfo) -> Iterator[Frames]:

@@ -131,16 +131,22 @@ def solver_case(model, solver: str, n: int, state_dim: int = STATE_DIM, action_d
     return feature, noise, make_time_grid(solver, n, 0.5)
 
 
-def save_walker2d_checkpoint(folder: Path, policy, action_mean: float = 0.1) -> Path:
-    """Saves a Walker2d-shaped djfm policy (17-D state, 6-D action) to `folder` with processors
-    holding fixed normalisation stats (state mean 0 / std 2, action mean `action_mean` / std 0.5)."""
+def save_checkpoint(folder: Path, policy, state_dim: int, action_dim: int, action_mean: float = 0.1,
+                    action_std: float = 0.5) -> Path:
+    """Saves a djfm policy to `folder` with processors holding fixed normalisation stats (state mean 0 /
+    std 2, action mean `action_mean` / std `action_std`): a from_pretrained-loadable checkpoint."""
     import torch
 
     from lerobot_djfm import make_djfm_pre_post_processors
 
-    stats = {"observation.state": {"mean": torch.zeros(17), "std": torch.full((17,), 2.0)},
-             "action": {"mean": torch.full((6,), action_mean), "std": torch.full((6,), 0.5)}}
+    stats = {"observation.state": {"mean": torch.zeros(state_dim), "std": torch.full((state_dim,), 2.0)},
+             "action": {"mean": torch.full((action_dim,), action_mean), "std": torch.full((action_dim,), action_std)}}
     pre, post = make_djfm_pre_post_processors(policy.config, stats)
     for obj in (policy, pre, post):
         obj.save_pretrained(folder)
     return folder
+
+
+def save_walker2d_checkpoint(folder: Path, policy, action_mean: float = 0.1) -> Path:
+    """`save_checkpoint` for a Walker2d-shaped policy (17-D state, 6-D action)."""
+    return save_checkpoint(folder, policy, 17, 6, action_mean)

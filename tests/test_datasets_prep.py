@@ -998,3 +998,75 @@ def test_d4rl_needs_env(capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main(["d4rl", "x.hdf5", "--output", "x"])
     assert exc.value.code == 2 and "--env" in capsys.readouterr().err
+
+
+def _flow_checkpoint(folder: Path, state_dim: int, action_dim: int, action_std: float = 0.5, **config) -> Path:
+    """An untrained djfm checkpoint of these shapes; a tiny action std keeps its actions at the mean, 0."""
+    import torch
+    from helpers import save_checkpoint
+    from lerobot.configs.types import FeatureType, PolicyFeature
+
+    from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
+
+    cfg = DenseJumpFlowConfig(device="cpu", obs_encoder_dims=(16,), velocity_dims=(32,), **config)
+    cfg.input_features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(state_dim,))}
+    cfg.output_features = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,))}
+    torch.manual_seed(0)
+    return save_checkpoint(folder, DenseJumpFlowPolicy(cfg), state_dim, action_dim, 0.0, action_std)
+
+
+def test_rollouts_append_the_policys_successful_episodes_last_and_record_them(minari_root, tmp_path, capsys):
+    from lerobot_djfm.envs.wrappers import make_state_env
+
+    # near-zero actions reach the pen goal from some reset states (seeds 1 and 8 of 0..9 with zero actions)
+    policy = _flow_checkpoint(tmp_path / "pen_policy", 45, 24, action_std=1e-4)
+    out = tmp_path / "pen_rollouts"
+    argv = ["--episodes", 2, "--rollouts", policy, 10, "--rollouts-seed", 0, "--output", out]
+    code, stdout, err = _run(["minari", PEN_ID, *argv], capsys)
+    assert code == 0, err
+    record = read_source_metadata(out)["rollouts"]
+    kept = record["kept_seeds"]
+    assert 1 <= len(kept) < 10 and kept == sorted(kept) and set(kept) <= set(range(10))
+    assert record["succeeded"] == record["num_episodes"] == len(kept)
+    assert (record["rollouts"], record["seed"], record["env_id"]) == (10, 0, "AdroitHandPen-v1")
+    assert (record["solver"], record["num_inference_steps"], record["noise_scale"]) == ("dense_jump", 4, 1.0)
+    assert record["episodes"] == f"episodes 2..{1 + len(kept)}" and record["policy"] == str(policy.absolute())
+    assert f"--rollouts: {len(kept)} of 10 episodes succeeded (dense_jump, N = 4, noise_scale 1)" in err
+    ds, cols = _load(out, "local/pen_rollouts")
+    assert ds.meta.episodes["length"][:2] == [15, 15]  # the source's episodes keep indices 0-1
+    assert record["kept_frames"] == sum(ds.meta.episodes["length"][2:]) == 200 * len(kept)
+    for index, seed in enumerate(kept, start=2):  # each is a real episode of the env: replayed, it repeats
+        rows = _episode_rows(cols, index)
+        assert cols["next.success"][rows].any() and cols["next.done"][rows][-1] and not cols["next.done"][rows][:-1].any()
+        env = make_state_env("AdroitHandPen-v1", "adroit", render=False)
+        obs = env.reset(seed=seed)[0]["agent_pos"]
+        for row in rows:
+            np.testing.assert_allclose(cols["observation.state"][row], obs, atol=1e-6)
+            obs, reward, *_ = env.step(cols["action"][row])
+            obs = obs["agent_pos"]
+            assert float(cols["next.reward"][row]) == pytest.approx(reward, rel=1e-5)
+        env.close()
+    assert f"wrote {30 + 200 * len(kept)} frames in {2 + len(kept)} episodes" in stdout
+
+
+def test_rollouts_refuse_bad_input_and_leave_nothing_behind(minari_root, tmp_path, capsys):
+    walker = _flow_checkpoint(tmp_path / "walker_policy", 17, 6)
+    out = tmp_path / "x"
+
+    def refused(source, extra, message):
+        code, _, err = _run(["minari", source, "--episodes", 1, *extra, "--output", out], capsys)
+        assert code == 2 and message in err, err
+        _no_leftovers(tmp_path, "x")
+
+    # an untrained Walker2d policy falls in both episodes: nothing to append is an error, not a silent no-op
+    refused(WALKER_ID, ["--rollouts", walker, 2], "none of its 2 episodes in Walker2d-v5 succeeded")
+    refused(PEN_ID, ["--rollouts", walker, 2], "reads (17,) states and writes (6,) actions; the env has (45,) "
+            "observations and (24,) actions")
+    chunked = _flow_checkpoint(tmp_path / "chunked", 17, 6, chunk_size=2)
+    refused(WALKER_ID, ["--rollouts", chunked, 2], "has chunk_size 2 and warm_start_t 0.0; expected a policy that "
+            "acts from the current state alone")
+    refused(WALKER_ID, ["--rollouts", tmp_path / "nowhere", 2], "no config.json there; expected a djfm "
+            "pretrained_model folder")
+    refused(WALKER_ID, ["--rollouts", walker, "x"], "expected a checkpoint folder and an integer count")
+    refused(WALKER_ID, ["--rollouts", walker, 0], "--rollouts episodes 0; expected an integer >= 1")
+    refused(WALKER_ID, ["--rollouts-seed", 3], "--rollouts-seed only makes sense with --rollouts")
