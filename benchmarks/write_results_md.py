@@ -1640,14 +1640,22 @@ for s in 0 1 2 3 4; do
   ln -sfn $(realpath runs/sc025_pen_repro/train/uniform_seed$s) runs/sc025_pen_repro_mujoco401/train/uniform_seed$s; done
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 \\
   --out runs/sc025_pen_repro_mujoco401
-for r in sc025_obsnoise_pen_mujoco401 sc025_pen_repro_mujoco401; do
+# ... and its models sampled with noise_scale 0.75 and 1.25 (links to the models, as above; 2026-12-22)
+for ns in 0.75 1.25; do mkdir -p runs/sc025_pen_noise${ns}_mujoco401/train; for s in 0 1 2 3 4; do
+  ln -sfn $(realpath runs/sc025_pen_repro/train/uniform_seed$s) runs/sc025_pen_noise${ns}_mujoco401/train/uniform_seed$s; done
+  djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 \\
+    --dataset-root runs/sc025_pen_repro_mujoco401/data --eval-arg=--policy.noise_scale=$ns --out runs/sc025_pen_noise${ns}_mujoco401; done
+for r in sc025_obsnoise_pen_mujoco401 sc025_pen_repro_mujoco401 sc025_pen_noise0.75_mujoco401 sc025_pen_noise1.25_mujoco401; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 """
 PEN_PUSH_401_RUNS = (
     ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`), as archived (2026-12-18)", "sc025_pen_30k", True),
     ("the preset retrained (2026-12-21)", PEN_PRESET_ON["4.0.1"], True),
     ("+ observation noise, std 0.05 (training only), retrained 2026-12-22", "sc025_obsnoise_pen_mujoco401", False),
+    ("the retrained preset sampled with noise_scale 0.75 (the same models)", "sc025_pen_noise0.75_mujoco401", False),
+    ("the retrained preset sampled with noise_scale 1.25 (the same models)", "sc025_pen_noise1.25_mujoco401", False),
 )
+PEN_NOISE_SCALES = ("0.75", "1.25")  # the sampler's width around 1 on the retrained preset, MuJoCo 4.0.1
 PEN_PUSH_420_RUNS = (
     ("the preset retrained (2026-12-21)", PEN_PRESET_ON["4.2.0"], True),
     ("+ chunks of 4, temporal ensembling (coeff 0.01), a new chunk every step", "sc025_chunk4_pen_30k", True),
@@ -1731,6 +1739,17 @@ def pen_push_findings() -> str:
             f"- **Sampling wider (noise_scale 1.5 instead of 1) is lower at every N:** {' and '.join(changes)}\n"
             "  (points per N, the same models and episodes). On the pen recipe 0 and 0.5 were below 1 from N = 4\n"
             "  on (the sampler's noise-scale table above), so the pen presets keep the paper's N(0, I).")
+    near = [(v, f"sc025_pen_noise{v}_mujoco401") for v in PEN_NOISE_SCALES if has_run(f"sc025_pen_noise{v}_mujoco401")]
+    if near:
+        base = PEN_PRESET_ON["4.0.1"]
+        lines.append(
+            "- **Nearer 1, on the retrained preset (MuJoCo 4.0.1):** "
+            + "; ".join(f"noise_scale {v} gives {paired_line(run, base, 'noise_scale 1', 'FM-DJ', 'dense_jump')}"
+                        for v, run in near)
+            + ".\n  The preset keeps N(0, I): 0.75 is level with it, and 1.25 is lower at every N.")
+        wider = bench_cells(near[-1][1], "FM-DJ")["surv"]
+        assert near[-1][0] == "1.25" and all(x < y for x, y in zip(wider, bench_cells(base, "FM-DJ")["surv"])), \
+            "reword the noise-scale finding"
     return "\n".join(lines) + "\n"
 
 
