@@ -10,7 +10,9 @@ first seeds, to set beside another run trained on those seeds only.
 Each RUN is a djfm-bench folder (or its archive under docs/results) with plan.json and
 eval/<model>_seed<k>/<solver>_N<n>/eval_info.json. The plans must agree on everything but the seeds
 and the dataset folder (task, frames, steps, batch, models, solvers, N, eval episodes, train and
-eval arguments), and no seed may be in two runs. Only eval_info.json files are copied (no videos,
+eval arguments), and no seed may be in two runs; with `--per-seed-data` each run may train on a dataset of
+its own size (e.g. `djfm-prep --rollouts` of that seed's model: self-imitation), and the pooled plan lists
+each seed's data under `per_seed`. Only eval_info.json files are copied (no videos,
 no models). `--out` must not exist: the folder is written under a temporary name and renamed.
 """
 
@@ -30,6 +32,8 @@ from lerobot_djfm.bench.report import write_report  # noqa: E402
 # plan keys that may differ between pooled runs: the seeds (pooled), where each run's data lay and the CPU
 # (its episodes would not all repeat on another kind; the statistics are comparable)
 POOLED_KEYS = ("seeds", "dataset", "cpu")
+# ... and, with --per-seed-data, what a dataset of its own size changes
+PER_SEED_DATA_KEYS = ("train_frames", "epochs", "checkpoint_every_steps")
 
 
 def read_plan(run: Path) -> dict:
@@ -39,13 +43,15 @@ def read_plan(run: Path) -> dict:
     return json.loads(path.read_text())
 
 
-def pooled_plan(runs: list[Path], plans: list[dict] | None = None) -> dict:
-    """The first run's plan with every run's seeds; refuses runs whose plans differ otherwise."""
+def pooled_plan(runs: list[Path], plans: list[dict] | None = None, per_seed_data: bool = False) -> dict:
+    """The first run's plan with every run's seeds; refuses runs whose plans differ otherwise (with
+    `per_seed_data`, but for their data's size, listed per seed)."""
     plans = plans if plans is not None else [read_plan(run) for run in runs]
     first = plans[0]
+    may_differ = POOLED_KEYS + (PER_SEED_DATA_KEYS if per_seed_data else ())
     for run, plan in zip(runs[1:], plans[1:], strict=True):
         for key in sorted(set(first) | set(plan)):
-            if key not in POOLED_KEYS and first.get(key) != plan.get(key):
+            if key not in may_differ and first.get(key) != plan.get(key):
                 why = (" (package versions: the simulator changes the episodes; a plan without them predates "
                        "their recording)" if key == "versions" else "")
                 raise ValueError(
@@ -59,8 +65,16 @@ def pooled_plan(runs: list[Path], plans: list[dict] | None = None) -> dict:
                 raise ValueError(f"seed {seed} is in both {seen[seed]} and {run}; each seed must come from one run")
             seen[seed] = run
     cpus = sorted({plan["cpu"] for plan in plans if "cpu" in plan})
-    return {**first, "seeds": sorted(seen), "pooled_from": [str(run) for run in runs],
-            **({"cpu": " + ".join(cpus)} if cpus else {})}
+    pooled = {**first, "seeds": sorted(seen), "pooled_from": [str(run) for run in runs],
+              **({"cpu": " + ".join(cpus)} if cpus else {})}
+    if per_seed_data:
+        keys = ("dataset", *PER_SEED_DATA_KEYS)
+        pooled["per_seed"] = {str(seed): {k: plan.get(k) for k in keys} for plan in plans for seed in plan["seeds"]}
+        frames = [plan["train_frames"] for plan in plans]
+        pooled["train_frames"] = f"{min(frames)}-{max(frames)}" if min(frames) != max(frames) else frames[0]
+        epochs = [plan["epochs"] for plan in plans]
+        pooled["epochs"] = f"{min(epochs)}-{max(epochs)}" if min(epochs) != max(epochs) else epochs[0]
+    return pooled
 
 
 def kept_seeds(runs: list[Path], plans: list[dict], seeds: list[int]) -> list[dict]:
@@ -72,7 +86,7 @@ def kept_seeds(runs: list[Path], plans: list[dict], seeds: list[int]) -> list[di
     return [{**plan, "seeds": [s for s in plan["seeds"] if s in seeds]} for plan in plans]
 
 
-def pool(runs: list[Path], out: Path, seeds: list[int] | None = None) -> dict[str, Path]:
+def pool(runs: list[Path], out: Path, seeds: list[int] | None = None, per_seed_data: bool = False) -> dict[str, Path]:
     """Writes the pooled folder (of `seeds` only, if given) and its report; returns the report's paths."""
     if out.exists():
         raise FileExistsError(f"{out} exists; pick a new --out (nothing is overwritten)")
@@ -80,7 +94,7 @@ def pool(runs: list[Path], out: Path, seeds: list[int] | None = None) -> dict[st
     if seeds is not None:
         plans = kept_seeds(runs, plans, seeds)
         runs, plans = [r for r, pl in zip(runs, plans, strict=True) if pl["seeds"]], [pl for pl in plans if pl["seeds"]]
-    plan = pooled_plan(runs, plans)
+    plan = pooled_plan(runs, plans, per_seed_data)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
@@ -107,11 +121,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("runs", nargs="+", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--seeds", type=int, nargs="+", help="keep only these seeds (then one run is enough)")
+    p.add_argument("--per-seed-data", action="store_true",
+                   help="the runs trained on datasets of their own size (one per seed); listed per seed")
     args = p.parse_args(argv)
     if len(args.runs) < 2 and args.seeds is None:
         p.error("give at least two runs to pool, or --seeds to keep some seeds of one")
     try:
-        paths = pool(args.runs, args.out, args.seeds)
+        paths = pool(args.runs, args.out, args.seeds, args.per_seed_data)
     except (ValueError, FileNotFoundError, FileExistsError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

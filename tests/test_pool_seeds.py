@@ -99,3 +99,21 @@ def test_seeds_keeps_only_those_seeds_of_one_or_more_runs(tmp_path, capsys):
     assert "--seeds [5] are in none of" in capsys.readouterr().err and not (tmp_path / "bad").exists()
     with pytest.raises(SystemExit):
         pool_seeds.main([str(a), "--out", str(tmp_path / "one")])  # one run without --seeds: nothing to pool
+
+
+def test_per_seed_data_pools_runs_trained_on_datasets_of_their_own_size(tmp_path, capsys):
+    a = fake_run(tmp_path / "a", [0], [4], train_frames=54000, epochs=71.1)
+    b = fake_run(tmp_path / "b", [1], [2], train_frames=52400, epochs=73.3)
+    assert pool_seeds.main([str(a), str(b), "--out", str(tmp_path / "refused")]) == 1
+    assert "in its plan's 'epochs': 73.3 against 71.1" in capsys.readouterr().err
+    out = tmp_path / "pooled"
+    assert pool_seeds.main([str(a), str(b), "--per-seed-data", "--out", str(out)]) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["seeds"] == [0, 1] and plan["train_frames"] == "52400-54000" and plan["epochs"] == "71.1-73.3"
+    assert plan["per_seed"] == {
+        "0": {"dataset": str(a / "data"), "train_frames": 54000, "epochs": 71.1, "checkpoint_every_steps": 50},
+        "1": {"dataset": str(b / "data"), "train_frames": 52400, "epochs": 73.3, "checkpoint_every_steps": 50}}
+    assert "52400-54000 frames" in (out / "table.md").read_text()
+    c = fake_run(tmp_path / "c", [2], [1], steps=200)  # everything else must still agree
+    assert pool_seeds.main([str(a), str(c), "--per-seed-data", "--out", str(tmp_path / "q")]) == 1
+    assert "in its plan's 'steps': 200 against 100" in capsys.readouterr().err and not (tmp_path / "q").exists()
