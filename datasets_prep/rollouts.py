@@ -100,11 +100,12 @@ def _batch(policy, env_id: str, family: str, seeds: list[int], noise_seed: int) 
         steps = [{"obs": [], "act": [], "rew": [], "succ": []} for _ in envs]
         ended = [None] * len(envs)  # None while running, else whether the env terminated it
         gen = torch.Generator().manual_seed(noise_seed)
+        device = next(policy.parameters()).device  # the preprocessor moves the state there
         while any(e is None for e in ended):
-            noise = torch.randn(len(envs), low.shape[0], generator=gen)
+            noise = torch.randn(len(envs), low.shape[0], generator=gen).to(device)  # drawn on the CPU: reproducible
             with torch.no_grad():
                 batch = policy.preprocessor({"observation.state": torch.as_tensor(obs, dtype=torch.float32)})
-                action = policy.postprocessor(policy.predict_action_chunk(batch, noise=noise)[:, 0]).numpy()
+                action = policy.postprocessor(policy.predict_action_chunk(batch, noise=noise)[:, 0]).cpu().numpy()
             action = np.clip(action, low, high)  # what the env steps with, so what the data record
             for i, env in enumerate(envs):
                 if ended[i] is not None:
