@@ -2920,6 +2920,101 @@ for r in sc025_pen_repro recipe_jump0.5_pen_30k {" ".join(f"sc025_jump{j}_pen_30
 """
 
 
+SELFIMIT_PEN = "selfimit_pen"  # seeds 0-4, each trained on its own model's rollouts (MuJoCo 4.0.1)
+SELFIMIT_WALKER = "selfimit_walker_60k"  # seeds 0-1, one dataset from the packed recipe models' rollouts
+SELFIMIT_WALKER_BASE = "preset60k_seeds01_walker2d"  # the 60k ensemble preset, the same seeds and test episodes
+SELFIMIT_TEACHER = "ensemble_pack_walker2d"  # the teacher's own test cells (seed 0's episodes)
+SELFIMIT_PEN_VERDICT = ("**Level on pen.** The students are within chance of their teachers at every N, so still short of the\n"
+                        "  expert's 85.9% and of the goal's 87%: the kept successes teach a policy what it already does where it\n"
+                        "  already succeeds, and the starts where it fails stay out of them (on the test episodes pen's hard\n"
+                        "  starts are largely its expert's too: \"The bar where the policies are scored\").")
+
+
+def rollout_records(run: str) -> dict[str, dict]:
+    """The `rollouts` records (djfm-prep --rollouts) of a run's training data, by file stem (seed<k>, data)."""
+    return {p.stem: json.loads(p.read_text())["rollouts"] for p in sorted((Path("docs/results") / run / "rollouts").glob("*.json"))}
+
+
+def selfimit_walker_part() -> str:
+    """Walker2d: the 60k ensemble preset trained on the expert's 8 episodes and the packed recipe models' survivors."""
+    if not has_run(SELFIMIT_WALKER):
+        return ""
+    rec = rollout_records(SELFIMIT_WALKER)["data"]
+    table = method_rows("Walker2d ensemble (5 networks, 60k steps), Euler, noise_scale 0, seeds 0-1 x 100 episodes", (
+        ("the 60k preset, on the 8 expert episodes", SELFIMIT_WALKER_BASE, True, "FM"),
+        (f"+ the teacher's {rec['succeeded']} surviving rollouts", SELFIMIT_WALKER, True, "FM"),
+        ("the teacher: the 5 recipe 312k models packed, seed 0's test episodes", SELFIMIT_TEACHER, True, "FM")))
+    return f"""
+**Walker2d.** The teacher is the best Walker2d policy with weights on disk: the 5 recipe models at 312k steps packed
+into one ensemble (`djfm-ensemble`, section "An ensemble in one checkpoint"), set to Euler, N = {rec['num_inference_steps']} and
+noise_scale {rec['noise_scale']:g} in its config. Of its {rec['rollouts']} rollouts (reset seeds {rec['seed']}-{rec['seed'] + rec['rollouts'] - 1}),
+{rec['succeeded']} survive the 1,000 steps; their {rec['kept_frames']:,} frames are appended to the 7,477 expert frames, and the
+60k ensemble preset (5 members) is trained on that, seeds 0-1, against the 60k preset on the same seeds and test episodes.
+
+{table}
+- **Walker2d: the students give** {paired_line(SELFIMIT_WALKER, SELFIMIT_WALKER_BASE, "the 60k preset", "FM", "euler")}.
+- {SELFIMIT_WALKER_VERDICT}
+"""
+
+
+def selfimit_section() -> str:
+    """djfm-prep --rollouts: each preset's own successful episodes appended to the expert's, then retrained."""
+    if not has_run(SELFIMIT_PEN):
+        return ""
+    recs = rollout_records(SELFIMIT_PEN)
+    kept = [r["succeeded"] for r in recs.values()]
+    frames = [r["kept_frames"] for r in recs.values()]
+    tried = {r["rollouts"] for r in recs.values()}
+    assert len(tried) == 1 and len(recs) == 5, recs.keys()
+    base = PEN_PRESET_ON["4.0.1"]
+    plan = json.loads((Path("docs/results") / SELFIMIT_PEN / "plan.json").read_text())
+    table = method_rows("pen shortcut preset, dense-jump, seeds 0-4 x 100 episodes; MuJoCo 4.0.1", (
+        ("the preset retrained (2026-12-21), on the 30 expert episodes", base, True),
+        (f"+ each seed's own successful rollouts ({min(kept)}-{max(kept)} of {tried.pop()})", SELFIMIT_PEN, True)))
+    first = next(iter(recs.values()))
+    return f"""## The policy's own successful episodes: filtered self-imitation (`djfm-prep --rollouts`)
+
+Every change above trains on the expert's episodes alone, and of the levers measured only more expert data closed
+most of the Walker2d gap. A policy can make data of its own: roll it out in the simulator, keep the episodes that
+succeed by the task's rule, append them to the expert's and train again, one round of filtered self-imitation
+(expert iteration; filtered BC on the policy's own rollouts). `djfm-prep --rollouts CHECKPOINT K` does the first
+part (`datasets_prep/rollouts.py`). It uses the simulator and its success signal, which imitation from a fixed
+dataset does not have, so it is outside the setting of the paper and of the goal's data sizes. It is measured as a
+diagnostic, like the 50-episode one, and not made a preset.
+
+**Pen.** Each seed's retrained preset model (dense-jump, N = {first['num_inference_steps']}, noise_scale {first['noise_scale']:g}) is rolled out {first['rollouts']} times in
+{first['env_id']}, the data's own env (200 steps; success: the goal reached at some step), reset seeds
+{first['seed']}-{first['seed'] + first['rollouts'] - 1}. {min(kept)}-{max(kept)} succeed, and their {min(frames):,}-{max(frames):,} frames are appended
+to the 6,000 expert frames. The preset is then retrained from scratch on that seed's set (30k steps, which is
+{plan['epochs']} epochs of the larger set instead of 640) and evaluated on the usual test episodes.
+
+{table}
+- **Pen: the students give** {paired_line(SELFIMIT_PEN, base, "the preset", "FM-DJ", "dense_jump")}.
+- {SELFIMIT_PEN_VERDICT}
+{selfimit_walker_part()}
+Commands:
+
+```bash
+P="pen --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg"
+for s in 0 1 2 3 4; do  # the retrained preset's models (section "Pen beyond the shortcut preset")
+  djfm-prep minari djfm/pen/expert-v0 --episodes 30 --output runs/selfimit_pen_data/seed$s \\
+    --rollouts runs/sc025_pen_repro/train/uniform_seed$s/checkpoints/last/pretrained_model 300
+  djfm-bench run $P --seeds $s --train-arg=--policy.shortcut_fraction=0.25 --dataset-root runs/selfimit_pen_data/seed$s \\
+    --out runs/selfimit_pen_s$s; done
+python benchmarks/pool_seeds.py runs/selfimit_pen_s{{0,1,2,3,4}} --per-seed-data --out runs/selfimit_pen
+# Walker2d: the teacher, then one dataset for both seeds
+M=docs/results/recipe_walker2d_5x100/train; L=checkpoints/312000/pretrained_model
+djfm-ensemble $M/uniform_seed{{0,1,2,3,4}}/$L --out runs/selfimit_walker_teacher  # then solver euler, N 4, noise_scale 0 in its config.json
+djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --rollouts runs/selfimit_walker_teacher 100 --output runs/selfimit_walker_data
+djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
+  --dataset-root runs/selfimit_walker_data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
+  --eval-arg=--policy.noise_scale=0.0 --seeds 0 1 --steps 60000 --jobs 2 --out runs/selfimit_walker_60k
+for r in selfimit_pen selfimit_walker_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+# the rollout records: meta/djfm_source.json's "rollouts" of each dataset, under docs/results/<run>/rollouts/
+```
+"""
+
+
 def warm_section() -> str:
     """warm_start_t, an inference choice, on archived Walker2d ensembles and the pen recipe: no retraining."""
     if not all(has_run(warm) for _, warm, _ in WARM_PAIRS):
@@ -3537,7 +3632,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}
+{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}{selfimit_section()}
 ## Commands
 
 ```bash
