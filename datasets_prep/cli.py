@@ -17,6 +17,7 @@ from pathlib import Path
 from datasets_prep import __version__
 from datasets_prep.errors import DatasetPrepError
 from datasets_prep.rollouts import DEFAULT_SEED as DEFAULT_ROLLOUT_SEED
+from datasets_prep.rollouts import Rollouts
 
 EXIT_USER_ERROR = 2
 EXIT_PUSH_FAILED = 1
@@ -164,8 +165,6 @@ def _corrective(args: argparse.Namespace):
 
 def _rollouts(args: argparse.Namespace):
     """The --rollouts settings, checked before any source is opened; None without --rollouts."""
-    from datasets_prep.rollouts import Rollouts
-
     if args.rollouts is None:
         if args.rollouts_seed is not None:
             raise DatasetPrepError("--rollouts-seed only makes sense with --rollouts")
