@@ -2921,13 +2921,20 @@ for r in sc025_pen_repro recipe_jump0.5_pen_30k {" ".join(f"sc025_jump{j}_pen_30
 
 
 SELFIMIT_PEN = "selfimit_pen"  # seeds 0-4, each trained on its own model's rollouts (MuJoCo 4.0.1)
-SELFIMIT_WALKER = "selfimit_walker_60k"  # seeds 0-1, one dataset from the packed recipe models' rollouts
-SELFIMIT_WALKER_BASE = "preset60k_seeds01_walker2d"  # the 60k ensemble preset, the same seeds and test episodes
+SELFIMIT_WALKER = "selfimit_walker_60k"  # seeds 0-4 (run as 0-1 and 2-4), one dataset from the packed recipe models' rollouts
+SELFIMIT_WALKER_BASE = "recipe_walker2d_ensemble5_60k"  # the 60k ensemble preset, the same seeds and test episodes
 SELFIMIT_TEACHER = "ensemble_pack_walker2d"  # the teacher's own test cells (seed 0's episodes)
 SELFIMIT_PEN_VERDICT = ("**Level on pen.** The students are within chance of their teachers at every N, so still short of the\n"
                         "  expert's 85.9% and of the goal's 87%: the kept successes teach a policy what it already does where it\n"
                         "  already succeeds, and the starts where it fails stay out of them (on the test episodes pen's hard\n"
                         "  starts are largely its expert's too: \"The bar where the policies are scored\").")
+
+SELFIMIT_WALKER_VERDICT = ("**Level on Walker2d too.** Seeds 0-1 alone had the students 6.5-8.5 points higher at N = 1-16, where\n"
+                           "  the 60k preset's seed 1 was weak (22-71%); over 5 seeds they are within chance of it at every N.\n"
+                           "  Twelve times the frames, from a teacher at 71-81% survival, give the policy the preset already is:\n"
+                           "  the 50 expert episodes' lift (section \"Filtered BC and the amount of data\") came with the expert's own\n"
+                           "  actions on 42 more starts, and these frames carry the teacher's, which are no better than the student's.\n"
+                           "  `--rollouts` stays an option, out of the presets.")
 
 
 def rollout_records(run: str) -> dict[str, dict]:
@@ -2940,7 +2947,7 @@ def selfimit_walker_part() -> str:
     if not has_run(SELFIMIT_WALKER):
         return ""
     rec = rollout_records(SELFIMIT_WALKER)["data"]
-    table = method_rows("Walker2d ensemble (5 networks, 60k steps), Euler, noise_scale 0, seeds 0-1 x 100 episodes", (
+    table = method_rows("Walker2d ensemble (5 networks, 60k steps), Euler, noise_scale 0, seeds 0-4 x 100 episodes", (
         ("the 60k preset, on the 8 expert episodes", SELFIMIT_WALKER_BASE, True, "FM"),
         (f"+ the teacher's {rec['succeeded']} surviving rollouts", SELFIMIT_WALKER, True, "FM"),
         ("the teacher: the 5 recipe 312k models packed, seed 0's test episodes", SELFIMIT_TEACHER, True, "FM")))
@@ -2949,7 +2956,8 @@ def selfimit_walker_part() -> str:
 into one ensemble (`djfm-ensemble`, section "An ensemble in one checkpoint"), set to Euler, N = {rec['num_inference_steps']} and
 noise_scale {rec['noise_scale']:g} in its config. Of its {rec['rollouts']} rollouts (reset seeds {rec['seed']}-{rec['seed'] + rec['rollouts'] - 1}),
 {rec['succeeded']} survive the 1,000 steps; their {rec['kept_frames']:,} frames are appended to the 7,477 expert frames, and the
-60k ensemble preset (5 members) is trained on that, seeds 0-1, against the 60k preset on the same seeds and test episodes.
+60k ensemble preset (5 members) is trained on that, seeds 0-4, against the 60k preset on the same seeds and test episodes.
+The teacher cost 5 x 312k steps of one network; the student is the 60k preset's training again, on 12x the frames.
 
 {table}
 - **Walker2d: the students give** {paired_line(SELFIMIT_WALKER, SELFIMIT_WALKER_BASE, "the 60k preset", "FM", "euler")}.
@@ -3008,7 +3016,9 @@ djfm-ensemble $M/uniform_seed{{0,1,2,3,4}}/$L --out runs/selfimit_walker_teacher
 djfm-prep minari djfm/walker2d/expert-v0 --episodes 8 --rollouts runs/selfimit_walker_teacher 100 --output runs/selfimit_walker_data
 djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 \\
   --dataset-root runs/selfimit_walker_data --config-dir runs/recipe_cfg --train-arg=--policy.ensemble_size=5 \\
-  --eval-arg=--policy.noise_scale=0.0 --seeds 0 1 --steps 60000 --jobs 2 --out runs/selfimit_walker_60k
+  --eval-arg=--policy.noise_scale=0.0 --seeds 0 1 --steps 60000 --jobs 2 --out runs/selfimit_walker_60k_s01
+# ... the same with --seeds 2 3 4 --out runs/selfimit_walker_60k_s24, then
+python benchmarks/pool_seeds.py runs/selfimit_walker_60k_s01 runs/selfimit_walker_60k_s24 --out runs/selfimit_walker_60k
 for r in selfimit_pen selfimit_walker_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # the rollout records: meta/djfm_source.json's "rollouts" of each dataset, under docs/results/<run>/rollouts/
 ```
@@ -3459,6 +3469,13 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
 - **The jump point** (`--policy.jump_t` 0.3, 0.7, 0.9 against 0.5; 5 seeds x 100, on both pen presets' models):
   no jump point is beyond chance above 0.5 at any N (the largest gain: +2.2 points, 0.3 at N = 16 on the shortcut
   preset); 0.9 is 4.4 points lower at N = 64 on the recipe (p 0.028). The presets keep the paper's 0.5.
+- **The policy's own successful episodes** (`djfm-prep --rollouts`: roll a trained policy out, keep the episodes
+  that succeed, append them to the expert's and train again; it uses the simulator, not more expert data) are
+  level on both tasks over 5 seeds: on pen each seed's 231-249 successes of 300 give 82.4-84.8% against the
+  preset's 82.2-83.2% (p >= 0.35), and on Walker2d 83 survivors of the packed recipe models (12x the expert's
+  frames) give the 60k ensemble 39.0 / 77.4 / 79.2 / 82.2 / 78.2% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%
+  (p >= 0.36; seeds 0-1 alone had looked 6.5-8.5 points higher). Sampling the pen preset with noise_scale 0.75
+  is level with 1, and 1.25 is lower at every N.
 
 {engine_section()}## What was run, and what was cut
 
