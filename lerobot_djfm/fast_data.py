@@ -253,8 +253,9 @@ def _fast_sampler_class():
 
     The stock sampler maps each shuffled position to a frame with a per-index `np.searchsorted`
     and a tensor `int()` (~7 us per index, ~0.9 ms per batch of 128 on this CPU). This subclass
-    yields the same indices in the same order from the same `(seed, epoch)` permutation; state,
-    resume and epoch advancement are LeRobot's own (only `_iter_epoch` is replaced).
+    yields the same indices in the same order from the same `(seed, epoch)` permutation; state and
+    epoch advancement are LeRobot's own. One fix on top: `set_epoch` counts from the epoch a resume
+    loaded (docs/reliability.md, row 60), where LeRobot 0.6.1's sampler replays epoch 0.
     """
     from lerobot.datasets.sampler import EpisodeAwareSampler
 
@@ -277,6 +278,15 @@ def _fast_sampler_class():
 
         def _iter_epoch(self, epoch: int, start: int):
             yield from self.epoch_indices(epoch, start)
+
+        def load_state_dict(self, state: dict) -> None:
+            super().load_state_dict(state)
+            self._epoch_offset = state["epoch"]
+
+        def set_epoch(self, epoch: int) -> None:
+            """accelerate's DataLoaderShard calls this with its own pass count, which starts at 0 in a resumed
+            process; counted from the loaded epoch, a resume continues that epoch's permutation."""
+            super().set_epoch(epoch + getattr(self, "_epoch_offset", 0))
 
     VectorizedEpisodeAwareSampler.__name__ = "EpisodeAwareSampler"
     VectorizedEpisodeAwareSampler.__qualname__ = "EpisodeAwareSampler"

@@ -25,7 +25,10 @@ from safetensors.torch import load_file
 from helpers import cli_env, make_tiny_dataset, run_cli
 from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
 
-STEPS, HALF = 400, 200  # epoch = 1200 frames / batch 4 = 300 steps: the kill lands mid-epoch 0
+STEPS, HALF = 400, 200
+# epoch = 140 frames / batch 4 = 35 steps: the kill lands mid-epoch 5 (step 200 = 5 x 35 + 25), past epoch 0,
+# where LeRobot 0.6.1's own sampler would resume with epoch 0's order (docs/reliability.md, row 60)
+EPISODES, EPISODE_LEN = 4, 35
 
 
 def train_args(root: Path, out: Path, steps: int = STEPS) -> list[str]:
@@ -55,7 +58,7 @@ def tree_hashes(directory: Path) -> dict[str, str]:
 def runs(tmp_path_factory):
     """Run A straight to STEPS; run B SIGTERM-ed after its HALF checkpoint, then resumed to STEPS."""
     tmp = tmp_path_factory.mktemp("resume")
-    root = make_tiny_dataset(tmp / "data", n_episodes=4, episode_len=300)
+    root = make_tiny_dataset(tmp / "data", n_episodes=EPISODES, episode_len=EPISODE_LEN)
     run_a, run_b = tmp / "A", tmp / "B"
     run_cli(train_args(root, run_a), tmp)
 
@@ -86,7 +89,7 @@ def test_sigterm_then_resume_reaches_the_same_final_step_and_weights(runs):
     final = f"{STEPS:06d}"
     ckpt_a, ckpt_b = runs["A"] / "checkpoints" / final, runs["B"] / "checkpoints" / final
     assert os.readlink(runs["B"] / "checkpoints" / "last") == final
-    assert "Resuming data order at epoch 0, sample 800" in runs["resume_log"]  # 200 steps x batch 4
+    assert "Resuming data order at epoch 5, sample 100" in runs["resume_log"]  # (200 - 5 x 35) steps x batch 4
     for ckpt in (ckpt_a, ckpt_b):
         assert json.loads((ckpt / "training_state" / "training_step.json").read_text())["step"] == STEPS
 
@@ -283,11 +286,13 @@ def test_forward_logs_the_same_keys_in_every_case():
     assert keys == {("loss",)}
 
 
-@pytest.mark.parametrize("sampler_kind", ["lerobot", "djfm_vectorised"])
-@pytest.mark.xfail(strict=True, reason=(
+LEROBOT_RESUME_BUG = pytest.mark.xfail(strict=True, reason=(
     "LeRobot 0.6.1: the resumed EpisodeAwareSampler epoch is reset to 0 by accelerate's "
     "DataLoaderShard.__iter__ (set_epoch(self.iteration) with iteration=0 in a new process), so a run "
     "resumed after epoch 0 replays epoch 0's permutation from the saved offset; see docs/reliability.md"))
+
+
+@pytest.mark.parametrize("sampler_kind", [pytest.param("lerobot", marks=LEROBOT_RESUME_BUG), "djfm_vectorised"])
 def test_resumed_data_order_continues_the_saved_epoch(sampler_kind):
     """lerobot-train's resume path for the sampler, as it builds and wraps it (no Accelerator needed)."""
     from accelerate.data_loader import prepare_data_loader
@@ -307,9 +312,9 @@ def test_resumed_data_order_continues_the_saved_epoch(sampler_kind):
                                    put_on_device=False)
 
     straight = iter(_cycle(loader()))
-    expected = [next(straight).tolist() for _ in range(step + 4)][step:]
+    expected = [next(straight).tolist() for _ in range(step + 12)][step:]  # into the epoch after the resumed one
     resumed = iter(_cycle(loader(compute_sampler_state(step, 60, batch_size, 1))))
-    assert [next(resumed).tolist() for _ in range(4)] == expected
+    assert [next(resumed).tolist() for _ in range(12)] == expected
 
 
 def _cycle(iterable):
