@@ -2921,10 +2921,15 @@ for r in sc025_pen_repro recipe_jump0.5_pen_30k {" ".join(f"sc025_jump{j}_pen_30
 
 
 SELFIMIT_PEN = "selfimit_pen"  # seeds 0-4, each trained on its own model's rollouts (MuJoCo 4.0.1)
+SELFIMIT2_PEN = "selfimit2_pen"  # round 2: each round-1 student's rollouts, on the 30 expert episodes again
+SELFIMIT2_PEN_VERDICT = ("Higher at N >= 2 and lower at N = 1, but beyond chance at one N of five (p 0.029 at N = 16, where it\n"
+                         "  reaches 86.8%, the best 5-seed pen cell here). Three layers had 86.6% there on these seeds, and seeds 5-9 did\n"
+                         "  not repeat it; retraining alone moved the preset by up to 2.2 points. Seeds 5-9 have to confirm the\n"
+                         "  second round before a preset takes it.")
 SELFIMIT_WALKER = "selfimit_walker_60k"  # seeds 0-4 (run as 0-1 and 2-4), one dataset from the packed recipe models' rollouts
 SELFIMIT_WALKER_BASE = "recipe_walker2d_ensemble5_60k"  # the 60k ensemble preset, the same seeds and test episodes
 SELFIMIT_TEACHER = "ensemble_pack_walker2d"  # the teacher's own test cells (seed 0's episodes)
-SELFIMIT_PEN_VERDICT = ("**Level on pen.** The students are within chance of their teachers at every N, so still short of the\n"
+SELFIMIT_PEN_VERDICT = ("**One round is level on pen.** The students are within chance of their teachers at every N, so still short of the\n"
                         "  expert's 85.9% and of the goal's 87%: the kept successes teach a policy what it already does where it\n"
                         "  already succeeds, and the starts where it fails stay out of them (on the test episodes pen's hard\n"
                         "  starts are largely its expert's too: \"The bar where the policies are scored\").")
@@ -2978,8 +2983,15 @@ def selfimit_section() -> str:
     plan = json.loads((Path("docs/results") / SELFIMIT_PEN / "plan.json").read_text())
     table = method_rows("pen shortcut preset, dense-jump, seeds 0-4 x 100 episodes; MuJoCo 4.0.1", (
         ("the preset retrained (2026-12-21), on the 30 expert episodes", base, True),
-        (f"+ each seed's own successful rollouts ({min(kept)}-{max(kept)} of {tried.pop()})", SELFIMIT_PEN, True)))
+        (f"+ each seed's own successful rollouts ({min(kept)}-{max(kept)} of {tried.pop()})", SELFIMIT_PEN, True),
+        ("round 2: + the round-1 student's own successful rollouts instead", SELFIMIT2_PEN, False)))
     first = next(iter(recs.values()))
+    round2 = ""
+    if has_run(SELFIMIT2_PEN):
+        kept2 = [r["succeeded"] for r in rollout_records(SELFIMIT2_PEN).values()]
+        round2 = (f"- **A second round** (each round-1 student rolled out 300 times, {min(kept2)}-{max(kept2)} successes on the 30\n"
+                  f"  expert episodes, retrained) gives {paired_line(SELFIMIT2_PEN, base, 'the preset', 'FM-DJ', 'dense_jump')}.\n"
+                  f"  {SELFIMIT2_PEN_VERDICT}\n")
     return f"""## The policy's own successful episodes: filtered self-imitation (`djfm-prep --rollouts`)
 
 Every change above trains on the expert's episodes alone, and of the levers measured only more expert data closed
@@ -2998,7 +3010,7 @@ to the 6,000 expert frames. The preset is then retrained from scratch on that se
 
 {table}
 - **Pen: the students give** {paired_line(SELFIMIT_PEN, base, "the preset", "FM-DJ", "dense_jump")}.
-- {SELFIMIT_PEN_VERDICT}
+{round2}- {SELFIMIT_PEN_VERDICT}
 {selfimit_walker_part()}
 Commands:
 
@@ -3010,6 +3022,9 @@ for s in 0 1 2 3 4; do  # the retrained preset's models (section "Pen beyond the
   djfm-bench run $P --seeds $s --train-arg=--policy.shortcut_fraction=0.25 --dataset-root runs/selfimit_pen_data/seed$s \\
     --out runs/selfimit_pen_s$s; done
 python benchmarks/pool_seeds.py runs/selfimit_pen_s{{0,1,2,3,4}} --per-seed-data --out runs/selfimit_pen
+# round 2: the same loop with --rollouts runs/selfimit_pen_s$s/train/uniform_seed$s/checkpoints/last/pretrained_model 300,
+# --output runs/selfimit2_pen_data/seed$s and --out runs/selfimit2_pen_s$s, then
+python benchmarks/pool_seeds.py runs/selfimit2_pen_s{{0,1,2,3,4}} --per-seed-data --out runs/selfimit2_pen
 # Walker2d: the teacher, then one dataset for both seeds
 M=docs/results/recipe_walker2d_5x100/train; L=checkpoints/312000/pretrained_model
 djfm-ensemble $M/uniform_seed{{0,1,2,3,4}}/$L --out runs/selfimit_walker_teacher  # then solver euler, N 4, noise_scale 0 in its config.json
@@ -3019,7 +3034,7 @@ djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --e
   --eval-arg=--policy.noise_scale=0.0 --seeds 0 1 --steps 60000 --jobs 2 --out runs/selfimit_walker_60k_s01
 # ... the same with --seeds 2 3 4 --out runs/selfimit_walker_60k_s24, then
 python benchmarks/pool_seeds.py runs/selfimit_walker_60k_s01 runs/selfimit_walker_60k_s24 --out runs/selfimit_walker_60k
-for r in selfimit_pen selfimit_walker_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+for r in selfimit_pen selfimit2_pen selfimit_walker_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # the rollout records: meta/djfm_source.json's "rollouts" of each dataset, under docs/results/<run>/rollouts/
 ```
 """
