@@ -2922,10 +2922,12 @@ for r in sc025_pen_repro recipe_jump0.5_pen_30k {" ".join(f"sc025_jump{j}_pen_30
 
 SELFIMIT_PEN = "selfimit_pen"  # seeds 0-4, each trained on its own model's rollouts (MuJoCo 4.0.1)
 SELFIMIT2_PEN = "selfimit2_pen"  # round 2: each round-1 student's rollouts, on the 30 expert episodes again
-SELFIMIT2_PEN_VERDICT = ("Higher at N >= 2 and lower at N = 1, but beyond chance at one N of five (p 0.029 at N = 16, where it\n"
-                         "  reaches 86.8%, the best 5-seed pen cell here). Three layers had 86.6% there on these seeds, and seeds 5-9 did\n"
-                         "  not repeat it; retraining alone moved the preset by up to 2.2 points. Seeds 5-9 have to confirm the\n"
-                         "  second round before a preset takes it.")
+SELFIMIT3_PEN = "selfimit3_pen"  # round 3: each round-2 student's rollouts, on the 30 expert episodes again
+SELFIMIT2_PEN_VERDICT = ("Higher at N >= 2 and lower at N = 1, beyond chance at one N of five (p 0.029 at N = 16, 86.8%, the best\n"
+                         "  5-seed pen cell here; three layers had 86.6% there on these seeds, and seeds 5-9 did not repeat it).")
+SELFIMIT3_PEN_VERDICT = ("**The rounds do not build up.** The second round's lift (up to +3.8 points) is gone in the third, which\n"
+                         "  is level with the preset again. With one N of five beyond chance, it reads as the spread of retraining\n"
+                         "  (which alone moved the preset by up to 2.2 points), not a gain. No round is taken into a preset.")
 SELFIMIT_WALKER = "selfimit_walker_60k"  # seeds 0-4 (run as 0-1 and 2-4), one dataset from the packed recipe models' rollouts
 SELFIMIT_WALKER_BASE = "recipe_walker2d_ensemble5_60k"  # the 60k ensemble preset, the same seeds and test episodes
 SELFIMIT_TEACHER = "ensemble_pack_walker2d"  # the teacher's own test cells (seed 0's episodes)
@@ -2984,7 +2986,8 @@ def selfimit_section() -> str:
     table = method_rows("pen shortcut preset, dense-jump, seeds 0-4 x 100 episodes; MuJoCo 4.0.1", (
         ("the preset retrained (2026-12-21), on the 30 expert episodes", base, True),
         (f"+ each seed's own successful rollouts ({min(kept)}-{max(kept)} of {tried.pop()})", SELFIMIT_PEN, True),
-        ("round 2: + the round-1 student's own successful rollouts instead", SELFIMIT2_PEN, False)))
+        ("round 2: + the round-1 student's own successful rollouts instead", SELFIMIT2_PEN, False),
+        ("round 3: + the round-2 student's own successful rollouts instead", SELFIMIT3_PEN, False)))
     first = next(iter(recs.values()))
     round2 = ""
     if has_run(SELFIMIT2_PEN):
@@ -2992,6 +2995,11 @@ def selfimit_section() -> str:
         round2 = (f"- **A second round** (each round-1 student rolled out 300 times, {min(kept2)}-{max(kept2)} successes on the 30\n"
                   f"  expert episodes, retrained) gives {paired_line(SELFIMIT2_PEN, base, 'the preset', 'FM-DJ', 'dense_jump')}.\n"
                   f"  {SELFIMIT2_PEN_VERDICT}\n")
+    if has_run(SELFIMIT3_PEN):
+        kept3 = [r["succeeded"] for r in rollout_records(SELFIMIT3_PEN).values()]
+        round2 += (f"- **A third round** (from the round-2 students, {min(kept3)}-{max(kept3)} successes of 300) gives "
+                   f"{paired_line(SELFIMIT3_PEN, base, 'the preset', 'FM-DJ', 'dense_jump')}.\n"
+                   f"- {SELFIMIT3_PEN_VERDICT}\n")
     return f"""## The policy's own successful episodes: filtered self-imitation (`djfm-prep --rollouts`)
 
 Every change above trains on the expert's episodes alone, and of the levers measured only more expert data closed
@@ -3025,6 +3033,8 @@ python benchmarks/pool_seeds.py runs/selfimit_pen_s{{0,1,2,3,4}} --per-seed-data
 # round 2: the same loop with --rollouts runs/selfimit_pen_s$s/train/uniform_seed$s/checkpoints/last/pretrained_model 300,
 # --output runs/selfimit2_pen_data/seed$s and --out runs/selfimit2_pen_s$s, then
 python benchmarks/pool_seeds.py runs/selfimit2_pen_s{{0,1,2,3,4}} --per-seed-data --out runs/selfimit2_pen
+# round 3 likewise, from runs/selfimit2_pen_s$s into runs/selfimit3_pen_data/seed$s and runs/selfimit3_pen_s$s, then
+python benchmarks/pool_seeds.py runs/selfimit3_pen_s{{0,1,2,3,4}} --per-seed-data --out runs/selfimit3_pen
 # Walker2d: the teacher, then one dataset for both seeds
 M=docs/results/recipe_walker2d_5x100/train; L=checkpoints/312000/pretrained_model
 djfm-ensemble $M/uniform_seed{{0,1,2,3,4}}/$L --out runs/selfimit_walker_teacher  # then solver euler, N 4, noise_scale 0 in its config.json
@@ -3034,7 +3044,7 @@ djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --e
   --eval-arg=--policy.noise_scale=0.0 --seeds 0 1 --steps 60000 --jobs 2 --out runs/selfimit_walker_60k_s01
 # ... the same with --seeds 2 3 4 --out runs/selfimit_walker_60k_s24, then
 python benchmarks/pool_seeds.py runs/selfimit_walker_60k_s01 runs/selfimit_walker_60k_s24 --out runs/selfimit_walker_60k
-for r in selfimit_pen selfimit2_pen selfimit_walker_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+for r in selfimit_pen selfimit2_pen selfimit3_pen selfimit_walker_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # the rollout records: meta/djfm_source.json's "rollouts" of each dataset, under docs/results/<run>/rollouts/
 ```
 """
@@ -3489,8 +3499,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   level on both tasks over 5 seeds: on pen each seed's 231-249 successes of 300 give 82.4-84.8% against the
   preset's 82.2-83.2% (p >= 0.35), and on Walker2d 83 survivors of the packed recipe models (12x the expert's
   frames) give the 60k ensemble 39.0 / 77.4 / 79.2 / 82.2 / 78.2% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%
-  (p >= 0.36; seeds 0-1 alone had looked 6.5-8.5 points higher). Sampling the pen preset with noise_scale 0.75
-  is level with 1, and 1.25 is lower at every N.
+  (p >= 0.36; seeds 0-1 alone had looked 6.5-8.5 points higher). On pen a second round looked higher at N >= 2
+  (up to 86.8% at N = 16, p 0.029, the only N beyond chance) and a third fell back to the preset's level
+  (80.8-83.4%). Sampling the pen preset with noise_scale 0.75 is level with 1, and 1.25 is lower at every N.
 
 {engine_section()}## What was run, and what was cut
 
