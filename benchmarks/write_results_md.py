@@ -3000,7 +3000,8 @@ def selfimit_section() -> str:
         round2 += (f"- **A third round** (from the round-2 students, {min(kept3)}-{max(kept3)} successes of 300) gives "
                    f"{paired_line(SELFIMIT3_PEN, base, 'the preset', 'FM-DJ', 'dense_jump')}.\n"
                    f"- {SELFIMIT3_PEN_VERDICT}\n")
-    return f"""## The policy's own successful episodes: filtered self-imitation (`djfm-prep --rollouts`)
+    return f"""
+## The policy's own successful episodes: filtered self-imitation (`djfm-prep --rollouts`)
 
 Every change above trains on the expert's episodes alone, and of the levers measured only more expert data closed
 most of the Walker2d gap. A policy can make data of its own: roll it out in the simulator, keep the episodes that
@@ -3018,7 +3019,8 @@ to the 6,000 expert frames. The preset is then retrained from scratch on that se
 
 {table}
 - **Pen: the students give** {paired_line(SELFIMIT_PEN, base, "the preset", "FM-DJ", "dense_jump")}.
-{round2}- {SELFIMIT_PEN_VERDICT}
+- {SELFIMIT_PEN_VERDICT}
+{round2}
 {selfimit_walker_part()}
 Commands:
 
