@@ -2958,8 +2958,7 @@ def selfimit_walker_part() -> str:
         ("the 60k preset, on the 8 expert episodes", SELFIMIT_WALKER_BASE, True, "FM"),
         (f"+ the teacher's {rec['succeeded']} surviving rollouts", SELFIMIT_WALKER, True, "FM"),
         ("the teacher: the 5 recipe 312k models packed, seed 0's test episodes", SELFIMIT_TEACHER, True, "FM")))
-    return f"""
-**Walker2d.** The teacher is the best Walker2d policy with weights on disk: the 5 recipe models at 312k steps packed
+    return f"""**Walker2d.** The teacher is the best Walker2d policy with weights on disk: the 5 recipe models at 312k steps packed
 into one ensemble (`djfm-ensemble`, section "An ensemble in one checkpoint"), set to Euler, N = {rec['num_inference_steps']} and
 noise_scale {rec['noise_scale']:g} in its config. Of its {rec['rollouts']} rollouts (reset seeds {rec['seed']}-{rec['seed'] + rec['rollouts'] - 1}),
 {rec['succeeded']} survive the 1,000 steps; their {rec['kept_frames']:,} frames are appended to the 7,477 expert frames, and the
