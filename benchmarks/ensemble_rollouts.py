@@ -31,7 +31,8 @@ import torch
 from tqdm import tqdm
 
 from lerobot_djfm import DenseJumpFlowPolicy
-from lerobot_djfm.envs.configs import TASKS, task_spec
+from lerobot_djfm.envs.configs import task_family as family_of
+from lerobot_djfm.envs.configs import task_spec
 from lerobot_djfm.envs.wrappers import make_state_env
 from lerobot_djfm.bench.stats import wilson_ci95
 
@@ -50,7 +51,7 @@ def load_member(path: Path, solver: str, n: int, noise_scale: float) -> DenseJum
 
 def task_family(task: str) -> str:
     """The env family ('mujoco', 'adroit') of a benchmark task."""
-    family = next((f for f, tasks in TASKS.items() if task in tasks), None)
+    family = family_of(task)
     if family is None:
         raise SystemExit(f"error: unknown task {task!r}; expected a djfm benchmark task, e.g. Walker2d-v5 or "
                          "AdroitHandPenSparse-v1")

@@ -70,10 +70,9 @@ def pooled_plan(runs: list[Path], plans: list[dict] | None = None, per_seed_data
     if per_seed_data:
         keys = ("dataset", *PER_SEED_DATA_KEYS)
         pooled["per_seed"] = {str(seed): {k: plan.get(k) for k in keys} for plan in plans for seed in plan["seeds"]}
-        frames = [plan["train_frames"] for plan in plans]
-        pooled["train_frames"] = f"{min(frames)}-{max(frames)}" if min(frames) != max(frames) else frames[0]
-        epochs = [plan["epochs"] for plan in plans]
-        pooled["epochs"] = f"{min(epochs)}-{max(epochs)}" if min(epochs) != max(epochs) else epochs[0]
+        for key in ("train_frames", "epochs"):  # one value, or the range over the runs for the report
+            values = [plan[key] for plan in plans]
+            pooled[key] = f"{min(values)}-{max(values)}" if min(values) != max(values) else values[0]
     return pooled
 
 

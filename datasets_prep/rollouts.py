@@ -54,9 +54,9 @@ class Rollouts:
 
 def env_family(env_id: str) -> str:
     """The lerobot_djfm env family ('mujoco', 'adroit') whose wrapper steps `env_id`."""
-    from lerobot_djfm.envs.configs import TASKS
+    from lerobot_djfm.envs.configs import TASKS, task_family
 
-    family = next((f for f, tasks in TASKS.items() if env_id in tasks), None)
+    family = task_family(env_id)
     if family is None:
         known = ", ".join(sorted(t for tasks in TASKS.values() for t in tasks))
         raise DatasetPrepError(f"--rollouts cannot step {env_id}; expected one of lerobot_djfm's envs: {known}")

@@ -260,6 +260,8 @@ def _fast_sampler_class():
     from lerobot.datasets.sampler import EpisodeAwareSampler
 
     class VectorizedEpisodeAwareSampler(EpisodeAwareSampler):
+        _epoch_offset = 0  # the epoch a resume loaded (load_state_dict)
+
         def epoch_indices(self, epoch: int, start: int = 0) -> list[int]:
             """The frame indices `_iter_epoch(epoch, start)` yields, as one list."""
             if self.shuffle:
@@ -286,7 +288,7 @@ def _fast_sampler_class():
         def set_epoch(self, epoch: int) -> None:
             """accelerate's DataLoaderShard calls this with its own pass count, which starts at 0 in a resumed
             process; counted from the loaded epoch, a resume continues that epoch's permutation."""
-            super().set_epoch(epoch + getattr(self, "_epoch_offset", 0))
+            super().set_epoch(epoch + self._epoch_offset)
 
     VectorizedEpisodeAwareSampler.__name__ = "EpisodeAwareSampler"
     VectorizedEpisodeAwareSampler.__qualname__ = "EpisodeAwareSampler"

@@ -147,6 +147,22 @@ def save_checkpoint(folder: Path, policy, state_dim: int, action_dim: int, actio
     return folder
 
 
+def tiny_flow_checkpoint(folder: Path, state_dim: int, action_dim: int, *, seed: int = 0, action_mean: float = 0.1,
+                         action_std: float = 0.5, **config) -> Path:
+    """An untrained djfm checkpoint of these shapes (a 16-unit encoder, a 32-unit velocity MLP) with its
+    processors (`save_checkpoint`'s stats); `config` goes to DenseJumpFlowConfig."""
+    import torch
+    from lerobot.configs.types import FeatureType, PolicyFeature
+
+    from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
+
+    cfg = DenseJumpFlowConfig(device="cpu", obs_encoder_dims=(16,), velocity_dims=(32,), **config)
+    cfg.input_features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(state_dim,))}
+    cfg.output_features = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,))}
+    torch.manual_seed(seed)
+    return save_checkpoint(folder, DenseJumpFlowPolicy(cfg), state_dim, action_dim, action_mean, action_std)
+
+
 def save_walker2d_checkpoint(folder: Path, policy, action_mean: float = 0.1) -> Path:
     """`save_checkpoint` for a Walker2d-shaped policy (17-D state, 6-D action)."""
     return save_checkpoint(folder, policy, 17, 6, action_mean)

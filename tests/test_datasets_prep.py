@@ -1002,17 +1002,9 @@ def test_d4rl_needs_env(capsys):
 
 def _flow_checkpoint(folder: Path, state_dim: int, action_dim: int, action_std: float = 0.5, **config) -> Path:
     """An untrained djfm checkpoint of these shapes; a tiny action std keeps its actions at the mean, 0."""
-    import torch
-    from helpers import save_checkpoint
-    from lerobot.configs.types import FeatureType, PolicyFeature
+    from helpers import tiny_flow_checkpoint
 
-    from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
-
-    cfg = DenseJumpFlowConfig(device="cpu", obs_encoder_dims=(16,), velocity_dims=(32,), **config)
-    cfg.input_features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(state_dim,))}
-    cfg.output_features = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,))}
-    torch.manual_seed(0)
-    return save_checkpoint(folder, DenseJumpFlowPolicy(cfg), state_dim, action_dim, 0.0, action_std)
+    return tiny_flow_checkpoint(folder, state_dim, action_dim, action_mean=0.0, action_std=action_std, **config)
 
 
 def test_rollouts_append_the_policys_successful_episodes_last_and_record_them(minari_root, tmp_path, capsys):

@@ -5,10 +5,8 @@ import json
 import numpy as np
 import pytest
 import torch
-from lerobot.configs.types import FeatureType, PolicyFeature
 
-from helpers import load_benchmark, save_walker2d_checkpoint
-from lerobot_djfm import DenseJumpFlowConfig, DenseJumpFlowPolicy
+from helpers import load_benchmark, tiny_flow_checkpoint
 
 
 @pytest.fixture(scope="module")
@@ -18,11 +16,7 @@ def ens():
 
 def _checkpoint(folder, seed):
     """An untrained Walker2d-shaped djfm checkpoint (17-D state, 6-D action) with its processors."""
-    cfg = DenseJumpFlowConfig(device="cpu", obs_encoder_dims=(16,), velocity_dims=(32,))
-    cfg.input_features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(17,))}
-    cfg.output_features = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(6,))}
-    torch.manual_seed(seed)
-    return save_walker2d_checkpoint(folder, DenseJumpFlowPolicy(cfg))
+    return tiny_flow_checkpoint(folder, 17, 6, seed=seed)
 
 
 @pytest.fixture(scope="module")

@@ -37,6 +37,11 @@ ADROIT_TASKS: tuple[str, ...] = tuple(
 TASKS = {"mujoco": MUJOCO_TASKS, "adroit": ADROIT_TASKS}
 
 
+def task_family(task: str) -> str | None:
+    """The env family ('mujoco', 'adroit') whose wrapper steps `task`, or None for a task outside TASKS."""
+    return next((family for family, tasks in TASKS.items() if task in tasks), None)
+
+
 def register_gym_ids() -> None:
     """Registers `lerobot_djfm/<Task>` for every supported task (idempotent, cheap: nothing is built)."""
     for family, tasks in TASKS.items():
