@@ -10,10 +10,15 @@ imitation from a fixed dataset does not; the expert data are still only the sele
 Rollouts step the env through lerobot_djfm's benchmark wrapper (its success rule and action clipping),
 `batch` envs at a time, reset seeds `seed`, `seed + 1`, ...; keep them apart from the test episodes'
 (djfm-bench: 100000 + ...) and the validation episodes' (900000 + ...).
+
+`relabel` (Python API) turns the same rollouts into one round of DAgger: the env steps with the policy's
+action, the data record the relabelling actor's (an expert's) action at each visited state, and every
+episode is kept, the failed ones most of all, since their states are where the policy needs labels.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +38,9 @@ class Rollouts:
     episodes: int  # rollouts to run; the successful ones are kept
     seed: int = DEFAULT_SEED
     batch: int = 25
+    # DAgger: (B, obs_dim) states -> (B, act_dim) actions recorded instead of the policy's; keeps every episode
+    relabel: Callable[[np.ndarray], np.ndarray] | None = None
+    relabel_name: str = ""  # what `relabel` is, for the record (e.g. the expert's weights file)
 
     def __post_init__(self):
         if self.episodes < 1:
@@ -47,9 +55,14 @@ class Rollouts:
                     f"--rollouts {self.policy}: no {name} there; expected a djfm pretrained_model folder "
                     "(e.g. <train dir>/checkpoints/last/pretrained_model)"
                 )
+        if self.relabel is not None and not self.relabel_name:
+            raise DatasetPrepError("rollouts relabel given without relabel_name; expected what relabels (for the record)")
 
     def to_dict(self) -> dict:
-        return {"policy": str(Path(self.policy).absolute()), "rollouts": self.episodes, "seed": self.seed}
+        out = {"policy": str(Path(self.policy).absolute()), "rollouts": self.episodes, "seed": self.seed}
+        if self.relabel is not None:
+            out["relabelled_by"] = self.relabel_name
+        return out
 
 
 def env_family(env_id: str) -> str:
@@ -87,8 +100,24 @@ def load_policy(path: Path, observation_shape: tuple[int, ...], action_shape: tu
     return policy
 
 
-def _batch(policy, env_id: str, family: str, seeds: list[int], noise_seed: int) -> list[Episode]:
-    """One batch of episodes, stepped together: each env's steps until it ends, its success by the task's rule."""
+def _relabelled(relabel, obs: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """The relabelling actor's actions at `obs`, clipped as the env would clip them; refuses a wrong shape or NaN."""
+    label = np.asarray(relabel(obs.copy()), dtype=np.float64)
+    if label.shape != (len(obs), low.shape[0]) or not np.isfinite(label).all():
+        raise DatasetPrepError(
+            f"rollouts relabel returned {label.shape} actions (finite: {bool(np.isfinite(label).all())}) for "
+            f"{len(obs)} states; expected finite ({len(obs)}, {low.shape[0]}) actions"
+        )
+    return np.clip(label, low, high)
+
+
+def _batch(
+    policy, env_id: str, family: str, seeds: list[int], noise_seed: int, relabel=None
+) -> tuple[list[Episode], list[np.ndarray]]:
+    """One batch of episodes, stepped together: each env's steps until it ends, its success by the task's rule.
+
+    With `relabel` the recorded actions are its actions at the visited states, the env still steps the policy's.
+    """
     import torch
 
     from lerobot_djfm.envs.wrappers import make_state_env
@@ -97,7 +126,7 @@ def _batch(policy, env_id: str, family: str, seeds: list[int], noise_seed: int) 
     try:
         obs = np.stack([env.reset(seed=s)[0]["agent_pos"] for env, s in zip(envs, seeds, strict=True)])
         low, high = envs[0].action_space.low, envs[0].action_space.high
-        steps = [{"obs": [], "act": [], "rew": [], "succ": []} for _ in envs]
+        steps = [{"obs": [], "act": [], "rew": [], "succ": [], "gap": []} for _ in envs]
         ended = [None] * len(envs)  # None while running, else whether the env terminated it
         gen = torch.Generator().manual_seed(noise_seed)
         device = next(policy.parameters()).device  # the preprocessor moves the state there
@@ -106,14 +135,16 @@ def _batch(policy, env_id: str, family: str, seeds: list[int], noise_seed: int) 
             with torch.no_grad():
                 batch = policy.preprocessor({"observation.state": torch.as_tensor(obs, dtype=torch.float32)})
                 action = policy.postprocessor(policy.predict_action_chunk(batch, noise=noise)[:, 0]).cpu().numpy()
-            action = np.clip(action, low, high)  # what the env steps with, so what the data record
+            action = np.clip(action, low, high)  # what the env steps with (without relabel, what the data record)
+            label = action if relabel is None else _relabelled(relabel, obs, low, high)
             for i, env in enumerate(envs):
                 if ended[i] is not None:
                     continue
                 o, r, terminated, truncated, info = env.step(action[i])
                 rec = steps[i]
                 rec["obs"].append(obs[i].copy())
-                rec["act"].append(action[i].copy())
+                rec["act"].append(label[i].copy())
+                rec["gap"].append(float(np.linalg.norm(label[i] - action[i])))
                 rec["rew"].append(float(r))
                 rec["succ"].append(bool(info["is_success"]))
                 obs[i] = o["agent_pos"]
@@ -122,32 +153,36 @@ def _batch(policy, env_id: str, family: str, seeds: list[int], noise_seed: int) 
     finally:
         for env in envs:
             env.close()
-    episodes = []
+    episodes, gaps = [], []
     for s, rec, terminated in zip(seeds, steps, ended, strict=True):
         n = len(rec["act"])
         dones = np.zeros(n, dtype=bool)
         dones[-1] = True
         episodes.append(Episode(s, np.stack(rec["obs"]), np.stack(rec["act"]), np.asarray(rec["rew"]), dones,
                                 np.asarray(rec["succ"]), terminated))
-    return episodes
+        gaps.append(np.asarray(rec["gap"]))
+    return episodes, gaps
 
 
 def policy_rollouts(config: Rollouts, env_id: str, observation_shape, action_shape, bar=None):
-    """The successful ones of `config.episodes` rollouts of the policy, and a record of what ran and what was kept.
+    """The successful ones of `config.episodes` rollouts of the policy (with `relabel`: all of them, relabelled),
+    and a record of what ran and what was kept.
 
-    Raises when none succeeds: a dataset without the asked-for copies would look like one that has them.
+    Raises when none is kept: a dataset without the asked-for copies would look like one that has them.
     """
     family = env_family(env_id)
     policy = load_policy(Path(config.policy), observation_shape, action_shape)
-    kept, returns, successes = [], [], []
+    kept, returns, successes, gaps = [], [], [], []
     for start in range(0, config.episodes, config.batch):
         seeds = list(range(config.seed + start, config.seed + min(start + config.batch, config.episodes)))
-        for ep in _batch(policy, env_id, family, seeds, noise_seed=config.seed + start):
+        episodes, batch_gaps = _batch(policy, env_id, family, seeds, config.seed + start, config.relabel)
+        for ep, gap in zip(episodes, batch_gaps, strict=True):
             ok = bool(ep.successes.any())
             returns.append(float(ep.rewards.sum()))
             successes.append(ok)
-            if ok:
+            if ok or config.relabel is not None:
                 kept.append(ep)
+                gaps.append(gap)
         if bar is not None:
             bar.update(len(seeds))
     if not kept:
@@ -168,4 +203,8 @@ def policy_rollouts(config: Rollouts, env_id: str, observation_shape, action_sha
         "kept_seeds": [ep.source_id for ep in kept],
         "kept_frames": int(sum(len(ep) for ep in kept)),
     }
+    if config.relabel is not None:  # how far the labels are from what the policy did: DAgger's correction
+        record["label_gap_mean"] = float(np.mean(np.concatenate(gaps)))
+        failed = [g for g, ok in zip(gaps, successes, strict=True) if not ok]
+        record["label_gap_mean_failed"] = float(np.mean(np.concatenate(failed))) if failed else None
     return kept, record

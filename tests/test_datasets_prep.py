@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -1039,6 +1040,79 @@ def test_rollouts_append_the_policys_successful_episodes_last_and_record_them(mi
             assert float(cols["next.reward"][row]) == pytest.approx(reward, rel=1e-5)
         env.close()
     assert f"wrote {30 + 200 * len(kept)} frames in {2 + len(kept)} episodes" in stdout
+
+
+def _tanh_expert(obs: np.ndarray) -> np.ndarray:
+    """A stand-in for an expert actor (a known function of the state): DAgger's labels are its actions."""
+    return np.tanh(3.0 * obs[:, :6])
+
+
+def test_rollouts_relabel_keeps_every_episode_with_the_experts_actions_at_the_policys_states(minari_root, tmp_path):
+    """One round of DAgger: the env steps the policy's actions, the data record the relabelling actor's."""
+    import torch
+
+    from datasets_prep.rollouts import Rollouts, load_policy
+    from datasets_prep.sources.minari_source import MinariSource
+    from datasets_prep.writer import convert
+    from lerobot_djfm.envs.wrappers import make_state_env
+
+    policy = _flow_checkpoint(tmp_path / "walker_policy", 17, 6, noise_scale=0.0)  # deterministic: replayable
+    out = tmp_path / "dagger"
+    config = Rollouts(policy, 3, seed=0, relabel=_tanh_expert, relabel_name="tanh(3 x obs[:6])")
+    convert(MinariSource(WALKER_ID), out, episodes=1, rollouts=config, progress=False)
+    record = read_source_metadata(out)["rollouts"]
+    # the untrained policy falls every time; a filter would keep nothing, DAgger keeps all three
+    assert (record["succeeded"], record["num_episodes"], record["kept_seeds"]) == (0, 3, [0, 1, 2])
+    assert record["relabelled_by"] == "tanh(3 x obs[:6])" and record["episodes"] == "episodes 1..3"
+    ds, cols = _load(out, "local/dagger")
+    rows = np.flatnonzero(cols["episode_index"] >= 1)
+    assert record["kept_frames"] == len(rows) == sum(ds.meta.episodes["length"][1:])
+    labels = _tanh_expert(cols["observation.state"][rows].astype(np.float64))
+    np.testing.assert_allclose(cols["action"][rows], labels, atol=1e-6)  # the expert's action at each state
+
+    actor = load_policy(policy, (17,), (6,))
+
+    def act(obs):
+        with torch.no_grad():
+            batch = actor.preprocessor({"observation.state": torch.as_tensor(obs[None], dtype=torch.float32)})
+            return np.clip(actor.postprocessor(actor.predict_action_chunk(batch)[:, 0]).numpy()[0], -1.0, 1.0)
+
+    gaps = []
+    for index, seed in enumerate(record["kept_seeds"], start=1):  # the states are the policy's, not the labels'
+        episode = _episode_rows(cols, index)
+        env = make_state_env("Walker2d-v5", "mujoco", render=False)
+        obs = env.reset(seed=seed)[0]["agent_pos"]
+        for row in episode:
+            np.testing.assert_allclose(cols["observation.state"][row], obs, atol=1e-4)
+            action = act(obs)
+            gaps.append(np.linalg.norm(cols["action"][row] - action))
+            obs, _, terminated, *_ = env.step(action)
+            obs = obs["agent_pos"]
+        assert terminated and cols["next.done"][episode][-1]
+        env.close()
+    # how far the labels are from what the policy did, over every kept step (all of them failed)
+    assert record["label_gap_mean"] == pytest.approx(float(np.mean(gaps)), abs=1e-4) == record["label_gap_mean_failed"]
+    assert record["label_gap_mean"] > 0.1
+
+
+def test_rollouts_relabel_refuses_a_bad_actor_and_leaves_nothing_behind(minari_root, tmp_path):
+    from datasets_prep.errors import DatasetPrepError
+    from datasets_prep.rollouts import Rollouts
+    from datasets_prep.sources.minari_source import MinariSource
+    from datasets_prep.writer import convert
+
+    policy = _flow_checkpoint(tmp_path / "walker_policy", 17, 6)
+    for relabel, message in (
+        (lambda obs: obs[:, :5], ("rollouts relabel returned (2, 5) actions (finite: True) for 2 states; expected "
+                                  "finite (2, 6) actions")),
+        (lambda obs: np.full((len(obs), 6), np.nan), "returned (2, 6) actions (finite: False)"),
+    ):
+        with pytest.raises(DatasetPrepError, match=re.escape(message)):
+            convert(MinariSource(WALKER_ID), tmp_path / "x", episodes=1, progress=False,
+                    rollouts=Rollouts(policy, 2, relabel=relabel, relabel_name="bad"))
+        _no_leftovers(tmp_path, "x")
+    with pytest.raises(DatasetPrepError, match="relabel given without relabel_name"):
+        Rollouts(policy, 2, relabel=_tanh_expert)
 
 
 def test_rollouts_refuse_bad_input_and_leave_nothing_behind(minari_root, tmp_path, capsys):
