@@ -8,7 +8,10 @@ would the expert have done? The env steps the policy's actions; the data record 
 the goal's data sizes do not allow: a diagnostic of how much of the gap is the policy's own drift.
 
     MUJOCO_GL=egl OMP_NUM_THREADS=1 python benchmarks/dagger_data.py djfm/walker2d/expert-v0 --episodes 8 \
-        --policy runs/selfimit_walker_teacher --rollouts 42 --expert walker --output runs/dagger_walker_data
+        --rollouts runs/selfimit_walker_teacher 42 --expert walker --output runs/dagger_walker_data
+
+Give `--rollouts POLICY K` again for DAgger's later rounds (the data aggregated): each policy's K episodes
+follow the previous ones, on the next reset seeds.
 
 The record (meta/djfm_source.json's "rollouts") names the expert and the mean distance between its
 labels and the policy's actions, over all kept steps and over the failed episodes' steps.
@@ -50,8 +53,9 @@ def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dataset_id", help="the Minari expert dataset (under MINARI_DATASETS_PATH)")
     p.add_argument("--episodes", type=int, required=True, help="its first episodes to keep (8 for Walker2d)")
-    p.add_argument("--policy", type=Path, required=True, help="the djfm pretrained_model folder to roll out")
-    p.add_argument("--rollouts", type=int, required=True, help="episodes to roll out and relabel; all are kept")
+    p.add_argument("--rollouts", nargs=2, action="append", required=True, metavar=("POLICY", "K"),
+                   help="a djfm pretrained_model folder and how many episodes to roll it out and relabel (all kept); "
+                   "repeat for later rounds")
     p.add_argument("--rollouts-seed", type=int, default=DEFAULT_SEED, help="first reset seed")
     p.add_argument("--expert", choices=sorted(EXPERT_FILES), required=True)
     p.add_argument("--experts-dir", type=Path, default=Path("/work/shared/experts"))
@@ -59,15 +63,20 @@ def main(argv: list[str] | None = None) -> dict:
     args = p.parse_args(argv)
 
     relabel, name = expert_actor(args.expert, args.experts_dir)
+    rounds, seed = [], args.rollouts_seed
     try:
-        config = Rollouts(args.policy, args.rollouts, seed=args.rollouts_seed, relabel=relabel, relabel_name=name)
-        result = convert(MinariSource(args.dataset_id), args.output, episodes=args.episodes, rollouts=config)
+        for policy, count in args.rollouts:
+            if not count.isdigit():
+                raise DatasetPrepError(f"--rollouts {policy} {count}; expected a checkpoint folder and an integer count")
+            rounds.append(Rollouts(Path(policy), int(count), seed=seed, relabel=relabel, relabel_name=name))
+            seed += int(count)
+        result = convert(MinariSource(args.dataset_id), args.output, episodes=args.episodes, rollouts=rounds)
     except DatasetPrepError as exc:
         raise SystemExit(f"error: {exc}") from exc
-    record = result.rollouts
-    print(json.dumps({k: v for k, v in record.items() if k != "kept_seeds"}, indent=1))
+    for record in result.rollouts:
+        print(json.dumps({k: v for k, v in record.items() if k != "kept_seeds"}, indent=1))
     print(f"wrote {result.num_frames} frames in {result.num_episodes} episodes to {result.root}")
-    return record
+    return result.rollouts
 
 
 if __name__ == "__main__":

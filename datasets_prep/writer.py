@@ -20,7 +20,7 @@ import shutil
 import sys
 import time
 import uuid
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from itertools import chain
 from pathlib import Path
@@ -76,7 +76,7 @@ class ConversionResult:
     trimmed: tuple[int, ...] = ()  # source ids --trim-failed cut short
     repeated: tuple[int, ...] = ()  # source ids whose last steps --repeat-failed appended
     corrective: dict | None = None  # --corrective: its settings and what the labelling did
-    rollouts: dict | None = None  # --rollouts: the policy, its settings and what was kept
+    rollouts: dict | list[dict] | None = None  # --rollouts: the policy, its settings and what was kept (a list: rounds)
 
     @property
     def frames_per_second(self) -> float:
@@ -377,7 +377,7 @@ def _record(
     with_success: bool,
     mirror: Mirror | None = None,
     corrective: dict | None = None,
-    rollouts: dict | None = None,
+    rollouts: dict | list[dict] | None = None,
 ) -> dict:
     """The provenance record written to meta/djfm_source.json."""
     k = len(selection.source_ids)
@@ -418,7 +418,7 @@ def convert(
     trim_failed: int | None = None,
     repeat_failed: tuple[int, int] | None = None,
     corrective: Corrective | None = None,
-    rollouts: Rollouts | None = None,
+    rollouts: Rollouts | Sequence[Rollouts] | None = None,
 ) -> ConversionResult:
     """Converts the selected episodes of `source` into a LeRobotDataset at `output`, atomically.
 
@@ -429,7 +429,8 @@ def convert(
     `trim_failed` then drops the last steps of those that ended in a termination (`trim_failures`);
     `repeat_failed` (K, C) instead appends C copies of those last K steps, after the mirrors;
     `corrective` appends simulator-labelled copies of the kept episodes (datasets_prep/corrective.py);
-    `rollouts` appends a trained policy's successful episodes last (datasets_prep/rollouts.py).
+    `rollouts` appends a trained policy's successful episodes last (datasets_prep/rollouts.py); several
+    (DAgger's rounds, one policy each) append in order, each recorded with its own episode range.
     """
     if method not in METHODS:
         raise DatasetPrepError(f"method {method!r}; expected one of {METHODS}")
@@ -462,9 +463,11 @@ def convert(
     corrective_frames, corrective_record = [], None
     if corrective is not None:  # labelled in memory first: every refusal comes before anything is written
         corrective_frames, corrective_record = _corrective_copies(source, selection, env, corrective, progress)
-    rollout_frames, rollout_record = [], None
-    if rollouts is not None:  # run in memory first: a refusal or a failure comes before anything is written
-        rollout_frames, rollout_record = _rollout_episodes(source, selection, env, rollouts, progress)
+    rounds = [] if rollouts is None else [rollouts] if isinstance(rollouts, Rollouts) else list(rollouts)
+    # run in memory first: a refusal or a failure comes before anything is written; (frames, record) per round
+    rollout_rounds = [_rollout_episodes(source, selection, env, config, progress) for config in rounds]
+    records = [record for _, record in rollout_rounds]
+    rollout_record = records[0] if isinstance(rollouts, Rollouts) else records or None
     repo_id = repo_id or f"local/{output.name}"
     task = task or env_id
 
@@ -485,12 +488,13 @@ def convert(
             first = len(selection.source_ids) * copies + repeats
             corrective_record["episodes"] = f"episodes {first}..{first + len(corrective_frames) - 1}"
             frames_iter = chain(frames_iter, corrective_frames)
-        if rollout_frames:  # after everything else, so every other episode keeps its index
-            first = len(selection.source_ids) * copies + repeats + len(corrective_frames)
-            rollout_record["episodes"] = f"episodes {first}..{first + len(rollout_frames) - 1}"
-            frames_iter = chain(frames_iter, rollout_frames)
+        first = len(selection.source_ids) * copies + repeats + len(corrective_frames)
+        for frames, record in rollout_rounds:  # after everything else, so every other episode keeps its index
+            record["episodes"] = f"episodes {first}..{first + len(frames) - 1}"
+            frames_iter = chain(frames_iter, frames)
+            first += len(frames)
         total = copies * selection.num_frames + selection.repeated_frames
-        total += sum(len(f) for f in corrective_frames) + sum(len(f) for f in rollout_frames)
+        total += sum(len(f) for f in corrective_frames) + sum(len(f) for frames, _ in rollout_rounds for f in frames)
         with _progress(total, progress) as bar:
             n_episodes = _write_all(frames_iter, staging, repo_id, env, task, method, bar, opened)
         with_success = "next.success" in opened[0].meta.features

@@ -1093,6 +1093,15 @@ def test_rollouts_relabel_keeps_every_episode_with_the_experts_actions_at_the_po
     # how far the labels are from what the policy did, over every kept step (all of them failed)
     assert record["label_gap_mean"] == pytest.approx(float(np.mean(gaps)), abs=1e-4) == record["label_gap_mean_failed"]
     assert record["label_gap_mean"] > 0.1
+    # DAgger's rounds: several policies' rollouts in order, each with its own record and episode range
+    two = tmp_path / "dagger2"
+    second = Rollouts(policy, 2, seed=3, relabel=_tanh_expert, relabel_name="round 2")
+    convert(MinariSource(WALKER_ID), two, episodes=1, rollouts=[config, second], progress=False)
+    records = read_source_metadata(two)["rollouts"]
+    assert [(r["episodes"], r["kept_seeds"]) for r in records] == [("episodes 1..3", [0, 1, 2]), ("episodes 4..5", [3, 4])]
+    _, cols2 = _load(two, "local/dagger2")
+    np.testing.assert_array_equal(cols2["action"][rows], cols["action"][rows])  # round 1 as it was alone
+    assert len(cols2["action"]) == len(cols["action"]) + records[1]["kept_frames"]
 
 
 def test_rollouts_relabel_refuses_a_bad_actor_and_leaves_nothing_behind(minari_root, tmp_path):
