@@ -2940,8 +2940,9 @@ SELFIMIT_WALKER_VERDICT = ("**Level on Walker2d too.** Seeds 0-1 alone had the s
                            "  the 60k preset's seed 1 was weak (22-71%); over 5 seeds they are within chance of it at every N.\n"
                            "  Twelve times the frames, from a teacher at 71-81% survival, give the policy the preset already is:\n"
                            "  the 50 expert episodes' lift (section \"Filtered BC and the amount of data\") came with the expert's own\n"
-                           "  actions on 42 more starts, and these frames carry the teacher's, which are no better than the student's.\n"
-                           "  `--rollouts` stays an option, out of the presets.")
+                           "  actions on 42 more starts, and these frames carry the teacher's, which are no better than the student's\n"
+                           "  (the next section puts the expert's actions on these states instead, and that does not bring the lift\n"
+                           "  either). `--rollouts` stays an option, out of the presets.")
 
 
 def rollout_records(run: str) -> dict[str, dict]:
@@ -3047,6 +3048,92 @@ djfm-bench run walker2d --models uniform --solvers euler --eval-episodes 100 --e
 python benchmarks/pool_seeds.py runs/selfimit_walker_60k_s01 runs/selfimit_walker_60k_s24 --out runs/selfimit_walker_60k
 for r in selfimit_pen selfimit2_pen selfimit3_pen selfimit_walker_60k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # the rollout records: meta/djfm_source.json's "rollouts" of each dataset, under docs/results/<run>/rollouts/
+```
+"""
+
+
+DAGGER_BASE = "preset60k_seeds01_walker2d"  # the 60k ensemble preset's seeds 0-1, the same test episodes
+DAGGER_DATA50 = "data50_walker2d_ensemble5_60k"  # the same preset on all 50 expert episodes, seeds 0-1
+DAGGER_SELFIMIT = "selfimit_walker_seeds01"  # the self-imitation students' seeds 0-1 (the teacher's survivors, its actions)
+DAGGER42 = "dagger42_walker_60k"  # + 42 of the teacher's rollouts, relabelled by the expert (about the 50 episodes' frames)
+DAGGER100 = "dagger100_walker_60k"  # + all 100 of them (the self-imitation rollouts' states, failures included)
+DAGGER2 = "dagger2_walker_60k"  # round 2: the 42 of round 1 + 42 of each seed's round-1 student, relabelled
+DAGGER_VERDICT = ""  # filled in from the measured rows
+
+
+def dagger_section() -> str:
+    """The expert actor's actions at the states the policies visit (one and two rounds of DAgger), Walker2d."""
+    if not has_run(DAGGER42):
+        return ""
+    r42 = rollout_records(DAGGER42)["data"]
+    r100 = rollout_records(DAGGER100)["data"] if has_run(DAGGER100) else None
+    selfimit = rollout_records(SELFIMIT_WALKER)["data"]
+    frames42 = json.loads((Path("docs/results") / DAGGER42 / "plan.json").read_text())["train_frames"]
+    frames50 = json.loads((Path("docs/results") / DAGGER_DATA50 / "plan.json").read_text())["train_frames"]
+    table = method_rows("Walker2d ensemble (5 networks, 60k steps), Euler, noise_scale 0, seeds 0-1 x 100 episodes", (
+        ("the 8 expert episodes (the 60k preset)", DAGGER_BASE, True, "FM"),
+        (f"+ the teacher's {selfimit['succeeded']} surviving rollouts, its own actions (self-imitation)", DAGGER_SELFIMIT, True, "FM"),
+        (f"+ {r42['rollouts']} teacher rollouts, the expert's actions ({frames42:,} frames in all)", DAGGER42, True, "FM"),
+        ("+ all 100 teacher rollouts, the expert's actions", DAGGER100, False, "FM"),
+        ("round 2: + those 42 and 42 of each seed's round-1 student, the expert's actions", DAGGER2, False, "FM"),
+        (f"all 50 expert episodes ({frames50:,} frames)", DAGGER_DATA50, True, "FM")))
+    lines = [f"- **{r42['rollouts']} relabelled rollouts give** {paired_line(DAGGER42, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')},",
+             f"  and against the 50 expert episodes {paired_line(DAGGER42, DAGGER_DATA50, 'them', 'FM', 'euler')}."]
+    if r100:
+        own = paired_line(DAGGER100, DAGGER_SELFIMIT, "the teacher's own actions", "FM", "euler")
+        lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
+                     f"  against self-imitation on the same states, {own}.")
+    if has_run(DAGGER2):
+        gaps = [rec[1]["label_gap_mean"] for rec in rollout_records(DAGGER2).values()]
+        kept = [rec[1]["succeeded"] for rec in rollout_records(DAGGER2).values()]
+        lines.append(f"- **Round 2** (each seed's round-1 student rolled out {rollout_records(DAGGER2)['seed0'][1]['rollouts']} times: "
+                     f"{min(kept)}-{max(kept)} survive, label gap {min(gaps):.3f}-{max(gaps):.3f}) gives\n"
+                     f"  {paired_line(DAGGER2, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')}.")
+    findings = "\n".join(lines)
+    return f"""
+## The expert's actions at the policy's states: DAgger (`Rollouts(relabel=...)`)
+
+Self-imitation (the section above) kept the teacher's states and its actions. The 50 expert episodes lift the same
+preset to 90-93% survival; do they do it with the expert's labels or with its states? One round of DAgger answers that
+with the expert itself: the teacher of the self-imitation runs (the 5 recipe 312k models packed, Euler, N = 4,
+noise_scale 0) is rolled out on the same reset seeds ({r42['seed']}-), the env steps its actions, and each visited
+state is labelled with the expert actor's action there (`../shared/experts/{r42['relabelled_by']}`, deterministic, as
+it recorded the data; `datasets_prep.rollouts.Rollouts(relabel=...)`, through `benchmarks/dagger_data.py`). Every
+episode is kept, the falls included. {r42['rollouts']} rollouts ({r42['succeeded']} survive) make {r42['kept_frames']:,} frames, so the set
+({frames42:,} frames with the 8 expert episodes) is about the size of the 50 expert episodes ({frames50:,}): the same
+preset, the same steps (60k, about 160 epochs of either set), seeds 0-1, the same test episodes. The expert's
+labels are {r42['label_gap_mean']:.3f} from the teacher's actions on average (an L2 distance in the 6-D action) and
+{r42['label_gap_mean_failed']:.3f} in the episodes that fall: small where it walks, larger on the way down. It needs the expert at
+training time, outside the paper's setting and the goal's data: a diagnostic.
+
+{table}
+{findings}
+- {DAGGER_VERDICT}
+
+Commands:
+
+```bash
+B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 --config-dir runs/recipe_cfg \\
+  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0 --steps 60000 --jobs 2"
+# the teacher: runs/selfimit_walker_teacher (section above); 42 and 100 of its rollouts relabelled
+python benchmarks/dagger_data.py djfm/walker2d/expert-v0 --episodes 8 --rollouts runs/selfimit_walker_teacher 42 \\
+  --expert walker --output runs/dagger42_walker_data
+python benchmarks/dagger_data.py djfm/walker2d/expert-v0 --episodes 8 --rollouts runs/selfimit_walker_teacher 100 \\
+  --expert walker --output runs/dagger100_walker_data
+djfm-bench run $B --seeds 0 1 --dataset-root runs/dagger42_walker_data --out runs/dagger42_walker_60k_s01
+djfm-bench run $B --seeds 0 1 --dataset-root runs/dagger100_walker_data --out runs/dagger100_walker_60k_s01
+# round 2: each seed's round-1 student (its last checkpoint, copied to runs/dagger42_student$s, Euler, N 4, noise_scale 0)
+for s in 0 1; do
+  python benchmarks/dagger_data.py djfm/walker2d/expert-v0 --episodes 8 --rollouts runs/selfimit_walker_teacher 42 \\
+    --rollouts runs/dagger42_student$s 42 --expert walker --output runs/dagger2_walker_data/seed$s
+  djfm-bench run $B --seeds $s --jobs 1 --dataset-root runs/dagger2_walker_data/seed$s --out runs/dagger2_walker_60k_s$s; done
+python benchmarks/pool_seeds.py runs/dagger2_walker_60k_s0 runs/dagger2_walker_60k_s1 --per-seed-data --out runs/dagger2_walker_60k
+# the self-imitation students' seeds 0-1: their eval folders and plan (seeds [0, 1]) from docs/results/selfimit_walker_60k
+# copied to runs/selfimit_walker_seeds01, then
+djfm-bench report runs/selfimit_walker_seeds01 --task walker2d
+for r in dagger42_walker_60k dagger100_walker_60k; do python benchmarks/archive_bench.py runs/${{r}}_s01 docs/results/$r --no-models; done
+for r in dagger2_walker_60k selfimit_walker_seeds01; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+# the rollout records: each dataset's meta/djfm_source.json, under docs/results/<run>/rollouts/
 ```
 """
 
@@ -3676,7 +3763,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}{selfimit_section()}
+{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}{selfimit_section()}{dagger_section()}
 ## Commands
 
 ```bash

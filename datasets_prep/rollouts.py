@@ -205,6 +205,6 @@ def policy_rollouts(config: Rollouts, env_id: str, observation_shape, action_sha
     }
     if config.relabel is not None:  # how far the labels are from what the policy did: DAgger's correction
         record["label_gap_mean"] = float(np.mean(np.concatenate(gaps)))
-        failed = [g for g, ok in zip(gaps, successes, strict=True) if not ok]
+        failed = [g for g, ok in zip(gaps, successes, strict=True) if not ok]  # with relabel every episode is kept
         record["label_gap_mean_failed"] = float(np.mean(np.concatenate(failed))) if failed else None
     return kept, record
