@@ -3058,7 +3058,16 @@ DAGGER_SELFIMIT = "selfimit_walker_seeds01"  # the self-imitation students' seed
 DAGGER42 = "dagger42_walker_60k"  # + 42 of the teacher's rollouts, relabelled by the expert (about the 50 episodes' frames)
 DAGGER100 = "dagger100_walker_60k"  # + all 100 of them (the self-imitation rollouts' states, failures included)
 DAGGER2 = "dagger2_walker_60k"  # round 2: the 42 of round 1 + 42 of each seed's round-1 student, relabelled
-DAGGER_VERDICT = ""  # filled in from the measured rows
+DAGGER_VERDICT = ("**The expert's labels at the policy's states do not bring the 50 episodes' lift, and more of them cost\n"
+                  "  survival.** At about the 50 episodes' frames they are level with the preset and below the 50 episodes at\n"
+                  "  every N: the same labeller on the same number of frames, so what the 42 extra expert episodes bring is the\n"
+                  "  expert's own states, not its labels at the teacher's. All 100 rollouts lift N = 1 alone, and on the same\n"
+                  "  states they are below the teacher's own labels at N = 2 and 16; the second round, which adds each student's\n"
+                  "  own states, is below the preset at N = 2, 16 and 64. This contradicts the usual DAgger expectation, on two\n"
+                  "  seeds per row (a diagnostic, not a ranking). One reading, not tested here: a horizon-1 student fits the\n"
+                  "  teacher's labels, a function like its own, more easily than the expert's away from the expert's states,\n"
+                  "  where the labels turn sharply on the way to a fall (a gap of 0.34 there against 0.10 overall). Nothing\n"
+                  "  here goes into a preset; relabelling by the expert does not close the Walker2d gap at 8 episodes.")
 
 
 def dagger_section() -> str:
@@ -3082,7 +3091,7 @@ def dagger_section() -> str:
     if r100:
         own = paired_line(DAGGER100, DAGGER_SELFIMIT, "the teacher's own actions", "FM", "euler")
         lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
-                     f"  against self-imitation on the same states, {own}.")
+                     f"  against self-imitation on the same rollouts (it kept the {selfimit['succeeded']} survivors, these all 100), {own}.")
     if has_run(DAGGER2):
         gaps = [rec[1]["label_gap_mean"] for rec in rollout_records(DAGGER2).values()]
         kept = [rec[1]["succeeded"] for rec in rollout_records(DAGGER2).values()]
@@ -3590,6 +3599,13 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   (p >= 0.36; seeds 0-1 alone had looked 6.5-8.5 points higher). On pen a second round looked higher at N >= 2
   (up to 86.8% at N = 16, p 0.029, the only N beyond chance) and a third fell back to the preset's level
   (80.8-83.4%). Sampling the pen preset with noise_scale 0.75 is level with 1, and 1.25 is lower at every N.
+- **The expert's actions at the policy's states** (DAgger with the expert actor: `Rollouts(relabel=...)` in
+  datasets_prep, `benchmarks/dagger_data.py`; it needs the expert at training time; seeds 0-1 x 100 episodes): 42 of
+  the self-imitation teacher's rollouts relabelled by the expert, about the frames of the 50 expert episodes, give
+  the 60k ensemble 29.5 / 70.5 / 80.5 / 76.5 / 82.5% survival, level with the preset (31.0 / 72.0 / 73.0 / 76.5 /
+  78.5%) and 7.5-41.5 points below the 50 expert episodes at every N; all 100 relabelled lift N = 1 alone (47.5%,
+  p 0.0017), and a second round with each student's own states relabelled is lower at N = 2, 16 and 64 (57.5-67.0%).
+  The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's.
 
 {engine_section()}## What was run, and what was cut
 
