@@ -66,10 +66,8 @@ def main(argv: list[str] | None = None) -> dict:
     rounds, seed = [], args.rollouts_seed
     try:
         for policy, count in args.rollouts:
-            if not count.isdigit():
-                raise DatasetPrepError(f"--rollouts {policy} {count}; expected a checkpoint folder and an integer count")
-            rounds.append(Rollouts(Path(policy), int(count), seed=seed, relabel=relabel, relabel_name=name))
-            seed += int(count)
+            rounds.append(Rollouts.parse(policy, count, seed=seed, relabel=relabel, relabel_name=name))
+            seed += rounds[-1].episodes
         result = convert(MinariSource(args.dataset_id), args.output, episodes=args.episodes, rollouts=rounds)
     except DatasetPrepError as exc:
         raise SystemExit(f"error: {exc}") from exc

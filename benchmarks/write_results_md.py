@@ -3093,9 +3093,9 @@ def dagger_section() -> str:
         lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
                      f"  against self-imitation on the same rollouts (it kept the {selfimit['succeeded']} survivors, these all 100), {own}.")
     if has_run(DAGGER2):
-        gaps = [rec[1]["label_gap_mean"] for rec in rollout_records(DAGGER2).values()]
-        kept = [rec[1]["succeeded"] for rec in rollout_records(DAGGER2).values()]
-        lines.append(f"- **Round 2** (each seed's round-1 student rolled out {rollout_records(DAGGER2)['seed0'][1]['rollouts']} times: "
+        students = [rounds[1] for rounds in rollout_records(DAGGER2).values()]  # round 2's records, per seed
+        gaps, kept = [r["label_gap_mean"] for r in students], [r["succeeded"] for r in students]
+        lines.append(f"- **Round 2** (each seed's round-1 student rolled out {students[0]['rollouts']} times: "
                      f"{min(kept)}-{max(kept)} survive, label gap {min(gaps):.3f}-{max(gaps):.3f}) gives\n"
                      f"  {paired_line(DAGGER2, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')}.")
     findings = "\n".join(lines)

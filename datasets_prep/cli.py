@@ -169,13 +169,8 @@ def _rollouts(args: argparse.Namespace):
         if args.rollouts_seed is not None:
             raise DatasetPrepError("--rollouts-seed only makes sense with --rollouts")
         return None
-    path, count = args.rollouts
-    try:
-        count = int(count)
-    except ValueError as exc:
-        raise DatasetPrepError(f"--rollouts {path} {count}; expected a checkpoint folder and an integer count") from exc
     seed = {} if args.rollouts_seed is None else {"seed": args.rollouts_seed}
-    return Rollouts(Path(path), count, **seed)
+    return Rollouts.parse(*args.rollouts, **seed)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -58,6 +58,15 @@ class Rollouts:
         if self.relabel is not None and not self.relabel_name:
             raise DatasetPrepError("rollouts relabel given without relabel_name; expected what relabels (for the record)")
 
+    @classmethod
+    def parse(cls, path: str, count: str, **settings) -> Rollouts:
+        """From the command line's CHECKPOINT K (djfm-prep --rollouts, benchmarks/dagger_data.py)."""
+        try:
+            episodes = int(count)
+        except ValueError as exc:
+            raise DatasetPrepError(f"--rollouts {path} {count}; expected a checkpoint folder and an integer count") from exc
+        return cls(Path(path), episodes, **settings)
+
     def to_dict(self) -> dict:
         out = {"policy": str(Path(self.policy).absolute()), "rollouts": self.episodes, "seed": self.seed}
         if self.relabel is not None:
@@ -144,7 +153,8 @@ def _batch(
                 rec = steps[i]
                 rec["obs"].append(obs[i].copy())
                 rec["act"].append(label[i].copy())
-                rec["gap"].append(float(np.linalg.norm(label[i] - action[i])))
+                if relabel is not None:  # how far the label moves the policy's action
+                    rec["gap"].append(float(np.linalg.norm(label[i] - action[i])))
                 rec["rew"].append(float(r))
                 rec["succ"].append(bool(info["is_success"]))
                 obs[i] = o["agent_pos"]
