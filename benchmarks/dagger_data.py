@@ -11,7 +11,10 @@ the goal's data sizes do not allow: a diagnostic of how much of the gap is the p
         --rollouts runs/selfimit_walker_teacher 42 --expert walker --output runs/dagger_walker_data
 
 Give `--rollouts POLICY K` again for DAgger's later rounds (the data aggregated): each policy's K episodes
-follow the previous ones, on the next reset seeds.
+follow the previous ones, on the next reset seeds. `--relabel-expert-episodes` gives the expert episodes
+the same deterministic labels (`datasets_prep.relabel.RelabelledSource`): on pen, whose expert recorded
+a Gaussian around its mean action, that takes the recording's noise out of the labels, the states unchanged;
+without `--rollouts` it is that alone (the control for the labels' noise).
 
 The record (meta/djfm_source.json's "rollouts") names the expert and the mean distance between its
 labels and the policy's actions, over all kept steps and over the failed episodes' steps.
@@ -31,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from check_experts import pen_dapg, walker_tqc
 
 from datasets_prep.errors import DatasetPrepError
+from datasets_prep.relabel import RelabelledSource
 from datasets_prep.rollouts import DEFAULT_SEED, Rollouts
 from datasets_prep.sources.minari_source import MinariSource
 from datasets_prep.writer import convert
@@ -53,14 +57,18 @@ def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dataset_id", help="the Minari expert dataset (under MINARI_DATASETS_PATH)")
     p.add_argument("--episodes", type=int, required=True, help="its first episodes to keep (8 for Walker2d)")
-    p.add_argument("--rollouts", nargs=2, action="append", required=True, metavar=("POLICY", "K"),
+    p.add_argument("--rollouts", nargs=2, action="append", default=[], metavar=("POLICY", "K"),
                    help="a djfm pretrained_model folder and how many episodes to roll it out and relabel (all kept); "
                    "repeat for later rounds")
     p.add_argument("--rollouts-seed", type=int, default=DEFAULT_SEED, help="first reset seed")
     p.add_argument("--expert", choices=sorted(EXPERT_FILES), required=True)
     p.add_argument("--experts-dir", type=Path, default=Path("/work/shared/experts"))
+    p.add_argument("--relabel-expert-episodes", action="store_true",
+                   help="the expert episodes' actions replaced by the deterministic expert's at their states")
     p.add_argument("--output", type=Path, required=True)
     args = p.parse_args(argv)
+    if not args.rollouts and not args.relabel_expert_episodes:
+        p.error("nothing to relabel: give --rollouts POLICY K and/or --relabel-expert-episodes")
 
     relabel, name = expert_actor(args.expert, args.experts_dir)
     rounds, seed = [], args.rollouts_seed
@@ -68,10 +76,14 @@ def main(argv: list[str] | None = None) -> dict:
         for policy, count in args.rollouts:
             rounds.append(Rollouts.parse(policy, count, seed=seed, relabel=relabel, relabel_name=name))
             seed += rounds[-1].episodes
-        result = convert(MinariSource(args.dataset_id), args.output, episodes=args.episodes, rollouts=rounds)
+        source = MinariSource(args.dataset_id)
+        if args.relabel_expert_episodes:
+            space = source.action_space
+            source = RelabelledSource(source, relabel, name, space.low, space.high)
+        result = convert(source, args.output, episodes=args.episodes, rollouts=rounds or None)
     except DatasetPrepError as exc:
         raise SystemExit(f"error: {exc}") from exc
-    for record in result.rollouts:
+    for record in result.rollouts or []:
         print(json.dumps({k: v for k, v in record.items() if k != "kept_seeds"}, indent=1))
     print(f"wrote {result.num_frames} frames in {result.num_episodes} episodes to {result.root}")
     return result.rollouts

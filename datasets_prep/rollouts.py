@@ -26,6 +26,7 @@ import numpy as np
 
 from datasets_prep.episodes import Episode
 from datasets_prep.errors import DatasetPrepError
+from datasets_prep.relabel import relabelled_actions
 
 DEFAULT_SEED = 300_000
 
@@ -109,17 +110,6 @@ def load_policy(path: Path, observation_shape: tuple[int, ...], action_shape: tu
     return policy
 
 
-def _relabelled(relabel, obs: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """The relabelling actor's actions at `obs`, clipped as the env would clip them; refuses a wrong shape or NaN."""
-    label = np.asarray(relabel(obs.copy()), dtype=np.float64)
-    if label.shape != (len(obs), low.shape[0]) or not np.isfinite(label).all():
-        raise DatasetPrepError(
-            f"rollouts relabel returned {label.shape} actions (finite: {bool(np.isfinite(label).all())}) for "
-            f"{len(obs)} states; expected finite ({len(obs)}, {low.shape[0]}) actions"
-        )
-    return np.clip(label, low, high)
-
-
 def _batch(
     policy, env_id: str, family: str, seeds: list[int], noise_seed: int, relabel=None
 ) -> tuple[list[Episode], list[np.ndarray]]:
@@ -145,7 +135,7 @@ def _batch(
                 batch = policy.preprocessor({"observation.state": torch.as_tensor(obs, dtype=torch.float32)})
                 action = policy.postprocessor(policy.predict_action_chunk(batch, noise=noise)[:, 0]).cpu().numpy()
             action = np.clip(action, low, high)  # what the env steps with (without relabel, what the data record)
-            label = action if relabel is None else _relabelled(relabel, obs, low, high)
+            label = action if relabel is None else relabelled_actions(relabel, obs, low, high, "rollouts relabel")
             for i, env in enumerate(envs):
                 if ended[i] is not None:
                     continue

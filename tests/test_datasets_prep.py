@@ -1124,6 +1124,35 @@ def test_rollouts_relabel_refuses_a_bad_actor_and_leaves_nothing_behind(minari_r
         Rollouts(policy, 2, relabel=_tanh_expert)
 
 
+def test_relabelled_source_keeps_the_recorded_states_and_puts_the_actors_action_at_each(minari_root, tmp_path):
+    """The expert's own episodes relabelled (the recording's noise out): states, rewards and episodes as recorded."""
+    from datasets_prep.errors import DatasetPrepError
+    from datasets_prep.relabel import RelabelledSource
+    from datasets_prep.sources.minari_source import MinariSource
+    from datasets_prep.writer import convert
+
+    source = MinariSource(WALKER_ID)
+    space = source.action_space
+    convert(source, tmp_path / "plain", episodes=2, progress=False)
+    convert(RelabelledSource(source, _tanh_expert, "tanh", space.low, space.high), tmp_path / "relabelled",
+            episodes=2, progress=False)
+    _, plain = _load(tmp_path / "plain", "local/plain")
+    _, relabelled = _load(tmp_path / "relabelled", "local/relabelled")
+    for key in ("observation.state", "next.reward", "next.done", "episode_index"):
+        np.testing.assert_array_equal(relabelled[key], plain[key])
+    labels = np.clip(_tanh_expert(plain["observation.state"].astype(np.float64)), space.low, space.high)
+    np.testing.assert_allclose(relabelled["action"], labels, atol=1e-6)
+    assert np.abs(relabelled["action"] - plain["action"]).max() > 0.1  # the recorded actions are gone
+    assert read_source_metadata(tmp_path / "relabelled")["source"]["relabelled_by"] == "tanh"
+
+    bad = RelabelledSource(source, lambda obs: obs[:, :5], "bad", space.low, space.high)
+    with pytest.raises(DatasetPrepError, match=re.escape("relabel of episode 0 returned (")):
+        convert(bad, tmp_path / "x", episodes=1, progress=False)
+    _no_leftovers(tmp_path, "x")
+    with pytest.raises(DatasetPrepError, match="needs a name"):
+        RelabelledSource(source, _tanh_expert, "", space.low, space.high)
+
+
 def test_rollouts_refuse_bad_input_and_leave_nothing_behind(minari_root, tmp_path, capsys):
     walker = _flow_checkpoint(tmp_path / "walker_policy", 17, 6)
     out = tmp_path / "x"

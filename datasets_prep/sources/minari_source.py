@@ -75,6 +75,11 @@ class MinariSource(EpisodeSource):
     def episode_lengths(self) -> list[int]:
         return list(self._lengths)
 
+    @property
+    def action_space(self):
+        """The dataset's action Box (its bounds clip a relabelled action as the env would)."""
+        return self._ds.action_space
+
     def read(self, source_ids: Sequence[int]) -> Iterator[Episode]:
         """Drops the final observation: Minari stores T+1 (it is the state after the last action)."""
         for ep in self._ds.iterate_episodes(list(source_ids)):
