@@ -3058,16 +3058,44 @@ DAGGER_SELFIMIT = "selfimit_walker_seeds01"  # the self-imitation students' seed
 DAGGER42 = "dagger42_walker_60k"  # + 42 of the teacher's rollouts, relabelled by the expert (about the 50 episodes' frames)
 DAGGER100 = "dagger100_walker_60k"  # + all 100 of them (the self-imitation rollouts' states, failures included)
 DAGGER2 = "dagger2_walker_60k"  # round 2: the 42 of round 1 + 42 of each seed's round-1 student, relabelled
+DAGGER_FIT = "dagger_fit_walker"  # benchmarks/dagger_fit.py: each model's action against the expert's and the teacher's
+DAGGER_FIT_MODELS = "\n".join(f"  --model {name}={path}" + (" \\" if i < 7 else "") for i, (name, path) in enumerate((
+    ("preset60k_s0", "runs/fitbase_preset60k_s0/train/uniform_seed0/$C"),
+    ("data50_s0", "runs/fitbase_data50_60k_s0/train/uniform_seed0/$C"),
+    *((f"dagger{k}_s{s}", f"runs/dagger{k}_walker_60k_s01/train/uniform_seed{s}/$C") for k in (42, 100) for s in (0, 1)),
+    *((f"round2_s{s}", f"runs/dagger2_walker_60k_s{s}/train/uniform_seed{s}/$C") for s in (0, 1)))))
+DAGGER_FIT_RETRAINED = (("the 60k preset", "fitbase_preset60k_s0", DAGGER_BASE),
+                        ("the 50-episode student", "fitbase_data50_60k_s0", DAGGER_DATA50))  # (what, retrained, archived)
+DAGGER_FIT_VERDICT = ("**Neither reading holds, and closeness to the expert at the states a policy visits does not rank\n"
+                      "  these policies.** The DAgger students fit the expert's labels where they trained, the falls included (0.10-0.14\n"
+                      "  from the label there, where the teacher and the preset are 0.36-0.40), and the labels change from step to\n"
+                      "  step about as the teacher's actions do (0.42-0.49 against 0.41-0.44; 0.455 along the expert's own episodes).\n"
+                      "  On the teacher's states the students are closer to the expert than the 50-episode student is (0.053-0.069\n"
+                      "  where it stands against 0.076-0.085; 0.10-0.24 where it falls against 0.30-0.32), and on the 8 expert\n"
+                      "  episodes as close (0.065-0.075 against 0.065; the preset, on nothing else, 0.037). The one group where the\n"
+                      "  50-episode student is closer is the one it trained on, expert episodes 8-49 (0.062 against 0.104-0.111).\n"
+                      "  So the 50 episodes' lift is closeness at the expert's own states, and a policy's mean distance to the\n"
+                      "  expert's action elsewhere, even on its teacher's way to a fall, does not buy survival here. Why the\n"
+                      "  expert's own states matter more is not measured: the mean L2 says nothing of which few errors start a fall.")
+DAGGER_PEN_VERDICT = ("**Pen: level too.** Neither the expert's mean action at the policies' states (60,000 frames, ten times the\n"
+                      "  expert's) nor the mean action in place of the recorded noisy one at the expert's own states moves the preset\n"
+                      "  beyond chance at any N (p >= 0.097), and no pooled cell reaches the goal's 87% or the mean-action expert's\n"
+                      "  88.4% (single seeds reach 88%). On pen the labels' noise is not what holds the policy below its expert, and\n"
+                      "  the expert's labels at the policy's states add no more than the policy's own successes did. Nothing here\n"
+                      "  goes into a preset.")
+DAGGER_PEN = "dagger_pen"  # seeds 0-4: each seed's recipe model rolled out 300 times, all relabelled by the mean-action DAPG
+DAGGER_PEN_TEACHER = "recipe_pen_5x100"  # those teachers' own test cells (the pen recipe, dense-jump)
+DENOISED_PEN = "denoised_pen"  # seeds 0-4: the 30 expert episodes' states with the mean-action DAPG's labels, no rollouts
 DAGGER_VERDICT = ("**The expert's labels at the policy's states do not bring the 50 episodes' lift, and more of them cost\n"
                   "  survival.** At about the 50 episodes' frames they are level with the preset and below the 50 episodes at\n"
                   "  every N: the same labeller on the same number of frames, so what the 42 extra expert episodes bring is the\n"
                   "  expert's own states, not its labels at the teacher's. All 100 rollouts lift N = 1 alone, and on the same\n"
                   "  states they are below the teacher's own labels at N = 2 and 16; the second round, which adds each student's\n"
                   "  own states, is below the preset at N = 2, 16 and 64. This contradicts the usual DAgger expectation, on two\n"
-                  "  seeds per row (a diagnostic, not a ranking). One reading, not tested here: a horizon-1 student fits the\n"
-                  "  teacher's labels, a function like its own, more easily than the expert's away from the expert's states,\n"
-                  "  where the labels turn sharply on the way to a fall (a gap of 0.34 there against 0.10 overall). Nothing\n"
-                  "  here goes into a preset; relabelling by the expert does not close the Walker2d gap at 8 episodes.")
+                  "  seeds per row (a diagnostic, not a ranking). A first reading, that a horizon-1 student cannot fit the\n"
+                  "  expert's labels away from the expert's states, where they turn sharply on the way to a fall (a gap of 0.34\n"
+                  "  there against 0.10 overall), is tested below on the frames and does not hold. Nothing here goes into a\n"
+                  "  preset; relabelling by the expert does not close the Walker2d gap at 8 episodes.")
 
 
 def dagger_section() -> str:
@@ -3118,7 +3146,8 @@ training time, outside the paper's setting and the goal's data: a diagnostic.
 {table}
 {findings}
 - {DAGGER_VERDICT}
-
+{dagger_fit_part()}
+{dagger_pen_part()}
 Commands:
 
 ```bash
@@ -3143,7 +3172,97 @@ djfm-bench report runs/selfimit_walker_seeds01 --task walker2d
 for r in dagger42_walker_60k dagger100_walker_60k; do python benchmarks/archive_bench.py runs/${{r}}_s01 docs/results/$r --no-models; done
 for r in dagger2_walker_60k selfimit_walker_seeds01; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # the rollout records: each dataset's meta/djfm_source.json, under docs/results/<run>/rollouts/
+# why: each model's action against the expert's and the teacher's on the 100-rollout set and expert episodes 8-49
+# (the 60k preset and the 50-episode student trained again, seed 0, with their N = 4 cell; later flags win)
+djfm-bench run $B --seeds 0 --jobs 1 --n-values 4 --out runs/fitbase_preset60k_s0
+djfm-bench run $B --seeds 0 --jobs 1 --n-values 4 --episodes 50 --out runs/fitbase_data50_60k_s0
+for r in fitbase_preset60k_s0 fitbase_data50_60k_s0; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+C=checkpoints/last/pretrained_model
+python benchmarks/dagger_fit.py runs/dagger100_walker_data --heldout djfm/walker2d/expert-v0 8 50 \\
+  --teacher runs/selfimit_walker_teacher --shared-rollouts 42 --expert walker --out docs/results/{DAGGER_FIT} \\
+{DAGGER_FIT_MODELS}
+# pen: each seed's recipe model's 300 rollouts relabelled, and the expert episodes relabelled alone
+P="pen --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg \\
+  --train-arg=--policy.shortcut_fraction=0.25"
+python benchmarks/dagger_data.py djfm/pen/expert-v0 --episodes 30 --relabel-expert-episodes --expert pen \\
+  --output runs/denoised_pen_data
+for s in 0 1 2 3 4; do
+  python benchmarks/dagger_data.py djfm/pen/expert-v0 --episodes 30 --expert pen --output runs/dagger_pen_data/seed$s \\
+    --rollouts docs/results/{DAGGER_PEN_TEACHER}/train/uniform_seed$s/checkpoints/030000/pretrained_model 300
+  djfm-bench run $P --seeds $s --dataset-root runs/dagger_pen_data/seed$s --out runs/dagger_pen_s$s
+  djfm-bench run $P --seeds $s --dataset-root runs/denoised_pen_data --out runs/denoised_pen_s$s; done
+python benchmarks/pool_seeds.py runs/dagger_pen_s{{0,1,2,3,4}} --per-seed-data --out runs/dagger_pen
+python benchmarks/pool_seeds.py runs/denoised_pen_s{{0,1,2,3,4}} --out runs/denoised_pen
+for r in dagger_pen denoised_pen; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
+"""
+
+
+def dagger_fit_part() -> str:
+    """Walker2d, no simulator: how close each model's action is to the expert's and to the teacher's, per group of states."""
+    if not (Path("docs/results") / DAGGER_FIT / "fit.json").is_file():
+        return ""
+    fit = json.loads((Path("docs/results") / DAGGER_FIT / "fit.json").read_text())
+    tables = (Path("docs/results") / DAGGER_FIT / "table.md").read_text().strip()
+    shared = next(g for g in fit["groups"] if g.startswith("rollouts 1-")).split(",")[0].split("-")[1]
+    checks = []
+    for what, again, archived in DAGGER_FIT_RETRAINED:
+        new, old = bench_cells(again, "FM", n_values=(4,)), bench_cells(archived, "FM")
+        checks.append(f"{what} {new['per_seed'][0][0]:.1f}% ({new['ret'][0]:,} return) against the archived seed 0's "
+                      f"{old['per_seed'][0][old['n'].index(4)]:.1f}%")
+    retrained = "; ".join(checks)
+    return f"""
+**Why, measured on the frames** (`benchmarks/dagger_fit.py`, no simulator). The 100 relabelled teacher rollouts (the
+first {shared} are in every DAgger student's set, the rest only in the 100-rollout students') and the 42 expert episodes
+8-49 (only the 50-episode student trained on them) are given to each model; its action ({fit['solver']}, N = {fit['n']}, noise_scale 0,
+clipped to the env's bounds) is compared with the expert's at the same state (the label; recomputed from the expert,
+it matches the data to {fit['label_check_max_abs']:.0e}) and with the teacher's (the action the env stepped). The 60k preset and the
+50-episode student are seed 0 trained again by the same command; retraining is not bit-exact here, so their own
+N = 4 cells check them: {retrained}.
+
+{tables}
+
+- {DAGGER_FIT_VERDICT}
+"""
+
+
+def dagger_pen_part() -> str:
+    """Pen: the expert's mean action at each seed's recipe model's states, and at the expert's own states."""
+    if not has_run(DAGGER_PEN):
+        return ""
+    recs = [rounds[0] for rounds in rollout_records(DAGGER_PEN).values()]
+    assert len(recs) == 5 and len({r["rollouts"] for r in recs}) == 1, len(recs)
+    first, kept = recs[0], [r["succeeded"] for r in recs]
+    gaps, failed = [r["label_gap_mean"] for r in recs], [r["label_gap_mean_failed"] for r in recs]
+    base = PEN_PRESET_ON["4.0.1"]
+    plan = json.loads((Path("docs/results") / DAGGER_PEN / "plan.json").read_text())
+    mean, noisy = expert_rate("pen"), expert_rate("pen_stochastic")
+    table = method_rows("pen shortcut preset, dense-jump, seeds 0-4 x 100 episodes; MuJoCo 4.0.1", (
+        ("the preset retrained (2026-12-21), on the 30 expert episodes", base, True),
+        ("+ the preset models' own successful rollouts, their own actions (self-imitation, above)", SELFIMIT_PEN, True),
+        ("the teachers: the pen recipe (`configs/pen_recipe.json`)", DAGGER_PEN_TEACHER, True),
+        (f"+ all {first['rollouts']} of each seed's teacher's rollouts, the expert's mean action", DAGGER_PEN, True),
+        ("the 30 expert episodes' states, the expert's mean action (no rollouts)", DENOISED_PEN, False)))
+    lines = [f"- **{first['rollouts']} relabelled rollouts give** {paired_line(DAGGER_PEN, base, 'the preset', 'FM-DJ', 'dense_jump')};",
+             f"  against their teachers, {paired_line(DAGGER_PEN, DAGGER_PEN_TEACHER, 'the recipe models', 'FM-DJ', 'dense_jump')}."]
+    if has_run(DENOISED_PEN):
+        lines.append(f"- **The expert episodes relabelled alone give** "
+                     f"{paired_line(DENOISED_PEN, base, 'the preset', 'FM-DJ', 'dense_jump')}.")
+    lines.append(f"- {DAGGER_PEN_VERDICT}")
+    findings = "\n".join(lines)
+    return f"""**Pen.** The pen data were recorded by the DAPG expert with a Gaussian around its mean action; on the test
+episodes the mean action alone succeeds {mean['pc']:.1f}% [{mean['ci'][0]}, {mean['ci'][1]}] of {mean['episodes']:,}, the recording's noisy actor
+{noisy['pc']:.1f}% [{noisy['ci'][0]}, {noisy['ci'][1]}], so the mean action is the labeller (`--expert pen`: deterministic, above the goal's 87%). Each
+seed's pen recipe model (on disk in docs/results/{DAGGER_PEN_TEACHER}; dense-jump, N = {first['num_inference_steps']}, noise_scale {first['noise_scale']:g}) is rolled out
+{first['rollouts']} times (reset seeds {first['seed']}-{first['seed'] + first['rollouts'] - 1}; {min(kept)}-{max(kept)} reach the goal), every episode is kept with the expert's
+mean action at each state, and the shortcut preset is retrained on that seed's set ({plan['train_frames']} frames, 30k steps,
+{plan['epochs']} epochs). The labels are {min(gaps):.2f}-{max(gaps):.2f} from the teachers' actions (L2 in the 24-D action; {min(failed):.2f}-{max(failed):.2f} in the
+episodes that fail): the teachers sample around the data's noisy actions, the labels do not. A second set of runs
+keeps the 30 expert episodes alone and only swaps their recorded actions for the mean action at the same states
+(`--relabel-expert-episodes`, `datasets_prep.relabel.RelabelledSource`): the labels' noise without new states.
+
+{table}
+{findings}
 """
 
 
@@ -3605,7 +3724,12 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   the 60k ensemble 29.5 / 70.5 / 80.5 / 76.5 / 82.5% survival, level with the preset (31.0 / 72.0 / 73.0 / 76.5 /
   78.5%) and 7.5-41.5 points below the 50 expert episodes at every N; all 100 relabelled lift N = 1 alone (47.5%,
   p 0.0017), and a second round with each student's own states relabelled is lower at N = 2, 16 and 64 (57.5-67.0%).
-  The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's.
+  The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's. On the frames
+  (`benchmarks/dagger_fit.py`) the students do fit the expert's labels, on the way to a fall too (0.10-0.14 L2 from
+  them where the preset is 0.37), and are closer to the expert at the teacher's states than the 50-episode student
+  (0.053-0.069 against 0.076-0.085): closeness there does not buy survival. On pen (5 seeds) the expert's mean action
+  at 300 rollouts of each recipe model, or at the 30 expert episodes' own states in place of the recorded noisy
+  actions, is level with the preset (79.8-84.8%, p >= 0.097).
 
 {engine_section()}## What was run, and what was cut
 
