@@ -8,7 +8,9 @@ cost it capacity without teaching it. This measures each piece on the frames the
 - fit: how far each model's action is from the expert's at each group of states (the label; mean L2);
 - to the teacher: how far it is from the teacher's action there (the action the env stepped);
 - sharpness: how much the expert's label and the teacher's action change from one step to the next
-  along the same episodes (mean L2 of the step-to-step change).
+  along the same episodes (mean L2 of the step-to-step change);
+- coverage: how near the expert's own held-out states lie to a training set's states, with half the held-out
+  expert episodes added or the same number of teacher rollouts (nearest-neighbour distance).
 
 The groups: the expert episodes every student trained on; the relabelled teacher rollouts, first those in
 every student's set (the first `--shared-rollouts`), then the rest, each split into the episodes that
@@ -64,6 +66,31 @@ def mean_step_change(actions: np.ndarray, episode: np.ndarray, mask: np.ndarray)
     ep = np.where(mask, episode, -1)
     pairs = (ep[1:] == ep[:-1]) & (ep[1:] >= 0)
     return float(np.linalg.norm(np.diff(actions, axis=0), axis=1)[pairs].mean())
+
+
+def nearest_distance(queries: np.ndarray, reference: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    """Each query's Euclidean distance to its nearest reference row."""
+    ref = torch.as_tensor(reference)
+    return np.concatenate([torch.cdist(torch.as_tensor(queries[i:i + chunk]), ref).min(1).values.numpy()
+                           for i in range(0, len(queries), chunk)])
+
+
+def coverage(states: np.ndarray, episode: np.ndarray, expert_eps: int, heldout: list[int], rollouts: list[int]) -> dict:
+    """How near the second half of the held-out expert episodes lies to the 8 expert episodes plus K more episodes,
+    the K the first half of the held-out expert episodes or the first K teacher rollouts: do the teacher's states
+    cover the expert's? States standardised by the expert episodes' per-dimension mean and sd."""
+    base = episode < expert_eps
+    mean, sd = states[base].mean(0), states[base].std(0) + 1e-8
+    z = (states - mean) / sd
+    half = len(heldout) // 2
+    queries = np.isin(episode, heldout[half:])
+    extra = {"none": [], f"{half} more expert episodes": heldout[:half],
+             f"{half} teacher rollouts": rollouts[:half], f"{2 * half} teacher rollouts": rollouts[:2 * half]}
+    out = {"queries": f"{len(heldout) - half} held-out expert episodes ({int(queries.sum())} frames)"}
+    for name, eps in extra.items():
+        d = nearest_distance(z[queries], z[base | np.isin(episode, eps)])
+        out[name] = {"mean": round(float(d.mean()), 4), "p90": round(float(np.percentile(d, 90)), 4)}
+    return out
 
 
 def group_masks(episode: np.ndarray, lengths: dict[int, int], expert_eps: int, shared: int, horizon: int,
@@ -143,10 +170,13 @@ def main(argv: list[str] | None = None) -> dict:
                      "teacher": round(mean_step_change(teacher, episode, m), 4),
                      "frames": int(m.sum()), "episodes": len(np.unique(episode[m]))} for g, m in groups.items()}
 
+    rollout_eps = [e for e in sorted(lengths) if expert_eps <= e < heldout_from]
+    near = coverage(states, episode, expert_eps, list(range(heldout_from, heldout_from + len(held))), rollout_eps)
+
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"data": str(args.data), "heldout": args.heldout, "teacher": str(args.teacher), "models": models,
               "expert": expert_name, "solver": args.solver, "n": args.n, "noise_scale": 0.0,
-              "label_check_max_abs": label_check, "groups": sharpness, "rows": rows,
+              "label_check_max_abs": label_check, "groups": sharpness, "rows": rows, "coverage": near,
               "command": "python benchmarks/dagger_fit.py " + shlex.join(argv if argv is not None else sys.argv[1:]),
               "machine": machine(), "date": date.today().isoformat(), "git": git_rev()}
     (args.out / "fit.json").write_text(json.dumps(result, indent=1) + "\n")
@@ -160,7 +190,11 @@ def main(argv: list[str] | None = None) -> dict:
             table(["", *names], [["the expert's label", *(sharpness[g]["label"] for g in names)],
                                   ["the teacher's action", *(sharpness[g]["teacher"] for g in names)],
                                   ["frames", *(sharpness[g]["frames"] for g in names)],
-                                  ["episodes", *(sharpness[g]["episodes"] for g in names)]])]
+                                  ["episodes", *(sharpness[g]["episodes"] for g in names)]]),
+            (f"\nNearest-neighbour distance of {near['queries']} to the 8 expert episodes' states plus more episodes'"
+             " (states standardised by the 8 expert episodes):\n"),
+            table(["added to the 8 expert episodes", "mean", "90th percentile"],
+                  [[k, v["mean"], v["p90"]] for k, v in near.items() if k != "queries"])]
     (args.out / "table.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
     print(f"labels re-computed from the expert: max |difference| {label_check:.2e}")

@@ -1,8 +1,8 @@
-"""benchmarks/dagger_fit.py's pure parts on exact cases: the step-to-step change within a group, the frame groups."""
+"""benchmarks/dagger_fit.py's pure parts on exact cases: the step-to-step change within a group, the frame groups,
+the nearest-neighbour coverage of held-out states."""
 
 import numpy as np
 import pytest
-
 from helpers import load_benchmark
 
 dagger_fit = load_benchmark("dagger_fit")
@@ -31,3 +31,22 @@ def test_groups_split_expert_shared_and_later_rollouts_by_fall_and_the_heldout_e
         "rollouts 3-, stand": [10, 11, 12],
         "held-out expert episodes": [13, 14, 15],
     }  # no later rollout falls, so that group is left out rather than averaged over nothing
+
+
+def test_nearest_distance_is_the_closest_reference_row():
+    queries = np.array([[0.0, 0.0], [10.0, 0.0]])
+    reference = np.array([[3.0, 4.0], [10.0, 1.0], [-1.0, 0.0]])
+    np.testing.assert_allclose(dagger_fit.nearest_distance(queries, reference, chunk=1), [1.0, 1.0])
+
+
+def test_coverage_says_which_added_episodes_lie_near_the_heldout_states():
+    # 1-D states: episode 0 is the expert's own; held-out expert episodes 3 and 4 sit at 5 (the second half, 4, is
+    # the query); teacher rollouts 1 and 2 stay near the expert's state 0, so they add nothing near 5
+    states = np.array([[-1.0], [1.0], [0.5], [0.2], [5.0], [5.0]])
+    episode = np.array([0, 0, 1, 2, 3, 4])
+    near = dagger_fit.coverage(states, episode, expert_eps=1, heldout=[3, 4], rollouts=[1, 2])
+    assert near["queries"] == "1 held-out expert episodes (1 frames)"
+    assert near["none"]["mean"] == pytest.approx(4.0)  # |5 - 1| in units of the expert's sd, which is 1
+    assert near["1 teacher rollouts"]["mean"] == pytest.approx(4.0)
+    assert near["2 teacher rollouts"]["mean"] == pytest.approx(4.0)
+    assert near["1 more expert episodes"]["mean"] == pytest.approx(0.0)
