@@ -3074,9 +3074,13 @@ DAGGER_FIT_VERDICT = ("**Neither reading holds, and closeness to the expert at t
                       "  where it stands against 0.076-0.085; 0.10-0.24 where it falls against 0.30-0.32), and on the 8 expert\n"
                       "  episodes as close (0.065-0.075 against 0.065; the preset, on nothing else, 0.037). The one group where the\n"
                       "  50-episode student is closer is the one it trained on, expert episodes 8-49 (0.062 against 0.104-0.111).\n"
-                      "  So the 50 episodes' lift is closeness at the expert's own states, and a policy's mean distance to the\n"
-                      "  expert's action elsewhere, even on its teacher's way to a fall, does not buy survival here. Why the\n"
-                      "  expert's own states matter more is not measured: the mean L2 says nothing of which few errors start a fall.")
+                      "  Nor do the teacher's states miss the expert's: the held-out expert states lie about as near 42 teacher\n"
+                      "  rollouts as near 21 more expert episodes (mean nearest-neighbour distance {cov42:.3f} against {cov21:.3f},\n"
+                      "  from {cov0:.3f} with the 8 alone), and the DAgger sets label those rollouts with the expert's own actions.\n"
+                      "  So a policy's mean distance to the expert's action at the states its teacher visits, even on the way to a\n"
+                      "  fall, does not buy survival here, and what the extra expert episodes give that these frames do not is not\n"
+                      "  found: not the labels' fit, nor their sharpness, nor the states' coverage on average. The mean L2 says\n"
+                      "  nothing of which few errors start a fall.")
 DAGGER_PEN_VERDICT = ("**Pen: level too.** Neither the expert's mean action at the policies' states (60,000 frames, ten times the\n"
                       "  expert's) nor the mean action in place of the recorded noisy one at the expert's own states moves the preset\n"
                       "  beyond chance at any N (p >= 0.097), and no pooled cell reaches the goal's 87% or the mean-action expert's\n"
@@ -3211,6 +3215,10 @@ def dagger_fit_part() -> str:
         checks.append(f"{what} {new['per_seed'][0][0]:.1f}% ({new['ret'][0]:,} return) against the archived seed 0's "
                       f"{old['per_seed'][0][old['n'].index(4)]:.1f}%")
     retrained = "; ".join(checks)
+    near = fit["coverage"]
+    half = int(near["queries"].split()[0])
+    verdict = DAGGER_FIT_VERDICT.format(cov0=near["none"]["mean"], cov21=near[f"{half} more expert episodes"]["mean"],
+                                        cov42=near[f"{2 * half} teacher rollouts"]["mean"])
     return f"""
 **Why, measured on the frames** (`benchmarks/dagger_fit.py`, no simulator). The 100 relabelled teacher rollouts (the
 first {shared} are in every DAgger student's set, the rest only in the 100-rollout students') and the 42 expert episodes
@@ -3222,7 +3230,7 @@ N = 4 cells check them: {retrained}.
 
 {tables}
 
-- {DAGGER_FIT_VERDICT}
+- {verdict}
 """
 
 
@@ -3727,7 +3735,8 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's. On the frames
   (`benchmarks/dagger_fit.py`) the students do fit the expert's labels, on the way to a fall too (0.10-0.14 L2 from
   them where the preset is 0.37), and are closer to the expert at the teacher's states than the 50-episode student
-  (0.053-0.069 against 0.076-0.085): closeness there does not buy survival. On pen (5 seeds) the expert's mean action
+  (0.053-0.069 against 0.076-0.085), and 42 teacher rollouts lie about as near the expert's held-out states as 21
+  more expert episodes: neither closeness nor coverage on average buys survival. On pen (5 seeds) the expert's mean action
   at 300 rollouts of each recipe model, or at the 30 expert episodes' own states in place of the recorded noisy
   actions, is level with the preset (79.8-84.8%, p >= 0.097).
 
