@@ -117,7 +117,8 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--teacher", type=Path, required=True, help="the policy the rollouts stepped")
     p.add_argument("--shared-rollouts", type=int, required=True, help="rollouts in every student's set (the first K)")
     p.add_argument("--model", action="append", default=[], metavar="NAME=CHECKPOINT", help="a student; repeat")
-    p.add_argument("--expert", choices=["walker", "pen"], required=True)
+    p.add_argument("--expert", choices=["walker"], required=True,
+                   help="walker only: its data were recorded by the deterministic actor, so recorded actions are labels")
     p.add_argument("--experts-dir", type=Path, default=Path("/work/shared/experts"))
     p.add_argument("--solver", default="euler")
     p.add_argument("--n", type=int, default=4, help="velocity evaluations per action (the teacher's N)")
@@ -126,13 +127,19 @@ def main(argv: list[str] | None = None) -> dict:
     models = dict(m.split("=", 1) for m in args.model)
     if len(models) != len(args.model) or not all(models):
         p.error("--model takes NAME=CHECKPOINT with distinct names")
+    source_path = args.data / "meta" / "djfm_source.json"
+    if not source_path.is_file() or "rollouts" not in json.loads(source_path.read_text()):
+        p.error(f"{args.data} is not a dagger_data.py dataset: expected {source_path} with a rollouts record")
+    for path in (args.teacher, *map(Path, models.values())):
+        if not (path / "config.json").is_file():
+            p.error(f"{path} is not a pretrained_model folder: no config.json there")
 
     import gymnasium as gym
     from lerobot.utils.constants import ACTION, OBS_STATE
 
     from datasets_prep.sources.minari_source import MinariSource
 
-    source_record = json.loads((args.data / "meta" / "djfm_source.json").read_text())
+    source_record = json.loads(source_path.read_text())
     record = source_record["rollouts"]
     record = record[0] if isinstance(record, list) else record
     expert_eps = int(record["episodes"].split()[1].split("..")[0])

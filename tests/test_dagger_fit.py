@@ -50,3 +50,17 @@ def test_coverage_says_which_added_episodes_lie_near_the_heldout_states():
     assert near["1 teacher rollouts"]["mean"] == pytest.approx(4.0)
     assert near["2 teacher rollouts"]["mean"] == pytest.approx(4.0)
     assert near["1 more expert episodes"]["mean"] == pytest.approx(0.0)
+
+
+def test_refuses_a_folder_that_is_not_a_dagger_dataset_or_a_checkpoint(tmp_path, capsys):
+    args = ["--heldout", "id", "8", "50", "--shared-rollouts", "1", "--expert", "walker", "--out", str(tmp_path / "out")]
+    with pytest.raises(SystemExit) as exit_info:
+        dagger_fit.main([str(tmp_path / "none"), "--teacher", str(tmp_path), *args])
+    assert exit_info.value.code == 2
+    assert f"{tmp_path / 'none'} is not a dagger_data.py dataset" in capsys.readouterr().err
+    (tmp_path / "data" / "meta").mkdir(parents=True)
+    (tmp_path / "data" / "meta" / "djfm_source.json").write_text('{"rollouts": {}}')
+    with pytest.raises(SystemExit):
+        dagger_fit.main([str(tmp_path / "data"), "--teacher", str(tmp_path / "teacher"), *args])
+    assert f"{tmp_path / 'teacher'} is not a pretrained_model folder" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
