@@ -3058,6 +3058,8 @@ DAGGER_SELFIMIT = "selfimit_walker_seeds01"  # the self-imitation students' seed
 DAGGER42 = "dagger42_walker_60k"  # + 42 of the teacher's rollouts, relabelled by the expert (about the 50 episodes' frames)
 DAGGER100 = "dagger100_walker_60k"  # + all 100 of them (the self-imitation rollouts' states, failures included)
 DAGGER2 = "dagger2_walker_60k"  # round 2: the 42 of round 1 + 42 of each seed's round-1 student, relabelled
+DAGGER42_LATER = (("dagger42_walker_60k_s23", "preset60k_seeds23_walker2d", "seeds 2-3"),  # (DAgger-42 run, preset subset)
+                  ("dagger42_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
 DAGGER_FIT = "dagger_fit_walker"  # benchmarks/dagger_fit.py: each model's action against the expert's and the teacher's
 DAGGER_FIT_MODELS = "\n".join(f"  --model {name}={path}" + (" \\" if i < 7 else "") for i, (name, path) in enumerate((
     ("preset60k_s0", "runs/fitbase_preset60k_s0/train/uniform_seed0/$C"),
@@ -3091,8 +3093,8 @@ DAGGER_PEN = "dagger_pen"  # seeds 0-4: each seed's recipe model rolled out 300 
 DAGGER_PEN_TEACHER = "recipe_pen_5x100"  # those teachers' own test cells (the pen recipe, dense-jump)
 DENOISED_PEN = "denoised_pen"  # seeds 0-4: the 30 expert episodes' states with the mean-action DAPG's labels, no rollouts
 DAGGER_VERDICT = ("**The expert's labels at the policy's states do not bring the 50 episodes' lift, and more of them cost\n"
-                  "  survival.** At about the 50 episodes' frames they are level with the preset and below the 50 episodes at\n"
-                  "  every N: the same labeller on the same number of frames, so what the 42 extra expert episodes bring is the\n"
+                  "  survival.** At about the 50 episodes' frames they are level with the preset at N >= 2 (over four seeds; lower\n"
+                  "  at N = 1) and below the 50 episodes at every N: the same labeller on the same number of frames, so what the 42 extra expert episodes bring is the\n"
                   "  expert's own states, not its labels at the teacher's. All 100 rollouts lift N = 1 alone, and on the same\n"
                   "  states they are below the teacher's own labels at N = 2 and 16; the second round, which adds each student's\n"
                   "  own states, is below the preset at N = 2, 16 and 64. This contradicts the usual DAgger expectation, on two\n"
@@ -3120,6 +3122,10 @@ def dagger_section() -> str:
         (f"all 50 expert episodes ({frames50:,} frames)", DAGGER_DATA50, True, "FM")))
     lines = [f"- **{r42['rollouts']} relabelled rollouts give** {paired_line(DAGGER42, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')},",
              f"  and against the 50 expert episodes {paired_line(DAGGER42, DAGGER_DATA50, 'them', 'FM', 'euler')}."]
+    if all(has_run(run) for run, _, _ in DAGGER42_LATER):
+        (later, later_base, _), (pooled, pooled_base, _) = DAGGER42_LATER
+        lines.append(f"- **Seeds 2-3 of the same row, run later, give** {paired_line(later, later_base, 'the preset', 'FM', 'euler')};\n"
+                     f"  the four seeds together, {paired_line(pooled, pooled_base, 'the preset on seeds 0-3', 'FM', 'euler')}.")
     if r100:
         own = paired_line(DAGGER100, DAGGER_SELFIMIT, "the teacher's own actions", "FM", "euler")
         lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
@@ -3175,6 +3181,12 @@ python benchmarks/pool_seeds.py runs/dagger2_walker_60k_s0 runs/dagger2_walker_6
 djfm-bench report runs/selfimit_walker_seeds01 --task walker2d
 for r in dagger42_walker_60k dagger100_walker_60k; do python benchmarks/archive_bench.py runs/${{r}}_s01 docs/results/$r --no-models; done
 for r in dagger2_walker_60k selfimit_walker_seeds01; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+# seeds 2-3 of the 42 row, and the preset's seeds 2-3 and 0-3 as tables (eval folders and plan from
+# docs/results/recipe_walker2d_ensemble5_60k, seeds edited, then djfm-bench report, as for seeds 0-1 above)
+djfm-bench run $B --seeds 2 3 --dataset-root runs/dagger42_walker_data --out runs/dagger42_walker_60k_s23
+python benchmarks/pool_seeds.py runs/dagger42_walker_60k_s01 runs/dagger42_walker_60k_s23 --out runs/dagger42_walker_60k_4seeds
+for r in dagger42_walker_60k_s23 dagger42_walker_60k_4seeds preset60k_seeds23_walker2d preset60k_seeds0123_walker2d; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # the rollout records: each dataset's meta/djfm_source.json, under docs/results/<run>/rollouts/
 # why: each model's action against the expert's and the teacher's on the 100-rollout set and expert episodes 8-49
 # (the 60k preset and the 50-episode student trained again, seed 0, with their N = 4 cell; later flags win)
@@ -3730,7 +3742,8 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   datasets_prep, `benchmarks/dagger_data.py`; it needs the expert at training time; seeds 0-1 x 100 episodes): 42 of
   the self-imitation teacher's rollouts relabelled by the expert, about the frames of the 50 expert episodes, give
   the 60k ensemble 29.5 / 70.5 / 80.5 / 76.5 / 82.5% survival, level with the preset (31.0 / 72.0 / 73.0 / 76.5 /
-  78.5%) and 7.5-41.5 points below the 50 expert episodes at every N; all 100 relabelled lift N = 1 alone (47.5%,
+  78.5%) and 7.5-41.5 points below the 50 expert episodes at every N (with seeds 2-3 added, level with the preset at N >= 2
+  and 14.2 points lower at N = 1: 26.0% against 40.2%, p 3.4e-05); all 100 relabelled lift N = 1 alone (47.5%,
   p 0.0017), and a second round with each student's own states relabelled is lower at N = 2, 16 and 64 (57.5-67.0%).
   The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's. On the frames
   (`benchmarks/dagger_fit.py`) the students do fit the expert's labels, on the way to a fall too (0.10-0.14 L2 from
