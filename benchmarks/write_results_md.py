@@ -3098,7 +3098,7 @@ DAGGER_VERDICT = ("**The expert's labels at the policy's states do not bring the
                   "  expert's own states, not its labels at the teacher's. All 100 rollouts lift N = 1 alone, and on the same\n"
                   "  states they are below the teacher's own labels at N = 2 and 16; the second round, which adds each student's\n"
                   "  own states, is below the preset at N = 2, 16 and 64. This contradicts the usual DAgger expectation, on two\n"
-                  "  seeds per row (a diagnostic, not a ranking). A first reading, that a horizon-1 student cannot fit the\n"
+                  "  seeds per row, four for the 42 (a diagnostic, not a ranking). A first reading, that a horizon-1 student cannot fit the\n"
                   "  expert's labels away from the expert's states, where they turn sharply on the way to a fall (a gap of 0.34\n"
                   "  there against 0.10 overall), is tested below on the frames and does not hold. Nothing here goes into a\n"
                   "  preset; relabelling by the expert does not close the Walker2d gap at 8 episodes.")
