@@ -43,6 +43,7 @@ from dagger_data import expert_actor
 
 from lerobot_djfm.analysis.action_errors import load_policy
 from lerobot_djfm.analysis.heldout import dataset_keys, load_frames
+from lerobot_djfm.analysis.velocity_field import nearest_rows
 
 CHUNK = 16384  # frames per policy call: bounded memory on the 100k-frame sets
 
@@ -69,14 +70,13 @@ def mean_step_change(actions: np.ndarray, episode: np.ndarray, mask: np.ndarray)
 
 
 def nearest_distance(queries: np.ndarray, reference: np.ndarray, chunk: int = 2048) -> np.ndarray:
-    """Each query's Euclidean distance to its nearest reference row."""
-    ref = torch.as_tensor(reference)
-    return np.concatenate([torch.cdist(torch.as_tensor(queries[i:i + chunk]), ref).min(1).values.numpy()
-                           for i in range(0, len(queries), chunk)])
+    """Each query's Euclidean distance to its nearest reference row (velocity_field.nearest_rows' neighbour)."""
+    q, ref = torch.as_tensor(queries, dtype=torch.float64), torch.as_tensor(reference, dtype=torch.float64)
+    return (q - ref[nearest_rows(q, ref, chunk)]).norm(dim=1).numpy()
 
 
 def coverage(states: np.ndarray, episode: np.ndarray, expert_eps: int, heldout: list[int], rollouts: list[int]) -> dict:
-    """How near the second half of the held-out expert episodes lies to the 8 expert episodes plus K more episodes,
+    """How near the second half of the held-out expert episodes lies to the expert episodes plus K more episodes,
     the K the first half of the held-out expert episodes or the first K teacher rollouts: do the teacher's states
     cover the expert's? States standardised by the expert episodes' per-dimension mean and sd."""
     base = episode < expert_eps
@@ -198,9 +198,9 @@ def main(argv: list[str] | None = None) -> dict:
                                   ["the teacher's action", *(sharpness[g]["teacher"] for g in names)],
                                   ["frames", *(sharpness[g]["frames"] for g in names)],
                                   ["episodes", *(sharpness[g]["episodes"] for g in names)]]),
-            (f"\nNearest-neighbour distance of {near['queries']} to the 8 expert episodes' states plus more episodes'"
-             " (states standardised by the 8 expert episodes):\n"),
-            table(["added to the 8 expert episodes", "mean", "90th percentile"],
+            (f"\nNearest-neighbour distance of {near['queries']} to the {expert_eps} expert episodes' states plus more"
+             f" episodes' (states standardised by the {expert_eps} expert episodes):\n"),
+            table([f"added to the {expert_eps} expert episodes", "mean", "90th percentile"],
                   [[k, v["mean"], v["p90"]] for k, v in near.items() if k != "queries"])]
     (args.out / "table.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
