@@ -110,12 +110,13 @@ def load_policy(path: Path, observation_shape: tuple[int, ...], action_shape: tu
     return policy
 
 
-def _batch(
+def rollout_batch(
     policy, env_id: str, family: str, seeds: list[int], noise_seed: int, relabel=None
 ) -> tuple[list[Episode], list[np.ndarray]]:
     """One batch of episodes, stepped together: each env's steps until it ends, its success by the task's rule.
 
-    With `relabel` the recorded actions are its actions at the visited states, the env still steps the policy's.
+    With `relabel` the recorded actions are its actions at the visited states, the env still steps the policy's,
+    and each episode's second array holds ||label - policy action|| per step (empty without `relabel`).
     """
     import torch
 
@@ -175,7 +176,7 @@ def policy_rollouts(config: Rollouts, env_id: str, observation_shape, action_sha
     kept, returns, successes, gaps = [], [], [], []
     for start in range(0, config.episodes, config.batch):
         seeds = list(range(config.seed + start, config.seed + min(start + config.batch, config.episodes)))
-        episodes, batch_gaps = _batch(policy, env_id, family, seeds, config.seed + start, config.relabel)
+        episodes, batch_gaps = rollout_batch(policy, env_id, family, seeds, config.seed + start, config.relabel)
         for ep, gap in zip(episodes, batch_gaps, strict=True):
             ok = bool(ep.successes.any())
             returns.append(float(ep.rewards.sum()))

@@ -1,0 +1,74 @@
+"""benchmarks/onpolicy_gap.py: its bins on exact cases, and its rollouts against the env replayed by hand."""
+
+import numpy as np
+import pytest
+from helpers import load_benchmark, tiny_flow_checkpoint
+
+onpolicy_gap = load_benchmark("onpolicy_gap")
+
+
+def test_bin_names_cover_every_index_once():
+    assert onpolicy_gap.bin_names((10, 50)) == ["1-10", "11-50", "51-"]
+
+
+def test_steps_before_the_fall_count_from_the_last_step():
+    # one fall of 4 steps: before-fall indices 4, 3, 2, 1; bins 1-1, 2-3, 4-
+    gaps = [np.array([10.0, 20.0, 30.0, 40.0])]
+    bins = onpolicy_gap.binned_means(gaps, onpolicy_gap.steps_before_end, (1, 3))
+    assert bins == {"1-1": {"mean": 40.0, "steps": 1}, "2-3": {"mean": 25.0, "steps": 2},
+                    "4-": {"mean": 10.0, "steps": 1}}
+    # the same steps by the episode's own index: 1, 2, 3, 4
+    bins = onpolicy_gap.binned_means(gaps, onpolicy_gap.episode_steps, (1, 3))
+    assert bins == {"1-1": {"mean": 10.0, "steps": 1}, "2-3": {"mean": 25.0, "steps": 2},
+                    "4-": {"mean": 40.0, "steps": 1}}
+
+
+def test_summary_splits_standing_episodes_from_falls_and_pools_steps_not_episodes():
+    gaps = [np.array([1.0, 1.0, 1.0]), np.array([2.0, 4.0]), np.array([0.5, 0.5, 0.5])]
+    row = onpolicy_gap.summarize(gaps, [False, True, False])
+    assert (row["episodes"], row["falls"], row["survival"]) == (3, 1, pytest.approx(2 / 3, abs=1e-4))
+    assert row["stand_mean"] == 0.75 and row["fall_mean"] == 3.0 and row["fall_steps"] == [2]
+    assert row["before_fall"]["1-10"] == {"mean": 3.0, "steps": 2}
+    assert row["before_fall"]["201-"] == {"mean": None, "steps": 0}  # no step there: nothing averaged
+    assert row["by_step"]["stand"]["1-100"] == {"mean": 0.75, "steps": 6}
+
+
+def _tanh_expert(obs):
+    return np.tanh(3.0 * obs[:, :6])
+
+
+def test_rollout_gaps_are_the_policys_distance_from_the_expert_along_its_own_episode(tmp_path):
+    """Replayed by hand: the env steps the policy's action, the gap is ||clip(policy) - clip(expert)|| there."""
+    import torch
+
+    from datasets_prep.rollouts import load_policy
+    from lerobot_djfm.envs.wrappers import make_state_env
+
+    checkpoint = tiny_flow_checkpoint(tmp_path / "policy", 17, 6, action_mean=0.0, action_std=0.5)
+    gaps, fell = onpolicy_gap.rollout_gaps(checkpoint, "Walker2d-v5", _tanh_expert, 3, 7, "euler", 2, batch=2)
+    assert fell == [True, True, True]  # the untrained policy falls
+    actor = load_policy(checkpoint, (17,), (6,))
+    actor.config.solver, actor.config.num_inference_steps, actor.config.noise_scale = "euler", 2, 0.0
+    for seed, gap in zip((7, 8, 9), gaps, strict=True):
+        env = make_state_env("Walker2d-v5", "mujoco", render=False)
+        obs, expected, terminated = env.reset(seed=seed)[0]["agent_pos"], [], False
+        while not terminated:
+            with torch.no_grad():
+                batch = actor.preprocessor({"observation.state": torch.as_tensor(obs[None], dtype=torch.float32)})
+                action = np.clip(actor.postprocessor(actor.predict_action_chunk(batch)[:, 0]).numpy()[0], -1, 1)
+            expected.append(np.linalg.norm(np.clip(_tanh_expert(obs[None])[0], -1, 1) - action))
+            obs, _, terminated, *_ = env.step(action)
+            obs = obs["agent_pos"]
+        env.close()
+        np.testing.assert_allclose(gap, expected, atol=1e-4)
+
+
+def test_refuses_a_model_that_is_not_a_checkpoint(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        onpolicy_gap.main(["--model", f"x={tmp_path}", "--expert", "walker", "--out", str(tmp_path / "out")])
+    assert exit_info.value.code == 2
+    assert f"{tmp_path} is not a pretrained_model folder" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        onpolicy_gap.main(["--model", str(tmp_path), "--expert", "walker", "--out", str(tmp_path / "out")])
+    assert "NAME=CHECKPOINT" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
