@@ -179,8 +179,8 @@ def main(argv: list[str] | None = None) -> dict:
     def cell(b):
         return "-" if b["mean"] is None else f"{b['mean']} ({b['steps']})"
 
-    text = [f"Mean L2 gap to the expert's action at each policy's own states, {args.solver} N = {args.n}, "
-            f"noise_scale 0, {args.episodes} episodes each (reset seeds {args.seed}-); steps in brackets:\n",
+    text = [(f"Mean L2 gap to the expert's action at each policy's own states, {args.solver} N = {args.n}, "
+             f"noise_scale 0, {args.episodes} episodes each (reset seeds {args.seed}-); steps in brackets:\n"),
             table(["model", "survival", "standing episodes", "falls, all steps",
                    *(f"{b} steps before the fall" for b in fall_bins)],
                   [[n, f"{r['survival']:.0%} ({r['falls']} falls)", r["stand_mean"] or "-", r["fall_mean"] or "-",
