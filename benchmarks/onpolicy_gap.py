@@ -8,7 +8,10 @@ gap ||policy action - expert action|| (L2, both clipped to the env's bounds):
 - over the episodes that stand (the env's time limit reached) and those that fall (the env terminated them);
 - in the falls, by steps before the fall (1 = the last step), to see whether the gap rises ahead of a fall
   and from how far ahead: a few large errors that start a fall, or a slow drift;
-- by the episode's own step, both groups, since the falls come mostly at steps 301-500 (fall_analysis.py).
+- by the episode's own step, both groups, since the falls come mostly at steps 301-500 (fall_analysis.py);
+- whether a fall was still recoverable: the env is replayed to the policy's state k steps before its fall and
+  the expert acts from there; the share of falls it keeps up to the time limit says how far ahead a fall is
+  decided, and a fall the expert cannot save from where the gap was still small is not the policy's late error.
 
 Actions are the models' deterministic ones (noise_scale 0), so a rerun gives the same episodes.
 
@@ -23,6 +26,7 @@ import argparse
 import json
 import shlex
 import sys
+from dataclasses import dataclass
 from datetime import date
 from pathlib import Path
 
@@ -36,6 +40,7 @@ from dagger_data import EXPERT_FILES, expert_actor
 ENV_IDS = {"walker": "Walker2d-v5"}  # walker only: its data's recorded actions are the deterministic labels
 BEFORE_FALL = (10, 50, 100, 200)  # bin edges in steps before the fall: 1-10, 11-50, 51-100, 101-200, 201-
 EPISODE_STEPS = (100, 300, 500)  # bin edges in the episode's own steps: 1-100, 101-300, 301-500, 501-
+TAKEOVER = (10, 25, 50, 100, 200)  # steps before a fall at which the expert takes over
 
 
 def bin_names(edges: tuple[int, ...]) -> list[str]:
@@ -65,6 +70,7 @@ def episode_steps(length: int) -> np.ndarray:
 
 
 def summarize(gaps: list[np.ndarray], fell: list[bool]) -> dict:
+    """Survival and the gap's means: standing episodes, falls, falls by steps before the fall, both by step."""
     stand = [g for g, f in zip(gaps, fell, strict=True) if not f]
     falls = [g for g, f in zip(gaps, fell, strict=True) if f]
 
@@ -81,9 +87,19 @@ def summarize(gaps: list[np.ndarray], fell: list[bool]) -> dict:
     }
 
 
+@dataclass
+class Rollout:
+    """One episode of a policy: its reset seed, the actions the env stepped, the gap at each step, a fall or not."""
+
+    seed: int
+    stepped: np.ndarray  # (T, act_dim)
+    gap: np.ndarray  # (T,)
+    fell: bool
+
+
 def rollout_gaps(checkpoint: Path, env_id: str, relabel, episodes: int, seed: int, solver: str, n: int,
-                 batch: int = 25, bar=None) -> tuple[list[np.ndarray], list[bool]]:
-    """Per episode: the gap at each of its steps, and whether the env terminated it (a fall)."""
+                 batch: int = 25, bar=None) -> list[Rollout]:
+    """The policy's episodes on reset seeds seed, seed + 1, ..., each with the expert's gap at its steps."""
     import gymnasium as gym
 
     from datasets_prep.rollouts import env_family, load_policy, rollout_batch
@@ -93,26 +109,73 @@ def rollout_gaps(checkpoint: Path, env_id: str, relabel, episodes: int, seed: in
     env.close()
     policy = load_policy(checkpoint, obs_shape, act_shape)
     policy.config.solver, policy.config.num_inference_steps, policy.config.noise_scale = solver, n, 0.0
-    family, gaps, fell = env_family(env_id), [], []
+    family, out = env_family(env_id), []
     for start in range(0, episodes, batch):
         seeds = list(range(seed + start, seed + min(start + batch, episodes)))
-        done, gap = rollout_batch(policy, env_id, family, seeds, seed + start, relabel)
-        gaps += gap
-        fell += [bool(ep.terminated) for ep in done]
+        done, stepped = rollout_batch(policy, env_id, family, seeds, seed + start, relabel)
+        out += [Rollout(s, a, np.linalg.norm(ep.actions - a, axis=1), bool(ep.terminated))
+                for s, ep, a in zip(seeds, done, stepped, strict=True)]
         if bar is not None:
             bar.update(len(seeds))
-    return gaps, fell
+    return out
 
 
-def plot(rows: dict[str, dict], gaps: dict[str, tuple], out: Path, window: int = 300) -> None:
+def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon: int | None = None) -> list[bool]:
+    """Whether the expert, handed each (reset seed, actions so far) state, keeps the walker up to the time limit.
+
+    Each env replays its recorded actions (MuJoCo is deterministic, so it is at the policy's state), then the
+    expert acts until the env ends it; all envs step together so the expert is called once per step."""
+    from datasets_prep.rollouts import env_family
+    from lerobot_djfm.envs.wrappers import make_state_env
+
+    family = env_family(env_id)
+    envs = [make_state_env(env_id, family, horizon=horizon, render=False) for _ in starts]
+    try:
+        obs, ended = [], [None] * len(envs)
+        for i, (env, (seed, prefix)) in enumerate(zip(envs, starts, strict=True)):
+            o = env.reset(seed=seed)[0]["agent_pos"]
+            for action in prefix:
+                o, _, terminated, truncated, _ = env.step(action)
+                o = o["agent_pos"]
+                if terminated or truncated:  # the prefix already ended it: nothing left to take over
+                    raise ValueError(f"reset seed {seed}: the episode ended within its {len(prefix)} replayed steps")
+            obs.append(o)
+        obs = np.stack(obs)
+        low, high = envs[0].action_space.low, envs[0].action_space.high
+        while any(e is None for e in ended):
+            action = np.clip(expert(obs.astype(np.float64)), low, high)
+            for i, env in enumerate(envs):
+                if ended[i] is not None:
+                    continue
+                o, _, terminated, truncated, _ = env.step(action[i])
+                obs[i] = o["agent_pos"]
+                if terminated or truncated:
+                    ended[i] = bool(terminated)
+    finally:
+        for env in envs:
+            env.close()
+    return [not fell for fell in ended]
+
+
+def takeover_rates(env_id: str, expert, rollouts: list[Rollout], before: tuple[int, ...]) -> dict[str, dict]:
+    """For each k in `before`: of the falls longer than k steps, the share the expert saves from k steps before."""
+    out = {}
+    for k in before:
+        starts = [(r.seed, r.stepped[:len(r.gap) - k]) for r in rollouts if r.fell and len(r.gap) > k]
+        saved = takeovers(env_id, expert, starts) if starts else []
+        out[str(k)] = {"falls": len(starts), "saved": int(sum(saved))}
+    return out
+
+
+def plot(rows: dict[str, dict], rollouts: dict[str, list[Rollout]], out: Path, window: int = 300) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for k, (name, (episode_gaps, fell)) in enumerate(gaps.items()):
-        falls = [g[::-1][:window] for g, f in zip(episode_gaps, fell, strict=True) if f]
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [3, 2]})
+    for k, (name, episodes) in enumerate(rollouts.items()):
+        falls = [r.gap[::-1][:window] for r in episodes if r.fell]
         color = f"C{k}"
         if falls:
             sums, counts = np.zeros(window), np.zeros(window)
@@ -120,15 +183,24 @@ def plot(rows: dict[str, dict], gaps: dict[str, tuple], out: Path, window: int =
                 sums[:len(g)] += g
                 counts[:len(g)] += 1
             curve = np.convolve(sums / np.maximum(counts, 1), np.ones(5) / 5, mode="same")
-            ax.plot(np.arange(1, window + 1), curve, color=color,
-                    label=f"{name}: {len(falls)} falls of {len(fell)}")
+            ax.plot(np.arange(1, window + 1), curve, color=color, label=f"{name}: {len(falls)} falls of {len(episodes)}")
         if rows[name]["stand_mean"] is not None:
             ax.axhline(rows[name]["stand_mean"], color=color, ls="--", lw=0.8)
+        takeover = rows[name].get("takeover", {})
+        ks = [int(b) for b, t in takeover.items() if t["falls"]]
+        if ks:
+            bx.plot(ks, [100 * takeover[str(b)]["saved"] / takeover[str(b)]["falls"] for b in ks], "o-", color=color)
     ax.set_xlim(window, 1)
     ax.set_xlabel("steps before the fall (5-step mean)")
     ax.set_ylabel("||policy action - expert action||")
-    ax.set_title("The gap at each policy's own states; dashed: its episodes that stand")
-    ax.legend(fontsize=8)
+    ax.set_title("The gap at each policy's own states; dashed: its episodes that stand", fontsize=10)
+    ax.legend(fontsize=7)
+    bx.set_xscale("log")
+    bx.invert_xaxis()
+    bx.set_xlabel("the expert takes over this many steps before the fall")
+    bx.set_ylabel("falls it saves (%)")
+    bx.set_ylim(-3, 103)
+    bx.set_title("Still recoverable?", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -143,6 +215,8 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--seed", type=int, default=300_000, help="first reset seed (the DAgger rollouts' seeds)")
     p.add_argument("--solver", default="euler")
     p.add_argument("--n", type=int, default=4, help="velocity evaluations per action")
+    p.add_argument("--takeover", type=int, nargs="*", default=list(TAKEOVER),
+                   help="hand each fall to the expert this many steps before it (none: skip)")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     models = dict(m.split("=", 1) for m in args.model if "=" in m)
@@ -153,6 +227,8 @@ def main(argv: list[str] | None = None) -> dict:
             p.error(f"{path} is not a pretrained_model folder: no config.json there")
     if args.episodes < 1:
         p.error(f"--episodes {args.episodes}; expected an integer >= 1")
+    if any(k < 1 for k in args.takeover):
+        p.error(f"--takeover {args.takeover}; expected step counts >= 1")
     if not (args.experts_dir / EXPERT_FILES[args.expert]).is_file():
         p.error(f"expert weights {args.experts_dir / EXPERT_FILES[args.expert]} not found")
 
@@ -160,21 +236,32 @@ def main(argv: list[str] | None = None) -> dict:
 
     relabel, expert_name = expert_actor(args.expert, args.experts_dir)
     env_id = ENV_IDS[args.expert]
-    rows, gaps = {}, {}
+    rows, rollouts = {}, {}
     with tqdm(total=args.episodes * len(models), unit="episode", desc="rollouts") as bar:
         for name, checkpoint in models.items():
-            gaps[name] = rollout_gaps(Path(checkpoint), env_id, relabel, args.episodes, args.seed, args.solver,
-                                      args.n, bar=bar)
-            rows[name] = summarize(*gaps[name])
+            rollouts[name] = rollout_gaps(Path(checkpoint), env_id, relabel, args.episodes, args.seed, args.solver,
+                                          args.n, bar=bar)
+            rows[name] = summarize([r.gap for r in rollouts[name]], [r.fell for r in rollouts[name]])
+    before = tuple(sorted(set(args.takeover)))
+    expert_alone = None
+    if before:
+        for name in tqdm(models, desc="takeovers", unit="model"):
+            rows[name]["takeover"] = takeover_rates(env_id, relabel, rollouts[name], before)
+        stood = takeovers(env_id, relabel, [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)])
+        expert_alone = round(float(np.mean(stood)), 4)  # the expert from the reset on the same seeds
 
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"env_id": env_id, "expert": expert_name, "models": models, "episodes": args.episodes,
               "seed": args.seed, "solver": args.solver, "n": args.n, "noise_scale": 0.0, "rows": rows,
+              "expert_survival": expert_alone,
               "command": "python benchmarks/onpolicy_gap.py " + shlex.join(argv if argv is not None else sys.argv[1:]),
               "machine": machine(), "date": date.today().isoformat(), "git": git_rev()}
     (args.out / "gap.json").write_text(json.dumps(result, indent=1) + "\n")
-    plot(rows, gaps, args.out / "gap.png")
+    plot(rows, rollouts, args.out / "gap.png")
     fall_bins, step_bins = bin_names(BEFORE_FALL), bin_names(EPISODE_STEPS)
+
+    def saved_cell(t):
+        return "-" if not t["falls"] else f"{t['saved']} of {t['falls']} ({t['saved'] / t['falls']:.0%})"
 
     def cell(b):
         return "-" if b["mean"] is None else f"{b['mean']} ({b['steps']})"
@@ -189,6 +276,12 @@ def main(argv: list[str] | None = None) -> dict:
             table(["model", *(f"steps {b}" for b in step_bins)],
                   [[n, *(f"{cell(r['by_step']['stand'][b])} / {cell(r['by_step']['fall'][b])}" for b in step_bins)]
                    for n, r in rows.items()])]
+    if before:
+        text += [(f"\nThe expert takes over each fall k steps before it (the env replayed to that state); falls it keeps "
+                  f"up to the time limit, of the falls longer than k. The expert alone on the same reset seeds: "
+                  f"{expert_alone:.0%} survive.\n"),
+                 table(["model", *(f"k = {k}" for k in before)],
+                       [[n, *(saved_cell(r["takeover"][str(k)]) for k in before)] for n, r in rows.items()])]
     (args.out / "table.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
     return result

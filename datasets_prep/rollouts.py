@@ -115,8 +115,8 @@ def rollout_batch(
 ) -> tuple[list[Episode], list[np.ndarray]]:
     """One batch of episodes, stepped together: each env's steps until it ends, its success by the task's rule.
 
-    With `relabel` the recorded actions are its actions at the visited states, the env still steps the policy's,
-    and each episode's second array holds ||label - policy action|| per step (empty without `relabel`).
+    With `relabel` the recorded actions are its actions at the visited states, the env still steps the policy's;
+    the second list holds, per episode, the (T, act_dim) actions the env stepped (the policy's, clipped).
     """
     import torch
 
@@ -126,7 +126,7 @@ def rollout_batch(
     try:
         obs = np.stack([env.reset(seed=s)[0]["agent_pos"] for env, s in zip(envs, seeds, strict=True)])
         low, high = envs[0].action_space.low, envs[0].action_space.high
-        steps = [{"obs": [], "act": [], "rew": [], "succ": [], "gap": []} for _ in envs]
+        steps = [{"obs": [], "act": [], "rew": [], "succ": [], "stepped": []} for _ in envs]
         ended = [None] * len(envs)  # None while running, else whether the env terminated it
         gen = torch.Generator().manual_seed(noise_seed)
         device = next(policy.parameters()).device  # the preprocessor moves the state there
@@ -144,8 +144,7 @@ def rollout_batch(
                 rec = steps[i]
                 rec["obs"].append(obs[i].copy())
                 rec["act"].append(label[i].copy())
-                if relabel is not None:  # how far the label moves the policy's action
-                    rec["gap"].append(float(np.linalg.norm(label[i] - action[i])))
+                rec["stepped"].append(action[i].copy())
                 rec["rew"].append(float(r))
                 rec["succ"].append(bool(info["is_success"]))
                 obs[i] = o["agent_pos"]
@@ -154,15 +153,15 @@ def rollout_batch(
     finally:
         for env in envs:
             env.close()
-    episodes, gaps = [], []
+    episodes, stepped = [], []
     for s, rec, terminated in zip(seeds, steps, ended, strict=True):
         n = len(rec["act"])
         dones = np.zeros(n, dtype=bool)
         dones[-1] = True
         episodes.append(Episode(s, np.stack(rec["obs"]), np.stack(rec["act"]), np.asarray(rec["rew"]), dones,
                                 np.asarray(rec["succ"]), terminated))
-        gaps.append(np.asarray(rec["gap"]))
-    return episodes, gaps
+        stepped.append(np.stack(rec["stepped"]))
+    return episodes, stepped
 
 
 def policy_rollouts(config: Rollouts, env_id: str, observation_shape, action_shape, bar=None):
@@ -176,14 +175,14 @@ def policy_rollouts(config: Rollouts, env_id: str, observation_shape, action_sha
     kept, returns, successes, gaps = [], [], [], []
     for start in range(0, config.episodes, config.batch):
         seeds = list(range(config.seed + start, config.seed + min(start + config.batch, config.episodes)))
-        episodes, batch_gaps = rollout_batch(policy, env_id, family, seeds, config.seed + start, config.relabel)
-        for ep, gap in zip(episodes, batch_gaps, strict=True):
+        episodes, stepped = rollout_batch(policy, env_id, family, seeds, config.seed + start, config.relabel)
+        for ep, actions in zip(episodes, stepped, strict=True):
             ok = bool(ep.successes.any())
             returns.append(float(ep.rewards.sum()))
             successes.append(ok)
             if ok or config.relabel is not None:
                 kept.append(ep)
-                gaps.append(gap)
+                gaps.append(np.linalg.norm(ep.actions - actions, axis=1))  # how far the label moves the policy's action
         if bar is not None:
             bar.update(len(seeds))
     if not kept:

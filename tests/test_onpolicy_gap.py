@@ -37,6 +37,10 @@ def _tanh_expert(obs):
     return np.tanh(3.0 * obs[:, :6])
 
 
+def _untrained(tmp_path):
+    return tiny_flow_checkpoint(tmp_path / "policy", 17, 6, action_mean=0.0, action_std=0.5)
+
+
 def test_rollout_gaps_are_the_policys_distance_from_the_expert_along_its_own_episode(tmp_path):
     """Replayed by hand: the env steps the policy's action, the gap is ||clip(policy) - clip(expert)|| there."""
     import torch
@@ -44,23 +48,50 @@ def test_rollout_gaps_are_the_policys_distance_from_the_expert_along_its_own_epi
     from datasets_prep.rollouts import load_policy
     from lerobot_djfm.envs.wrappers import make_state_env
 
-    checkpoint = tiny_flow_checkpoint(tmp_path / "policy", 17, 6, action_mean=0.0, action_std=0.5)
-    gaps, fell = onpolicy_gap.rollout_gaps(checkpoint, "Walker2d-v5", _tanh_expert, 3, 7, "euler", 2, batch=2)
-    assert fell == [True, True, True]  # the untrained policy falls
+    checkpoint = _untrained(tmp_path)
+    rollouts = onpolicy_gap.rollout_gaps(checkpoint, "Walker2d-v5", _tanh_expert, 3, 7, "euler", 2, batch=2)
+    assert [(r.seed, r.fell) for r in rollouts] == [(7, True), (8, True), (9, True)]  # the untrained policy falls
     actor = load_policy(checkpoint, (17,), (6,))
     actor.config.solver, actor.config.num_inference_steps, actor.config.noise_scale = "euler", 2, 0.0
-    for seed, gap in zip((7, 8, 9), gaps, strict=True):
+    for r in rollouts:
         env = make_state_env("Walker2d-v5", "mujoco", render=False)
-        obs, expected, terminated = env.reset(seed=seed)[0]["agent_pos"], [], False
+        obs, expected, stepped, terminated = env.reset(seed=r.seed)[0]["agent_pos"], [], [], False
         while not terminated:
             with torch.no_grad():
                 batch = actor.preprocessor({"observation.state": torch.as_tensor(obs[None], dtype=torch.float32)})
                 action = np.clip(actor.postprocessor(actor.predict_action_chunk(batch)[:, 0]).numpy()[0], -1, 1)
             expected.append(np.linalg.norm(np.clip(_tanh_expert(obs[None])[0], -1, 1) - action))
+            stepped.append(action)
             obs, _, terminated, *_ = env.step(action)
             obs = obs["agent_pos"]
         env.close()
-        np.testing.assert_allclose(gap, expected, atol=1e-4)
+        np.testing.assert_allclose(r.gap, expected, atol=1e-4)
+        np.testing.assert_allclose(r.stepped, stepped, atol=1e-5)
+
+
+def test_a_takeover_starts_at_the_policys_state_and_counts_only_the_time_limit_as_saved(tmp_path):
+    """An 'expert' that plays the policy's own remaining actions falls where the policy fell, on the same step;
+    with a time limit before that step the same actions are a save."""
+    (r,) = onpolicy_gap.rollout_gaps(_untrained(tmp_path), "Walker2d-v5", _tanh_expert, 1, 3, "euler", 2)
+    length, k = len(r.gap), 5
+    assert r.fell and length > k
+
+    def replaying(calls):
+        def act(obs):
+            calls.append(obs.copy())
+            return r.stepped[length - k + len(calls) - 1][None]
+        return act
+
+    calls = []
+    assert onpolicy_gap.takeovers("Walker2d-v5", replaying(calls), [(r.seed, r.stepped[:length - k])]) == [False]
+    assert len(calls) == k  # it fell on the policy's own last step
+    calls = []
+    assert onpolicy_gap.takeovers("Walker2d-v5", replaying(calls), [(r.seed, r.stepped[:length - k])],
+                                  horizon=length - 1) == [True]
+    assert len(calls) == k - 1
+    # falls no longer than k are left out of k's count, not counted as lost
+    rates = onpolicy_gap.takeover_rates("Walker2d-v5", _tanh_expert, [r], (length, length - 1))
+    assert rates[str(length)] == {"falls": 0, "saved": 0} and rates[str(length - 1)]["falls"] == 1
 
 
 def test_refuses_a_model_that_is_not_a_checkpoint(tmp_path, capsys):
