@@ -11,7 +11,9 @@ gap ||policy action - expert action|| (L2, both clipped to the env's bounds):
 - by the episode's own step, both groups, since the falls come mostly at steps 301-500 (fall_analysis.py);
 - whether a fall was still recoverable: the env is replayed to the policy's state k steps before its fall and
   the expert acts from there; the share of falls it keeps up to the time limit says how far ahead a fall is
-  decided, and a fall the expert cannot save from where the gap was still small is not the policy's late error.
+  decided, and a fall the expert cannot save from where the gap was still small is not the policy's late error;
+- the expert itself with random noise of about the policies' gap added to its actions: whether an error of that
+  size is fatal wherever it points, or only the policies' own errors are.
 
 Actions are the models' deterministic ones (noise_scale 0), so a rerun gives the same episodes.
 
@@ -41,6 +43,7 @@ ENV_IDS = {"walker": "Walker2d-v5"}  # walker only: its data's recorded actions 
 BEFORE_FALL = (10, 50, 100, 200)  # bin edges in steps before the fall: 1-10, 11-50, 51-100, 101-200, 201-
 EPISODE_STEPS = (100, 300, 500)  # bin edges in the episode's own steps: 1-100, 101-300, 301-500, 501-
 TAKEOVER = (10, 25, 50, 100, 200)  # steps before a fall at which the expert takes over
+EXPERT_NOISE = (0.025, 0.05, 0.1, 0.2)  # per-dimension sd of the noise added to the expert's actions
 
 
 def bin_names(edges: tuple[int, ...]) -> list[str]:
@@ -157,6 +160,21 @@ def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon
     return [not fell for fell in ended]
 
 
+def noisy_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]], sd: float, seed: int = 0) -> dict:
+    """Survival of the expert with N(0, sd^2) added to each action dimension at every step (a random error
+    of a known size, against the policies' structured one), and the noise's mean L2."""
+    rng, sizes = np.random.default_rng(seed), []
+
+    def act(obs):
+        action = expert(obs)
+        noise = rng.normal(0.0, sd, size=action.shape)
+        sizes.append(np.linalg.norm(noise, axis=1))
+        return action + noise
+
+    stood = takeovers(env_id, act, resets)
+    return {"survival": round(float(np.mean(stood)), 4), "noise_l2": round(float(np.concatenate(sizes).mean()), 4)}
+
+
 def takeover_rates(env_id: str, expert, rollouts: list[Rollout], before: tuple[int, ...]) -> dict[str, dict]:
     """For each k in `before`: of the falls longer than k steps, the share the expert saves from k steps before."""
     out = {}
@@ -196,6 +214,9 @@ def plot(rows: dict[str, dict], rollouts: dict[str, list[Rollout]], out: Path, w
     ax.set_title("The gap at each policy's own states; dashed: its episodes that stand", fontsize=10)
     ax.legend(fontsize=7)
     bx.set_xscale("log")
+    ticks = sorted({int(b) for row in rows.values() for b in row.get("takeover", {})})
+    bx.set_xticks(ticks, [str(t) for t in ticks])
+    bx.minorticks_off()
     bx.invert_xaxis()
     bx.set_xlabel("the expert takes over this many steps before the fall")
     bx.set_ylabel("falls it saves (%)")
@@ -217,6 +238,8 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--n", type=int, default=4, help="velocity evaluations per action")
     p.add_argument("--takeover", type=int, nargs="*", default=list(TAKEOVER),
                    help="hand each fall to the expert this many steps before it (none: skip)")
+    p.add_argument("--expert-noise", type=float, nargs="*", default=list(EXPERT_NOISE),
+                   help="also roll the expert out with N(0, sd^2) added to each action dimension, per sd (none: skip)")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     models = dict(m.split("=", 1) for m in args.model if "=" in m)
@@ -229,6 +252,8 @@ def main(argv: list[str] | None = None) -> dict:
         p.error(f"--episodes {args.episodes}; expected an integer >= 1")
     if any(k < 1 for k in args.takeover):
         p.error(f"--takeover {args.takeover}; expected step counts >= 1")
+    if any(not sd > 0 for sd in args.expert_noise):
+        p.error(f"--expert-noise {args.expert_noise}; expected standard deviations > 0")
     if not (args.experts_dir / EXPERT_FILES[args.expert]).is_file():
         p.error(f"expert weights {args.experts_dir / EXPERT_FILES[args.expert]} not found")
 
@@ -249,11 +274,13 @@ def main(argv: list[str] | None = None) -> dict:
             rows[name]["takeover"] = takeover_rates(env_id, relabel, rollouts[name], before)
         stood = takeovers(env_id, relabel, [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)])
         expert_alone = round(float(np.mean(stood)), 4)  # the expert from the reset on the same seeds
+    resets = [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)]
+    noisy = {f"{sd:g}": noisy_expert(env_id, relabel, resets, sd) for sd in tqdm(args.expert_noise, desc="noisy expert")}
 
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"env_id": env_id, "expert": expert_name, "models": models, "episodes": args.episodes,
               "seed": args.seed, "solver": args.solver, "n": args.n, "noise_scale": 0.0, "rows": rows,
-              "expert_survival": expert_alone,
+              "expert_survival": expert_alone, "noisy_expert": noisy,
               "command": "python benchmarks/onpolicy_gap.py " + shlex.join(argv if argv is not None else sys.argv[1:]),
               "machine": machine(), "date": date.today().isoformat(), "git": git_rev()}
     (args.out / "gap.json").write_text(json.dumps(result, indent=1) + "\n")
@@ -282,6 +309,11 @@ def main(argv: list[str] | None = None) -> dict:
                   f"{expert_alone:.0%} survive.\n"),
                  table(["model", *(f"k = {k}" for k in before)],
                        [[n, *(saved_cell(r["takeover"][str(k)]) for k in before)] for n, r in rows.items()])]
+    if noisy:
+        text += [("\nThe expert with Gaussian noise added to its every action (each dimension, the sd below; then "
+                  "clipped), the same reset seeds: how large a random error the expert's gait stands.\n"),
+                 table(["noise sd", "mean L2 of the noise", "survival"],
+                       [[sd, v["noise_l2"], f"{v['survival']:.0%}"] for sd, v in noisy.items()])]
     (args.out / "table.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
     return result

@@ -94,6 +94,17 @@ def test_a_takeover_starts_at_the_policys_state_and_counts_only_the_time_limit_a
     assert rates[str(length)] == {"falls": 0, "saved": 0} and rates[str(length - 1)]["falls"] == 1
 
 
+def test_noisy_expert_is_the_expert_plus_noise_of_the_asked_size():
+    resets = [(s, np.zeros((0, 6))) for s in (0, 1)]
+    clean = onpolicy_gap.takeovers("Walker2d-v5", _tanh_expert, resets)
+    tiny = onpolicy_gap.noisy_expert("Walker2d-v5", _tanh_expert, resets, 1e-3)
+    assert tiny["survival"] == np.mean(clean)  # noise this small changes no outcome
+    # E||z|| of a 6-D standard normal is sqrt(2) Gamma(3.5) / Gamma(3) = 2.35
+    assert tiny["noise_l2"] == pytest.approx(2.35e-3, rel=0.25)
+    kicked = onpolicy_gap.noisy_expert("Walker2d-v5", _tanh_expert, resets, 0.5)
+    assert kicked["noise_l2"] == pytest.approx(1.175, rel=0.25)
+
+
 def test_refuses_a_model_that_is_not_a_checkpoint(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         onpolicy_gap.main(["--model", f"x={tmp_path}", "--expert", "walker", "--out", str(tmp_path / "out")])
@@ -102,4 +113,10 @@ def test_refuses_a_model_that_is_not_a_checkpoint(tmp_path, capsys):
     with pytest.raises(SystemExit):
         onpolicy_gap.main(["--model", str(tmp_path), "--expert", "walker", "--out", str(tmp_path / "out")])
     assert "NAME=CHECKPOINT" in capsys.readouterr().err
+    (tmp_path / "m").mkdir()
+    (tmp_path / "m" / "config.json").write_text("{}")
+    with pytest.raises(SystemExit):
+        onpolicy_gap.main(["--model", f"x={tmp_path / 'm'}", "--expert", "walker", "--expert-noise", "0",
+                           "--out", str(tmp_path / "out")])
+    assert "--expert-noise [0.0]; expected standard deviations > 0" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
