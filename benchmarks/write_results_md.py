@@ -3060,6 +3060,26 @@ DAGGER100 = "dagger100_walker_60k"  # + all 100 of them (the self-imitation roll
 DAGGER2 = "dagger2_walker_60k"  # round 2: the 42 of round 1 + 42 of each seed's round-1 student, relabelled
 DAGGER42_LATER = (("dagger42_walker_60k_s23", "preset60k_seeds23_walker2d", "seeds 2-3"),  # (DAgger-42 run, preset subset)
                   ("dagger42_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
+DAGGER100_LATER = (("dagger100_walker_60k_s23", "preset60k_seeds23_walker2d", "seeds 2-3"),  # as DAGGER42_LATER
+                   ("dagger100_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
+ONPOLICY_GAP = "onpolicy_gap_walker"  # benchmarks/onpolicy_gap.py: each model's gap to the expert at its own states
+ONPOLICY_GAP_VERDICT = (
+    "**Falls are decided 50-100 steps (0.4-0.8 s) ahead, and the DAgger-42 students walk into theirs close to the\n"
+    "  expert's action.** From 200 steps before a fall the expert saves 76-100% of each model's falls, from 100 steps\n"
+    "  60-87%, from 50 steps 10-53%, from 25 or fewer 0-12%. In that window the other models' actions are already far\n"
+    "  from the expert's (0.55-1.07 at 51-100 steps before the fall, 0.36-0.72 at 101-200), the DAgger-42 students'\n"
+    "  are not (0.16-0.35 and 0.15-0.16, against 0.077-0.078 where they stand): their falls start within a few times\n"
+    "  their walking gap of the expert, and at their own states they are the closest to it of all these models (the\n"
+    "  50-episode student 0.083 where it stands, the preset 0.105).\n"
+    "- **The size of that error is not what fells them.** The expert with random noise of the policies' size on every\n"
+    "  action (mean L2 0.059-0.118) survives 95-98% of the same resets, against 60-90% for the models (84% for the\n"
+    "  preset at 0.105); it takes noise of 0.235 to bring the expert to 85%. The policies' errors are not random\n"
+    "  but persistent, a small bias held step after step, and a mean distance to the expert, at the teacher's states\n"
+    "  or at a policy's own, does not measure it. The 50 episodes' student is not closer to the expert where it\n"
+    "  walks than the DAgger-42 students, and its falls drift further from the expert before they are decided; what\n"
+    "  it has is fewer of them (10 of 100 here, the DAgger-42 students 10 and 15). What starts a drift is still not\n"
+    "  found. On these resets, at N = 4, the DAgger-42 students (85-90%) are level with it (90%); the test cells'\n"
+    "  difference is largest at N = 1-2.")
 DAGGER_FIT = "dagger_fit_walker"  # benchmarks/dagger_fit.py: each model's action against the expert's and the teacher's
 DAGGER_FIT_MODELS = "\n".join(f"  --model {name}={path}" + (" \\" if i < 7 else "") for i, (name, path) in enumerate((
     ("preset60k_s0", "runs/fitbase_preset60k_s0/train/uniform_seed0/$C"),
@@ -3095,10 +3115,11 @@ DENOISED_PEN = "denoised_pen"  # seeds 0-4: the 30 expert episodes' states with 
 DAGGER_VERDICT = ("**The expert's labels at the policy's states do not bring the 50 episodes' lift, and more of them cost\n"
                   "  survival.** At about the 50 episodes' frames they are level with the preset at N >= 2 (over four seeds; lower\n"
                   "  at N = 1) and below the 50 episodes at every N: the same labeller on the same number of frames, so what the 42 extra expert episodes bring is the\n"
-                  "  expert's own states, not its labels at the teacher's. All 100 rollouts lift N = 1 alone, and on the same\n"
-                  "  states they are below the teacher's own labels at N = 2 and 16; the second round, which adds each student's\n"
-                  "  own states, is below the preset at N = 2, 16 and 64. This contradicts the usual DAgger expectation, on two\n"
-                  "  seeds per row, four for the 42 (a diagnostic, not a ranking). A first reading, that a horizon-1 student cannot fit the\n"
+                  "  expert's own states, not its labels at the teacher's. All 100 rollouts lifted N = 1 on seeds 0-1 and lowered\n"
+                  "  it on seeds 2-3, and over the four seeds they are level with the preset at every N (p >= 0.11); on seeds 0-1\n"
+                  "  they are below the teacher's own labels on the same states at N = 2 and 16; the second round, which adds each student's\n"
+                  "  own states, is below the preset at N = 2, 16 and 64. This contradicts the usual DAgger expectation, on four\n"
+                  "  seeds for the 42 and the 100 rows, two for the others (a diagnostic, not a ranking). A first reading, that a horizon-1 student cannot fit the\n"
                   "  expert's labels away from the expert's states, where they turn sharply on the way to a fall (a gap of 0.34\n"
                   "  there against 0.10 overall), is tested below on the frames and does not hold. Nothing here goes into a\n"
                   "  preset; relabelling by the expert does not close the Walker2d gap at 8 episodes.")
@@ -3130,6 +3151,10 @@ def dagger_section() -> str:
         own = paired_line(DAGGER100, DAGGER_SELFIMIT, "the teacher's own actions", "FM", "euler")
         lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
                      f"  against self-imitation on the same rollouts (it kept the {selfimit['succeeded']} survivors, these all 100), {own}.")
+    if all(has_run(run) for run, _, _ in DAGGER100_LATER):
+        (later, later_base, _), (pooled, pooled_base, _) = DAGGER100_LATER
+        lines.append(f"- **Seeds 2-3 of the 100 row, run later, give** {paired_line(later, later_base, 'the preset', 'FM', 'euler')};\n"
+                     f"  the four seeds together, {paired_line(pooled, pooled_base, 'the preset on seeds 0-3', 'FM', 'euler')}.")
     if has_run(DAGGER2):
         students = [rounds[1] for rounds in rollout_records(DAGGER2).values()]  # round 2's records, per seed
         gaps, kept = [r["label_gap_mean"] for r in students], [r["succeeded"] for r in students]
@@ -3157,6 +3182,7 @@ training time, outside the paper's setting and the goal's data: a diagnostic.
 {findings}
 - {DAGGER_VERDICT}
 {dagger_fit_part()}
+{onpolicy_gap_part()}
 {dagger_pen_part()}
 Commands:
 
@@ -3197,6 +3223,14 @@ C=checkpoints/last/pretrained_model
 python benchmarks/dagger_fit.py runs/dagger100_walker_data --heldout djfm/walker2d/expert-v0 8 50 \\
   --teacher runs/selfimit_walker_teacher --shared-rollouts 42 --expert walker --out docs/results/{DAGGER_FIT} \\
 {DAGGER_FIT_MODELS}
+# at each model's own states, before its falls; takeovers by the expert; the expert with action noise
+python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --out docs/results/{ONPOLICY_GAP} \\
+  --model teacher=runs/selfimit_walker_teacher \\
+{DAGGER_FIT_MODELS}
+# seeds 2-3 of the 100 row, pooled with 0-1
+djfm-bench run $B --seeds 2 3 --dataset-root runs/dagger100_walker_data --out runs/dagger100_walker_60k_s23
+python benchmarks/pool_seeds.py runs/dagger100_walker_60k_s01 runs/dagger100_walker_60k_s23 --out runs/dagger100_walker_60k_4seeds
+for r in dagger100_walker_60k_s23 dagger100_walker_60k_4seeds; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # pen: each seed's recipe model's 300 rollouts relabelled, and the expert episodes relabelled alone
 P="pen --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg \\
   --train-arg=--policy.shortcut_fraction=0.25"
@@ -3243,6 +3277,30 @@ N = 4 cells check them: {retrained}.
 {tables}
 
 - {verdict}
+"""
+
+
+def onpolicy_gap_part() -> str:
+    """Walker2d, the simulator: each model's gap to the expert at its own states, before its falls; takeovers."""
+    path = Path("docs/results") / ONPOLICY_GAP / "gap.json"
+    if not path.is_file():
+        return ""
+    gap = json.loads(path.read_text())
+    tables = (Path("docs/results") / ONPOLICY_GAP / "table.md").read_text().strip()
+    return f"""
+**At each policy's own states, on the way to its own falls** (`benchmarks/onpolicy_gap.py`, the simulator). The frames
+above are the teacher's states; at test time a policy meets its own. Each model of the fit check is rolled out
+{gap['episodes']} times ({gap['solver']}, N = {gap['n']}, noise_scale 0; reset seeds {gap['seed']}-, the DAgger rollouts' seeds,
+not the test episodes, so the survival here is not a test cell), the env stepping the policy's actions, and at each
+visited state the expert actor's action is asked for. Then each fall is replayed (MuJoCo is deterministic) to k
+steps before it and handed to the expert, which acts until the time limit or a fall; and the expert alone is rolled
+out on the same resets, as it is ({gap['expert_survival']:.0%} survive) and with Gaussian noise added to its every action.
+
+{tables}
+
+![Walker2d: each policy's gap to the expert before its falls, and the falls the expert saves](results/{ONPOLICY_GAP}/gap.png)
+
+- {ONPOLICY_GAP_VERDICT}
 """
 
 
@@ -3743,13 +3801,19 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   the self-imitation teacher's rollouts relabelled by the expert, about the frames of the 50 expert episodes, give
   the 60k ensemble 29.5 / 70.5 / 80.5 / 76.5 / 82.5% survival, level with the preset (31.0 / 72.0 / 73.0 / 76.5 /
   78.5%) and 7.5-41.5 points below the 50 expert episodes at every N (with seeds 2-3 added, level with the preset at N >= 2
-  and 14.2 points lower at N = 1: 26.0% against 40.2%, p 3.4e-05); all 100 relabelled lift N = 1 alone (47.5%,
-  p 0.0017), and a second round with each student's own states relabelled is lower at N = 2, 16 and 64 (57.5-67.0%).
-  The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's. On the frames
+  and 14.2 points lower at N = 1: 26.0% against 40.2%, p 3.4e-05); all 100 relabelled are level with the preset at
+  every N over four seeds (43.0 / 73.8 / 77.0 / 78.8 / 78.0%, p >= 0.11; seeds 0-1 alone had lifted N = 1 to 47.5%,
+  seeds 2-3 lowered it), and a second round with each student's own states relabelled is lower at N = 2, 16 and 64
+  (57.5-67.0%). The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's. On the frames
   (`benchmarks/dagger_fit.py`) the students do fit the expert's labels, on the way to a fall too (0.10-0.14 L2 from
   them where the preset is 0.37), and are closer to the expert at the teacher's states than the 50-episode student
   (0.053-0.069 against 0.076-0.085), and 42 teacher rollouts lie about as near the expert's held-out states as 21
-  more expert episodes: neither closeness nor coverage on average buys survival. On pen (5 seeds) the expert's mean action
+  more expert episodes: neither closeness nor coverage on average buys survival. At their own states
+  (`benchmarks/onpolicy_gap.py`: each policy rolled out with the expert asked at every state, and each fall replayed
+  and handed to the expert) falls are decided 50-100 steps ahead (the expert saves 60-87% of them from 100 steps
+  before, 0-12% from 25), the DAgger-42 students are the closest to the expert of all (0.077 L2 where they walk) and
+  stay close until the fall is nearly decided, and the expert with random noise of that size survives 95-98%: the
+  policies' errors are persistent, not random, and no mean distance to the expert sees them. On pen (5 seeds) the expert's mean action
   at 300 rollouts of each recipe model, or at the 30 expert episodes' own states in place of the recorded noisy
   actions, is level with the preset (79.8-84.8%, p >= 0.097).
 
