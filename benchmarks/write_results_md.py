@@ -3063,6 +3063,7 @@ DAGGER42_LATER = (("dagger42_walker_60k_s23", "preset60k_seeds23_walker2d", "see
 DAGGER100_LATER = (("dagger100_walker_60k_s23", "preset60k_seeds23_walker2d", "seeds 2-3"),  # as DAGGER42_LATER
                    ("dagger100_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
 ONPOLICY_GAP = "onpolicy_gap_walker"  # benchmarks/onpolicy_gap.py: each model's gap to the expert at its own states
+ONPOLICY_GAP_N1 = "onpolicy_gap_walker_n1"  # the same at N = 1, where the DAgger-42 students are lowest
 ONPOLICY_GAP_VERDICT = (
     "**Falls are decided 50-100 steps (0.4-0.8 s) ahead, and the DAgger-42 students walk into theirs close to the\n"
     "  expert's action.** From 200 steps before a fall the expert saves 76-100% of each model's falls, from 100 steps\n"
@@ -3080,6 +3081,13 @@ ONPOLICY_GAP_VERDICT = (
     "  it has is fewer of them (10 of 100 here, the DAgger-42 students 10 and 15). What starts a drift is still not\n"
     "  found. On these resets, at N = 4, the DAgger-42 students (85-90%) are level with it (90%); the test cells'\n"
     "  difference is largest at N = 1-2.")
+ONPOLICY_GAP_N1_VERDICT = (
+    "**At N = 1 the gap does rank the DAgger-42 students, last.** One Euler step is where their test cells are\n"
+    "  lowest (26.0% over four seeds), and here they survive 23-26% of the resets against 49% for the preset and\n"
+    "  69% for the 50-episode student, and they are the farthest from the expert where they walk (0.165-0.199,\n"
+    "  against 0.117-0.135 for the others). The falls are decided as far ahead as at N = 4 (the expert saves\n"
+    "  56-80% from 100 steps before, 0-12% from 25). So the relabelled rollouts make the students' one-step\n"
+    "  action, the velocity at t = 0, a worse copy of the expert's, while their four-step action is the closest.")
 DAGGER_FIT = "dagger_fit_walker"  # benchmarks/dagger_fit.py: each model's action against the expert's and the teacher's
 DAGGER_FIT_MODELS = "\n".join(f"  --model {name}={path}" + (" \\" if i < 7 else "") for i, (name, path) in enumerate((
     ("preset60k_s0", "runs/fitbase_preset60k_s0/train/uniform_seed0/$C"),
@@ -3227,6 +3235,11 @@ python benchmarks/dagger_fit.py runs/dagger100_walker_data --heldout djfm/walker
 python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --out docs/results/{ONPOLICY_GAP} \\
   --model teacher=runs/selfimit_walker_teacher \\
 {DAGGER_FIT_MODELS}
+# ... and at N = 1, without the teacher or the noisy expert
+python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --n 1 --expert-noise --out docs/results/{ONPOLICY_GAP_N1} \\
+  --model preset60k_s0=runs/fitbase_preset60k_s0/train/uniform_seed0/$C \\
+  --model data50_s0=runs/fitbase_data50_60k_s0/train/uniform_seed0/$C \\
+  --model dagger42_s0=runs/dagger42_walker_60k_s01/train/uniform_seed0/$C  # ... and dagger42_s1, dagger100_s0, dagger100_s1 as above
 # seeds 2-3 of the 100 row, pooled with 0-1
 djfm-bench run $B --seeds 2 3 --dataset-root runs/dagger100_walker_data --out runs/dagger100_walker_60k_s23
 python benchmarks/pool_seeds.py runs/dagger100_walker_60k_s01 runs/dagger100_walker_60k_s23 --out runs/dagger100_walker_60k_4seeds
@@ -3301,6 +3314,22 @@ out on the same resets, as it is ({gap['expert_survival']:.0%} survive) and with
 ![Walker2d: each policy's gap to the expert before its falls, and the falls the expert saves](results/{ONPOLICY_GAP}/gap.png)
 
 - {ONPOLICY_GAP_VERDICT}
+{onpolicy_gap_n1()}"""
+
+
+def onpolicy_gap_n1() -> str:
+    """The on-policy gap at N = 1 (no expert-noise rows: the expert has no N)."""
+    if not (Path("docs/results") / ONPOLICY_GAP_N1 / "gap.json").is_file():
+        return ""
+    tables = (Path("docs/results") / ONPOLICY_GAP_N1 / "table.md").read_text().strip()
+    return f"""
+The same at N = 1, the budget where the DAgger-42 test cells are lowest (the other models as above, the teacher left out):
+
+{tables}
+
+![Walker2d at N = 1: each policy's gap to the expert before its falls, and the falls the expert saves](results/{ONPOLICY_GAP_N1}/gap.png)
+
+- {ONPOLICY_GAP_N1_VERDICT}
 """
 
 
