@@ -12,8 +12,9 @@ gap ||policy action - expert action|| (L2, both clipped to the env's bounds):
 - whether a fall was still recoverable: the env is replayed to the policy's state k steps before its fall and
   the expert acts from there; the share of falls it keeps up to the time limit says how far ahead a fall is
   decided, and a fall the expert cannot save from where the gap was still small is not the policy's late error;
-- the expert itself with random noise of about the policies' gap added to its actions: whether an error of that
-  size is fatal wherever it points, or only the policies' own errors are.
+- how long a policy's error holds (the cosine between its error vectors k steps apart), and the expert itself
+  with noise of about the policies' gap added to its actions, drawn afresh each step, slowly varying, or held
+  for the episode: whether an error of that size is fatal as noise, or only as a persistent bias.
 
 Actions are the models' deterministic ones (noise_scale 0), so a rerun gives the same episodes.
 
@@ -44,6 +45,8 @@ BEFORE_FALL = (10, 50, 100, 200)  # bin edges in steps before the fall: 1-10, 11
 EPISODE_STEPS = (100, 300, 500)  # bin edges in the episode's own steps: 1-100, 101-300, 301-500, 501-
 TAKEOVER = (10, 25, 50, 100, 200)  # steps before a fall at which the expert takes over
 EXPERT_NOISE = (0.025, 0.05, 0.1, 0.2)  # per-dimension sd of the noise added to the expert's actions
+NOISE_RHO = (0.0, 0.98, 1.0)  # its step-to-step correlation: fresh each step, a time constant of ~50 steps, a bias
+LAGS = (1, 10, 50, 200)  # steps apart at which an error's persistence is measured
 
 
 def bin_names(edges: tuple[int, ...]) -> list[str]:
@@ -72,6 +75,22 @@ def episode_steps(length: int) -> np.ndarray:
     return np.arange(1, length + 1)
 
 
+def persistence(errors: list[np.ndarray], lags: tuple[int, ...]) -> dict[str, float | None]:
+    """Mean cosine between an episode's error vectors `lag` steps apart, per lag: 0 for noise drawn afresh at
+    every step, 1 for an error held the same (a bias). Zero vectors are left out of the pairs."""
+    out = {}
+    for lag in lags:
+        cosines = []
+        for e in errors:
+            a, b = e[:-lag], e[lag:]
+            na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+            ok = (na > 0) & (nb > 0)
+            cosines.append((a[ok] * b[ok]).sum(1) / (na[ok] * nb[ok]))
+        pooled = np.concatenate(cosines) if cosines else np.zeros(0)
+        out[str(lag)] = round(float(pooled.mean()), 4) if len(pooled) else None
+    return out
+
+
 def summarize(gaps: list[np.ndarray], fell: list[bool]) -> dict:
     """Survival and the gap's means: standing episodes, falls, falls by steps before the fall, both by step."""
     stand = [g for g, f in zip(gaps, fell, strict=True) if not f]
@@ -92,12 +111,16 @@ def summarize(gaps: list[np.ndarray], fell: list[bool]) -> dict:
 
 @dataclass
 class Rollout:
-    """One episode of a policy: its reset seed, the actions the env stepped, the gap at each step, a fall or not."""
+    """One episode of a policy: its reset seed, the actions the env stepped, its error at each step, a fall or not."""
 
     seed: int
     stepped: np.ndarray  # (T, act_dim)
-    gap: np.ndarray  # (T,)
+    error: np.ndarray  # (T, act_dim): the policy's action minus the expert's
     fell: bool
+
+    @property
+    def gap(self) -> np.ndarray:
+        return np.linalg.norm(self.error, axis=1)
 
 
 def rollout_gaps(checkpoint: Path, env_id: str, relabel, episodes: int, seed: int, solver: str, n: int,
@@ -116,7 +139,7 @@ def rollout_gaps(checkpoint: Path, env_id: str, relabel, episodes: int, seed: in
     for start in range(0, episodes, batch):
         seeds = list(range(seed + start, seed + min(start + batch, episodes)))
         done, stepped = rollout_batch(policy, env_id, family, seeds, seed + start, relabel)
-        out += [Rollout(s, a, np.linalg.norm(ep.actions - a, axis=1), bool(ep.terminated))
+        out += [Rollout(s, a, a - ep.actions, bool(ep.terminated))
                 for s, ep, a in zip(seeds, done, stepped, strict=True)]
         if bar is not None:
             bar.update(len(seeds))
@@ -160,16 +183,32 @@ def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon
     return [not fell for fell in ended]
 
 
-def noisy_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]], sd: float, seed: int = 0) -> dict:
-    """Survival of the expert with N(0, sd^2) added to each action dimension at every step (a random error
-    of a known size, against the policies' structured one), and the noise's mean L2."""
-    rng, sizes = np.random.default_rng(seed), []
+def ar_noise(sd: float, rho: float, rng: np.random.Generator):
+    """Draws n_0 ~ N(0, sd^2), then n_t = rho n_(t-1) + sqrt(1 - rho^2) N(0, sd^2): every draw has sd `sd`."""
+    held = None
+
+    def draw(shape: tuple[int, ...]) -> np.ndarray:
+        nonlocal held
+        fresh = rng.normal(0.0, sd, size=shape)
+        held = fresh if held is None else rho * held + np.sqrt(1.0 - rho**2) * fresh
+        return held
+
+    return draw
+
+
+def noisy_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]], sd: float, rho: float = 0.0,
+                 seed: int = 0) -> dict:
+    """Survival of the expert with noise of sd `sd` added to each action dimension (an error of a known size, against
+    the policies' own), and the noise's mean L2. The noise is AR(1), n_t = rho n_(t-1) + sqrt(1 - rho^2) sd e_t:
+    rho 0 draws it afresh at every step, rho 1 holds one draw for the whole episode (a bias), and between them
+    its cosine k steps apart is about rho^k."""
+    noise, sizes = ar_noise(sd, rho, np.random.default_rng(seed)), []
 
     def act(obs):
         action = expert(obs)
-        noise = rng.normal(0.0, sd, size=action.shape)
-        sizes.append(np.linalg.norm(noise, axis=1))
-        return action + noise
+        step = noise(action.shape)
+        sizes.append(np.linalg.norm(step, axis=1))
+        return action + step
 
     stood = takeovers(env_id, act, resets)
     return {"survival": round(float(np.mean(stood)), 4), "noise_l2": round(float(np.concatenate(sizes).mean()), 4)}
@@ -240,6 +279,8 @@ def main(argv: list[str] | None = None) -> dict:
                    help="hand each fall to the expert this many steps before it (none: skip)")
     p.add_argument("--expert-noise", type=float, nargs="*", default=list(EXPERT_NOISE),
                    help="also roll the expert out with N(0, sd^2) added to each action dimension, per sd (none: skip)")
+    p.add_argument("--noise-rho", type=float, nargs="+", default=list(NOISE_RHO),
+                   help="the expert noise's step-to-step correlation, each in [0, 1] (0: fresh each step, 1: a bias)")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     models = dict(m.split("=", 1) for m in args.model if "=" in m)
@@ -254,6 +295,8 @@ def main(argv: list[str] | None = None) -> dict:
         p.error(f"--takeover {args.takeover}; expected step counts >= 1")
     if any(not sd > 0 for sd in args.expert_noise):
         p.error(f"--expert-noise {args.expert_noise}; expected standard deviations > 0")
+    if any(not 0.0 <= rho <= 1.0 for rho in args.noise_rho):
+        p.error(f"--noise-rho {args.noise_rho}; expected correlations in [0, 1]")
     if not (args.experts_dir / EXPERT_FILES[args.expert]).is_file():
         p.error(f"expert weights {args.experts_dir / EXPERT_FILES[args.expert]} not found")
 
@@ -267,6 +310,8 @@ def main(argv: list[str] | None = None) -> dict:
             rollouts[name] = rollout_gaps(Path(checkpoint), env_id, relabel, args.episodes, args.seed, args.solver,
                                           args.n, bar=bar)
             rows[name] = summarize([r.gap for r in rollouts[name]], [r.fell for r in rollouts[name]])
+            # the error's persistence where the policy walks: the standing episodes (a fall's own turn is not a bias)
+            rows[name]["persistence"] = persistence([r.error for r in rollouts[name] if not r.fell], LAGS)
     before = tuple(sorted(set(args.takeover)))
     expert_alone = None
     if before:
@@ -275,7 +320,9 @@ def main(argv: list[str] | None = None) -> dict:
         stood = takeovers(env_id, relabel, [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)])
         expert_alone = round(float(np.mean(stood)), 4)  # the expert from the reset on the same seeds
     resets = [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)]
-    noisy = {f"{sd:g}": noisy_expert(env_id, relabel, resets, sd) for sd in tqdm(args.expert_noise, desc="noisy expert")}
+    settings = [(sd, rho) for rho in args.noise_rho for sd in args.expert_noise]
+    noisy = {f"sd {sd:g}, rho {rho:g}": {"sd": sd, "rho": rho, **noisy_expert(env_id, relabel, resets, sd, rho)}
+             for sd, rho in tqdm(settings, desc="noisy expert")}
 
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"env_id": env_id, "expert": expert_name, "models": models, "episodes": args.episodes,
@@ -309,11 +356,19 @@ def main(argv: list[str] | None = None) -> dict:
                   f"{expert_alone:.0%} survive.\n"),
                  table(["model", *(f"k = {k}" for k in before)],
                        [[n, *(saved_cell(r["takeover"][str(k)]) for k in before)] for n, r in rows.items()])]
+    text += [("\nHow long a policy's error holds where it walks (its standing episodes): the mean cosine between its "
+              "error vectors (its action minus the expert's) k steps apart; noise drawn afresh each step gives 0, "
+              "a held bias 1.\n"),
+             table(["model", *(f"k = {k}" for k in LAGS)],
+                   [[n, *(r["persistence"][str(k)] for k in LAGS)] for n, r in rows.items()])]
     if noisy:
         text += [("\nThe expert with Gaussian noise added to its every action (each dimension, the sd below; then "
-                  "clipped), the same reset seeds: how large a random error the expert's gait stands.\n"),
-                 table(["noise sd", "mean L2 of the noise", "survival"],
-                       [[sd, v["noise_l2"], f"{v['survival']:.0%}"] for sd, v in noisy.items()])]
+                  "clipped), the same reset seeds: how large an error of each kind the expert's gait stands. rho is "
+                  "the noise's step-to-step correlation (0: drawn afresh each step; 0.98: a time constant of about 50 "
+                  "steps; 1: one draw held for the episode, a bias).\n"),
+                 table(["noise sd", "rho", "mean L2 of the noise", "survival"],
+                       [[f"{v['sd']:g}", f"{v['rho']:g}", v["noise_l2"], f"{v['survival']:.0%}"]
+                        for v in noisy.values()])]
     (args.out / "table.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
     return result

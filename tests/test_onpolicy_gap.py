@@ -94,6 +94,30 @@ def test_a_takeover_starts_at_the_policys_state_and_counts_only_the_time_limit_a
     assert rates[str(length)] == {"falls": 0, "saved": 0} and rates[str(length - 1)]["falls"] == 1
 
 
+def test_persistence_is_the_cosine_between_errors_k_steps_apart():
+    held = np.tile([[3.0, 4.0]], (5, 1))  # a bias: the same error at every step
+    flipping = np.array([[1.0, 0.0], [-1.0, 0.0]] * 3)  # its sign changes each step
+    assert onpolicy_gap.persistence([held], (1, 4)) == {"1": 1.0, "4": 1.0}
+    assert onpolicy_gap.persistence([flipping], (1, 2)) == {"1": -1.0, "2": 1.0}
+    # pooled over the pairs of both episodes: 4 pairs at +1 and 5 at -1
+    assert onpolicy_gap.persistence([held, flipping], (1,))["1"] == pytest.approx(-1 / 9, abs=1e-4)
+    assert onpolicy_gap.persistence([held], (9,)) == {"9": None}  # no pair that far apart
+
+
+def test_ar_noise_keeps_its_sd_and_holds_a_draw_as_long_as_rho_says():
+    def draws(rho, steps=4000):
+        noise = onpolicy_gap.ar_noise(0.5, rho, np.random.default_rng(0))
+        return np.stack([noise((3, 2)) for _ in range(steps)])
+
+    held = draws(1.0, 10)
+    np.testing.assert_array_equal(held, np.broadcast_to(held[0], held.shape))  # rho 1: one draw for the episode
+    for rho in (0.0, 0.9):
+        x = draws(rho)
+        assert x.std() == pytest.approx(0.5, rel=0.1)
+        lag1 = (x[1:] * x[:-1]).mean() / x.var()
+        assert lag1 == pytest.approx(rho, abs=0.05)
+
+
 def test_noisy_expert_is_the_expert_plus_noise_of_the_asked_size():
     resets = [(s, np.zeros((0, 6))) for s in (0, 1)]
     clean = onpolicy_gap.takeovers("Walker2d-v5", _tanh_expert, resets)
@@ -119,4 +143,8 @@ def test_refuses_a_model_that_is_not_a_checkpoint(tmp_path, capsys):
         onpolicy_gap.main(["--model", f"x={tmp_path / 'm'}", "--expert", "walker", "--expert-noise", "0",
                            "--out", str(tmp_path / "out")])
     assert "--expert-noise [0.0]; expected standard deviations > 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        onpolicy_gap.main(["--model", f"x={tmp_path / 'm'}", "--expert", "walker", "--noise-rho", "1.5",
+                           "--out", str(tmp_path / "out")])
+    assert "--noise-rho [1.5]; expected correlations in [0, 1]" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
