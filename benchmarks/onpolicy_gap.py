@@ -125,7 +125,7 @@ class Rollout:
 
 def rollout_gaps(checkpoint: Path, env_id: str, relabel, episodes: int, seed: int, solver: str, n: int,
                  batch: int = 25, bar=None) -> list[Rollout]:
-    """The policy's episodes on reset seeds seed, seed + 1, ..., each with the expert's gap at its steps."""
+    """The policy's episodes on reset seeds seed, seed + 1, ..., each with its error against the expert at its steps."""
     import gymnasium as gym
 
     from datasets_prep.rollouts import env_family, load_policy, rollout_batch
@@ -313,13 +313,12 @@ def main(argv: list[str] | None = None) -> dict:
             # the error's persistence where the policy walks: the standing episodes (a fall's own turn is not a bias)
             rows[name]["persistence"] = persistence([r.error for r in rollouts[name] if not r.fell], LAGS)
     before = tuple(sorted(set(args.takeover)))
+    resets = [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)]  # the expert from each reset
     expert_alone = None
     if before:
         for name in tqdm(models, desc="takeovers", unit="model"):
             rows[name]["takeover"] = takeover_rates(env_id, relabel, rollouts[name], before)
-        stood = takeovers(env_id, relabel, [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)])
-        expert_alone = round(float(np.mean(stood)), 4)  # the expert from the reset on the same seeds
-    resets = [(args.seed + i, np.zeros((0, 1))) for i in range(args.episodes)]
+        expert_alone = round(float(np.mean(takeovers(env_id, relabel, resets))), 4)
     settings = [(sd, rho) for rho in args.noise_rho for sd in args.expert_noise]
     noisy = {f"sd {sd:g}, rho {rho:g}": {"sd": sd, "rho": rho, **noisy_expert(env_id, relabel, resets, sd, rho)}
              for sd, rho in tqdm(settings, desc="noisy expert")}
