@@ -3072,14 +3072,20 @@ ONPOLICY_GAP_VERDICT = (
     "  are not (0.16-0.35 and 0.15-0.16, against 0.077-0.078 where they stand): their falls start within a few times\n"
     "  their walking gap of the expert, and at their own states they are the closest to it of all these models (the\n"
     "  50-episode student 0.083 where it stands, the preset 0.105).\n"
-    "- **The size of that error is not what fells them.** The expert with random noise of the policies' size on every\n"
-    "  action (mean L2 0.059-0.118) survives 95-98% of the same resets, against 60-90% for the models (84% for the\n"
-    "  preset at 0.105); it takes noise of 0.235 to bring the expert to 85%. The policies' errors are not random\n"
-    "  but persistent, a small bias held step after step, and a mean distance to the expert, at the teacher's states\n"
-    "  or at a policy's own, does not measure it. The 50 episodes' student is not closer to the expert where it\n"
-    "  walks than the DAgger-42 students, and its falls drift further from the expert before they are decided; what\n"
-    "  it has is fewer of them (10 of 100 here, the DAgger-42 students 10 and 15). What starts a drift is still not\n"
-    "  found. On these resets, at N = 4, the DAgger-42 students (85-90%) are level with it (90%); the test cells'\n"
+    "- **Neither the size of that error nor how long it holds is what fells them.** The expert with fresh random\n"
+    "  noise of the policies' size on every action (mean L2 0.059-0.118) survives 95-98% of the same resets, against\n"
+    "  60-90% for the models (84% for the preset at 0.105); it takes fresh noise of 0.235 to bring the expert to 85%.\n"
+    "  The policies' errors are short-lived, not a held bias: where they walk, the cosine between a policy's error\n"
+    "  vectors is 0.38-0.47 one step apart, 0.01-0.04 ten steps apart and about 0 from 50 steps on. Noise that holds\n"
+    "  is what the expert stands worse: of the same sizes, with a time constant of about 50 steps (rho 0.98) it\n"
+    "  survives 73-88%, held for the whole episode 79-94%. So the policies' errors cost more than fresh noise of\n"
+    "  their size although they fade within about 10 steps; what is left, not measured here, is that they are a\n"
+    "  function of the state (the same error wherever the same state comes back), which no noise reproduces, and\n"
+    "  that a mean distance to the expert, at the teacher's states or at a policy's own, does not see. The\n"
+    "  50 episodes' student is not closer to the expert where it walks than the DAgger-42 students, and its falls\n"
+    "  drift further from the expert before they are decided; what it has is fewer of them (10 of 100 here, the\n"
+    "  DAgger-42 students 10 and 15). What starts a drift is still not found. On these resets, at N = 4, the\n"
+    "  DAgger-42 students (85-90%) are level with it (90%); the test cells'\n"
     "  difference is largest at N = 1-2.")
 ONPOLICY_GAP_N1_VERDICT = (
     "**At N = 1 the gap does rank the DAgger-42 students, last.** One Euler step is where their test cells are\n"
@@ -3841,8 +3847,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   (`benchmarks/onpolicy_gap.py`: each policy rolled out with the expert asked at every state, and each fall replayed
   and handed to the expert) falls are decided 50-100 steps ahead (the expert saves 60-87% of them from 100 steps
   before, 0-12% from 25), the DAgger-42 students are the closest to the expert of all (0.077 L2 where they walk) and
-  stay close until the fall is nearly decided, and the expert with random noise of that size survives 95-98%: the
-  policies' errors are persistent, not random, and no mean distance to the expert sees them. On pen (5 seeds) the expert's mean action
+  stay close until the fall is nearly decided, and the expert with fresh random noise of that size survives
+  95-98%; the policies' errors fade within about 10 steps (a cosine of 0.01-0.04 ten steps apart), so neither their size
+  nor a held bias explains the falls. On pen (5 seeds) the expert's mean action
   at 300 rollouts of each recipe model, or at the 30 expert episodes' own states in place of the recorded noisy
   actions, is level with the preset (79.8-84.8%, p >= 0.097).
 
