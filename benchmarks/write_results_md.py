@@ -3092,7 +3092,8 @@ ONPOLICY_GAP_N1_VERDICT = (
     "  lowest (26.0% over four seeds), and here they survive 23-26% of the resets against 49% for the preset and\n"
     "  69% for the 50-episode student, and they are the farthest from the expert where they walk (0.165-0.199,\n"
     "  against 0.117-0.135 for the others). The falls are decided as far ahead as at N = 4 (the expert saves\n"
-    "  56-80% from 100 steps before, 0-12% from 25). So the relabelled rollouts make the students' one-step\n"
+    "  56-80% from 100 steps before, 0-12% from 25), and every model's error fades about as fast (a cosine of\n"
+    "  0.51-0.58 one step apart, 0.04-0.07 ten steps apart). So the relabelled rollouts make the students' one-step\n"
     "  action, the velocity at t = 0, a worse copy of the expert's, while their four-step action is the closest.")
 DAGGER_FIT = "dagger_fit_walker"  # benchmarks/dagger_fit.py: each model's action against the expert's and the teacher's
 DAGGER_FIT_MODELS = "\n".join(f"  --model {name}={path}" + (" \\" if i < 7 else "") for i, (name, path) in enumerate((
