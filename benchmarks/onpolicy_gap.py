@@ -146,11 +146,13 @@ def rollout_gaps(checkpoint: Path, env_id: str, relabel, episodes: int, seed: in
     return out
 
 
-def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon: int | None = None) -> list[bool]:
+def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon: int | None = None,
+              lengths: list[int] | None = None) -> list[bool]:
     """Whether the expert, handed each (reset seed, actions so far) state, keeps the walker up to the time limit.
 
     Each env replays its recorded actions (MuJoCo is deterministic, so it is at the policy's state), then the
-    expert acts until the env ends it; all envs step together so the expert is called once per step."""
+    expert acts until the env ends it; all envs step together so the expert is called once per step (on every
+    env's state, the ended ones' last). `lengths`, if given, receives each env's count of expert steps."""
     from datasets_prep.rollouts import env_family
     from lerobot_djfm.envs.wrappers import make_state_env
 
@@ -168,7 +170,9 @@ def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon
             obs.append(o)
         obs = np.stack(obs)
         low, high = envs[0].action_space.low, envs[0].action_space.high
+        steps = []  # per expert call, per env: whether that env steps with it
         while any(e is None for e in ended):
+            steps.append([e is None for e in ended])
             action = np.clip(expert(obs.astype(np.float64)), low, high)
             for i, env in enumerate(envs):
                 if ended[i] is not None:
@@ -180,6 +184,8 @@ def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon
     finally:
         for env in envs:
             env.close()
+    if lengths is not None:
+        lengths += np.sum(np.asarray(steps, dtype=int).reshape(-1, len(envs)), axis=0).tolist()
     return [not fell for fell in ended]
 
 
@@ -212,6 +218,46 @@ def noisy_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]], sd: 
 
     stood = takeovers(env_id, act, resets)
     return {"survival": round(float(np.mean(stood)), 4), "noise_l2": round(float(np.concatenate(sizes).mean()), 4)}
+
+
+def state_error_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]], sd: float, mean: np.ndarray,
+                       scale: np.ndarray, seed: int = 0) -> dict:
+    """Survival of the expert with an error that is a fixed function of the state, sd * W z (z the state standardised
+    by `mean` and `scale`, W a random (act_dim, obs_dim) matrix with rows of unit norm): the same error wherever the
+    same state comes back, as a policy's is, and unlike noise. Reports the error's mean L2 and its persistence."""
+    rng, errors = np.random.default_rng(seed), []
+    w = None
+
+    def act(obs):
+        nonlocal w
+        action = expert(obs)
+        if w is None:
+            w = rng.normal(size=(action.shape[1], obs.shape[1]))
+            w /= np.linalg.norm(w, axis=1, keepdims=True)
+        error = sd * ((obs - mean) / scale) @ w.T
+        errors.append(error)
+        return action + error
+
+    lengths = []
+    stood = takeovers(env_id, act, resets, lengths=lengths)
+    errors = np.stack(errors)
+    own = [errors[:n, i] for i, n in enumerate(lengths)]  # each env's own steps, not its calls after it ended
+    return {"survival": round(float(np.mean(stood)), 4),
+            "error_l2": round(float(np.linalg.norm(np.concatenate(own), axis=1).mean()), 4),
+            "persistence": persistence(own, (1, 10, 50))}
+
+
+def expert_state_stats(env_id: str, expert, resets: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Per-dimension mean and sd of the states the expert visits from these resets (to standardise a state error)."""
+    seen = []
+
+    def act(obs):
+        seen.append(obs.copy())
+        return expert(obs)
+
+    takeovers(env_id, act, resets)
+    states = np.concatenate(seen)
+    return states.mean(0), states.std(0) + 1e-8
 
 
 def takeover_rates(env_id: str, expert, rollouts: list[Rollout], before: tuple[int, ...]) -> dict[str, dict]:
@@ -281,6 +327,9 @@ def main(argv: list[str] | None = None) -> dict:
                    help="also roll the expert out with N(0, sd^2) added to each action dimension, per sd (none: skip)")
     p.add_argument("--noise-rho", type=float, nargs="+", default=list(NOISE_RHO),
                    help="the expert noise's step-to-step correlation, each in [0, 1] (0: fresh each step, 1: a bias)")
+    p.add_argument("--state-error", type=float, nargs="*", default=[],
+                   help="also roll the expert out with a random fixed linear function of the state added, per sd")
+    p.add_argument("--state-error-draws", type=int, default=3, help="random functions per sd")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     models = dict(m.split("=", 1) for m in args.model if "=" in m)
@@ -295,6 +344,9 @@ def main(argv: list[str] | None = None) -> dict:
         p.error(f"--takeover {args.takeover}; expected step counts >= 1")
     if any(not sd > 0 for sd in args.expert_noise):
         p.error(f"--expert-noise {args.expert_noise}; expected standard deviations > 0")
+    if any(not sd > 0 for sd in args.state_error) or args.state_error_draws < 1:
+        p.error(f"--state-error {args.state_error} with --state-error-draws {args.state_error_draws}; expected "
+                "standard deviations > 0 and at least 1 draw")
     if any(not 0.0 <= rho <= 1.0 for rho in args.noise_rho):
         p.error(f"--noise-rho {args.noise_rho}; expected correlations in [0, 1]")
     if not (args.experts_dir / EXPERT_FILES[args.expert]).is_file():
@@ -322,11 +374,18 @@ def main(argv: list[str] | None = None) -> dict:
     settings = [(sd, rho) for rho in args.noise_rho for sd in args.expert_noise]
     noisy = {f"sd {sd:g}, rho {rho:g}": {"sd": sd, "rho": rho, **noisy_expert(env_id, relabel, resets, sd, rho)}
              for sd, rho in tqdm(settings, desc="noisy expert")}
+    state_errors = {}
+    if args.state_error:
+        mean, scale = expert_state_stats(env_id, relabel, resets)
+        for sd in tqdm(args.state_error, desc="state errors"):
+            for draw in range(args.state_error_draws):
+                state_errors[f"sd {sd:g}, draw {draw}"] = {
+                    "sd": sd, "draw": draw, **state_error_expert(env_id, relabel, resets, sd, mean, scale, seed=draw)}
 
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"env_id": env_id, "expert": expert_name, "models": models, "episodes": args.episodes,
               "seed": args.seed, "solver": args.solver, "n": args.n, "noise_scale": 0.0, "rows": rows,
-              "expert_survival": expert_alone, "noisy_expert": noisy,
+              "expert_survival": expert_alone, "noisy_expert": noisy, "state_error_expert": state_errors,
               "command": "python benchmarks/onpolicy_gap.py " + shlex.join(argv if argv is not None else sys.argv[1:]),
               "machine": machine(), "date": date.today().isoformat(), "git": git_rev()}
     (args.out / "gap.json").write_text(json.dumps(result, indent=1) + "\n")
@@ -368,6 +427,14 @@ def main(argv: list[str] | None = None) -> dict:
                  table(["noise sd", "rho", "mean L2 of the noise", "survival"],
                        [[f"{v['sd']:g}", f"{v['rho']:g}", v["noise_l2"], f"{v['survival']:.0%}"]
                         for v in noisy.values()])]
+    if state_errors:
+        text += [("\nThe expert with an error that is a fixed random linear function of the state (sd x W z, z the "
+                  "state standardised by the expert's own states, W's rows of unit norm; one W per draw), the same "
+                  "reset seeds: the same error wherever the same state comes back.\n"),
+                 table(["sd", "draw", "mean L2 of the error", "its cosine 1 / 10 / 50 steps apart", "survival"],
+                       [[f"{v['sd']:g}", v["draw"], v["error_l2"],
+                         " / ".join(str(v["persistence"][k]) for k in ("1", "10", "50")), f"{v['survival']:.0%}"]
+                        for v in state_errors.values()])]
     (args.out / "table.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
     return result

@@ -129,6 +129,38 @@ def test_noisy_expert_is_the_expert_plus_noise_of_the_asked_size():
     assert kicked["noise_l2"] == pytest.approx(1.175, rel=0.25)
 
 
+def test_takeover_lengths_count_each_envs_own_expert_steps(tmp_path):
+    (r,) = onpolicy_gap.rollout_gaps(_untrained(tmp_path), "Walker2d-v5", _tanh_expert, 1, 3, "euler", 2)
+    length = len(r.gap)
+    # the same episode twice, handed over 5 and 2 steps before its fall, each playing on the policy's own
+    # actions: it falls on the policy's step, after 5 and 2 steps of its own
+    starts = [(r.seed, r.stepped[:length - 5]), (r.seed, r.stepped[:length - 2])]
+    lengths = []
+    saved = onpolicy_gap.takeovers("Walker2d-v5", _replayer(r, [length - 5, length - 2]), starts, lengths=lengths)
+    assert saved == [False, False] and lengths == [5, 2]
+
+
+def _replayer(r, starts_at):
+    """An actor for several envs at once: env i plays the policy's recorded actions from step starts_at[i] on."""
+    calls = [0]
+
+    def act(obs):
+        t = calls[0]
+        calls[0] += 1
+        return np.stack([r.stepped[min(s + t, len(r.stepped) - 1)] for s in starts_at])
+    return act
+
+
+def test_a_state_error_is_a_fixed_function_of_the_state(tmp_path):
+    resets = [(s, np.zeros((0, 6))) for s in (0, 1)]
+    mean, scale = np.zeros(17), np.ones(17)
+    out = onpolicy_gap.state_error_expert("Walker2d-v5", _tanh_expert, resets, 0.1, mean, scale, seed=0)
+    again = onpolicy_gap.state_error_expert("Walker2d-v5", _tanh_expert, resets, 0.1, mean, scale, seed=0)
+    assert out == again  # no noise in it: the same W, the same states, the same error
+    assert 0 < out["error_l2"] and set(out["persistence"]) == {"1", "10", "50"}
+    assert out["persistence"]["1"] > 0.5  # the state moves little in one step, so the error does too
+
+
 def test_refuses_a_model_that_is_not_a_checkpoint(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         onpolicy_gap.main(["--model", f"x={tmp_path}", "--expert", "walker", "--out", str(tmp_path / "out")])
