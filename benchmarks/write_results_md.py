@@ -3064,6 +3064,14 @@ DAGGER100_LATER = (("dagger100_walker_60k_s23", "preset60k_seeds23_walker2d", "s
                    ("dagger100_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
 ONPOLICY_GAP = "onpolicy_gap_walker"  # benchmarks/onpolicy_gap.py: each model's gap to the expert at its own states
 ONPOLICY_GAP_N1 = "onpolicy_gap_walker_n1"  # the same at N = 1, where the DAgger-42 students are lowest
+ONPOLICY_STATE_ERROR = "onpolicy_gap_state_error"  # the expert with a fixed random linear function of the state added
+ONPOLICY_STATE_ERROR_VERDICT = (
+    "**Where an error points matters as much as its size.** A fixed function of the state of the policies' size\n"
+    "  (L2 0.05-0.11) costs the expert from nothing to 26 points of its 97%, by the function drawn: 85-95% at a mean L2 of\n"
+    "  0.05, 71-100% at 0.10-0.11, 56-90% at 0.20-0.24 (3 draws each), where fresh noise of those sizes leaves it at\n"
+    "  95-98% and 85%. These errors are smoother than the policies' (a cosine of 0.95 one step apart and 0.26-0.37\n"
+    "  ten steps apart, against 0.38-0.47 and 0.01-0.04), so they show that the direction of a state-dependent error\n"
+    "  can decide survival at the policies' size, not which direction the policies' errors take.")
 ONPOLICY_GAP_VERDICT = (
     "**Falls are decided 50-100 steps (0.4-0.8 s) ahead, and the DAgger-42 students walk into theirs close to the\n"
     "  expert's action.** From 200 steps before a fall the expert saves 76-100% of each model's falls, from 100 steps\n"
@@ -3242,6 +3250,9 @@ python benchmarks/dagger_fit.py runs/dagger100_walker_data --heldout djfm/walker
 python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --out docs/results/{ONPOLICY_GAP} \\
   --model teacher=runs/selfimit_walker_teacher \\
 {DAGGER_FIT_MODELS}
+# the expert with a fixed random linear function of the state as its error (one model's rollouts ride along)
+python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --takeover --expert-noise --state-error 0.025 0.05 0.1 \\
+  --state-error-draws 3 --model preset60k_s0=runs/fitbase_preset60k_s0/train/uniform_seed0/$C --out docs/results/{ONPOLICY_STATE_ERROR}
 # ... and at N = 1, without the teacher or the noisy expert
 python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --n 1 --expert-noise --out docs/results/{ONPOLICY_GAP_N1} \\
   --model preset60k_s0=runs/fitbase_preset60k_s0/train/uniform_seed0/$C \\
@@ -3321,7 +3332,20 @@ out on the same resets, as it is ({gap['expert_survival']:.0%} survive) and with
 ![Walker2d: each policy's gap to the expert before its falls, and the falls the expert saves](results/{ONPOLICY_GAP}/gap.png)
 
 - {ONPOLICY_GAP_VERDICT}
-{onpolicy_gap_n1()}"""
+{onpolicy_state_error()}{onpolicy_gap_n1()}"""
+
+
+def onpolicy_state_error() -> str:
+    """The expert with a fixed random linear function of the state as its error: only the last table of that run."""
+    path = Path("docs/results") / ONPOLICY_STATE_ERROR / "table.md"
+    if not path.is_file():
+        return ""
+    last = path.read_text().strip().split("\n\nThe expert with an error that is a fixed random linear function")[-1]
+    return f"""
+The expert with an error that is a fixed random linear function{last}
+
+- {ONPOLICY_STATE_ERROR_VERDICT}
+"""
 
 
 def onpolicy_gap_n1() -> str:
