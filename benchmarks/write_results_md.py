@@ -3874,7 +3874,8 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   before, 0-12% from 25), the DAgger-42 students are the closest to the expert of all (0.077 L2 where they walk) and
   stay close until the fall is nearly decided, and the expert with fresh random noise of that size survives
   95-98%; the policies' errors fade within about 10 steps (a cosine of 0.01-0.04 ten steps apart), so neither their size
-  nor a held bias explains the falls. On pen (5 seeds) the expert's mean action
+  nor a held bias explains the falls, while a fixed function of the state of that size costs the expert from nothing
+  to 26 points by where it points. On pen (5 seeds) the expert's mean action
   at 300 rollouts of each recipe model, or at the 30 expert episodes' own states in place of the recorded noisy
   actions, is level with the preset (79.8-84.8%, p >= 0.097).
 
