@@ -153,7 +153,7 @@ def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon
     Each env replays its recorded actions (MuJoCo is deterministic, so it is at the policy's state), then the
     expert acts until the env ends it; all envs step together so the expert is called once per step (on every
     env's state, the ended ones' last). `lengths`, if given, receives each env's count of expert steps."""
-    from datasets_prep.rollouts import env_family
+    from datasets_prep.rollouts import env_family, step_running
     from lerobot_djfm.envs.wrappers import make_state_env
 
     family = env_family(env_id)
@@ -170,22 +170,16 @@ def takeovers(env_id: str, expert, starts: list[tuple[int, np.ndarray]], horizon
             obs.append(o)
         obs = np.stack(obs)
         low, high = envs[0].action_space.low, envs[0].action_space.high
-        steps = []  # per expert call, per env: whether that env steps with it
+        counts = [0] * len(envs)  # expert steps per env
         while any(e is None for e in ended):
-            steps.append([e is None for e in ended])
             action = np.clip(expert(obs.astype(np.float64)), low, high)
-            for i, env in enumerate(envs):
-                if ended[i] is not None:
-                    continue
-                o, _, terminated, truncated, _ = env.step(action[i])
-                obs[i] = o["agent_pos"]
-                if terminated or truncated:
-                    ended[i] = bool(terminated)
+            for i, _, _ in step_running(envs, obs, ended, action):
+                counts[i] += 1
     finally:
         for env in envs:
             env.close()
     if lengths is not None:
-        lengths += np.sum(np.asarray(steps, dtype=int).reshape(-1, len(envs)), axis=0).tolist()
+        lengths += counts
     return [not fell for fell in ended]
 
 
@@ -264,7 +258,7 @@ def takeover_rates(env_id: str, expert, rollouts: list[Rollout], before: tuple[i
     """For each k in `before`: of the falls longer than k steps, the share the expert saves from k steps before."""
     out = {}
     for k in before:
-        starts = [(r.seed, r.stepped[:len(r.gap) - k]) for r in rollouts if r.fell and len(r.gap) > k]
+        starts = [(r.seed, r.stepped[:len(r.stepped) - k]) for r in rollouts if r.fell and len(r.stepped) > k]
         saved = takeovers(env_id, expert, starts) if starts else []
         out[str(k)] = {"falls": len(starts), "saved": int(sum(saved))}
     return out

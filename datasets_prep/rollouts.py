@@ -110,6 +110,21 @@ def load_policy(path: Path, observation_shape: tuple[int, ...], action_shape: tu
     return policy
 
 
+def step_running(envs, obs: np.ndarray, ended: list, action: np.ndarray) -> list[tuple[int, float, dict]]:
+    """Steps each env still running (`ended[i] is None`) with `action[i]`; `obs` and `ended` are updated in place
+    (`ended[i]`: whether the env terminated it, not a time limit). Returns (i, reward, info) per env stepped."""
+    stepped = []
+    for i, env in enumerate(envs):
+        if ended[i] is not None:
+            continue
+        o, r, terminated, truncated, info = env.step(action[i])
+        obs[i] = o["agent_pos"]
+        if terminated or truncated:
+            ended[i] = bool(terminated)
+        stepped.append((i, float(r), info))
+    return stepped
+
+
 def rollout_batch(
     policy, env_id: str, family: str, seeds: list[int], noise_seed: int, relabel=None
 ) -> tuple[list[Episode], list[np.ndarray]]:
@@ -137,19 +152,14 @@ def rollout_batch(
                 action = policy.postprocessor(policy.predict_action_chunk(batch, noise=noise)[:, 0]).cpu().numpy()
             action = np.clip(action, low, high)  # what the env steps with (without relabel, what the data record)
             label = action if relabel is None else relabelled_actions(relabel, obs, low, high, "rollouts relabel")
-            for i, env in enumerate(envs):
-                if ended[i] is not None:
-                    continue
-                o, r, terminated, truncated, info = env.step(action[i])
+            before = obs.copy()
+            for i, r, info in step_running(envs, obs, ended, action):
                 rec = steps[i]
-                rec["obs"].append(obs[i].copy())
+                rec["obs"].append(before[i])
                 rec["act"].append(label[i].copy())
                 rec["stepped"].append(action[i].copy())
-                rec["rew"].append(float(r))
+                rec["rew"].append(r)
                 rec["succ"].append(bool(info["is_success"]))
-                obs[i] = o["agent_pos"]
-                if terminated or truncated:
-                    ended[i] = bool(terminated)
     finally:
         for env in envs:
             env.close()
