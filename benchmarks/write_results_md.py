@@ -3148,6 +3148,15 @@ DAGGER_VERDICT = ("**The expert's labels at the policy's states do not bring the
                   "  preset; relabelling by the expert does not close the Walker2d gap at 8 episodes.")
 
 
+def later_seeds_lines(later_runs: tuple, row: str) -> list[str]:
+    """A DAgger row's seeds 2-3 and its four seeds pooled, each paired with the preset on the same seeds."""
+    if not all(has_run(run) for run, _, _ in later_runs):
+        return []
+    (later, later_base, _), (pooled, pooled_base, _) = later_runs
+    return [(f"- **Seeds 2-3 of {row}, run later, give** {paired_line(later, later_base, 'the preset', 'FM', 'euler')};\n"
+             f"  the four seeds together, {paired_line(pooled, pooled_base, 'the preset on seeds 0-3', 'FM', 'euler')}.")]
+
+
 def dagger_section() -> str:
     """The expert actor's actions at the states the policies visit (one and two rounds of DAgger), Walker2d."""
     if not has_run(DAGGER42):
@@ -3166,18 +3175,12 @@ def dagger_section() -> str:
         (f"all 50 expert episodes ({frames50:,} frames)", DAGGER_DATA50, True, "FM")))
     lines = [f"- **{r42['rollouts']} relabelled rollouts give** {paired_line(DAGGER42, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')},",
              f"  and against the 50 expert episodes {paired_line(DAGGER42, DAGGER_DATA50, 'them', 'FM', 'euler')}."]
-    if all(has_run(run) for run, _, _ in DAGGER42_LATER):
-        (later, later_base, _), (pooled, pooled_base, _) = DAGGER42_LATER
-        lines.append(f"- **Seeds 2-3 of the same row, run later, give** {paired_line(later, later_base, 'the preset', 'FM', 'euler')};\n"
-                     f"  the four seeds together, {paired_line(pooled, pooled_base, 'the preset on seeds 0-3', 'FM', 'euler')}.")
+    lines += later_seeds_lines(DAGGER42_LATER, "the same row")
     if r100:
         own = paired_line(DAGGER100, DAGGER_SELFIMIT, "the teacher's own actions", "FM", "euler")
         lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
                      f"  against self-imitation on the same rollouts (it kept the {selfimit['succeeded']} survivors, these all 100), {own}.")
-    if all(has_run(run) for run, _, _ in DAGGER100_LATER):
-        (later, later_base, _), (pooled, pooled_base, _) = DAGGER100_LATER
-        lines.append(f"- **Seeds 2-3 of the 100 row, run later, give** {paired_line(later, later_base, 'the preset', 'FM', 'euler')};\n"
-                     f"  the four seeds together, {paired_line(pooled, pooled_base, 'the preset on seeds 0-3', 'FM', 'euler')}.")
+    lines += later_seeds_lines(DAGGER100_LATER, "the 100 row")
     if has_run(DAGGER2):
         students = [rounds[1] for rounds in rollout_records(DAGGER2).values()]  # round 2's records, per seed
         gaps, kept = [r["label_gap_mean"] for r in students], [r["succeeded"] for r in students]
