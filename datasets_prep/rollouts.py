@@ -110,6 +110,15 @@ def load_policy(path: Path, observation_shape: tuple[int, ...], action_shape: tu
     return policy
 
 
+def policy_action(policy, obs: np.ndarray, noise) -> np.ndarray:
+    """The policy's first action at each (B, obs_dim) state from this start noise (a (B, act_dim) tensor), unclipped."""
+    import torch
+
+    with torch.no_grad():
+        batch = policy.preprocessor({"observation.state": torch.as_tensor(obs, dtype=torch.float32)})
+        return policy.postprocessor(policy.predict_action_chunk(batch, noise=noise)[:, 0]).cpu().numpy()
+
+
 def step_running(envs, obs: np.ndarray, ended: list, action: np.ndarray) -> list[tuple[int, float, dict]]:
     """Steps each env still running (`ended[i] is None`) with `action[i]`; `obs` and `ended` are updated in place
     (`ended[i]`: whether the env terminated it, not a time limit). Returns (i, reward, info) per env stepped."""
@@ -147,10 +156,7 @@ def rollout_batch(
         device = next(policy.parameters()).device  # the preprocessor moves the state there
         while any(e is None for e in ended):
             noise = torch.randn(len(envs), low.shape[0], generator=gen).to(device)  # drawn on the CPU: reproducible
-            with torch.no_grad():
-                batch = policy.preprocessor({"observation.state": torch.as_tensor(obs, dtype=torch.float32)})
-                action = policy.postprocessor(policy.predict_action_chunk(batch, noise=noise)[:, 0]).cpu().numpy()
-            action = np.clip(action, low, high)  # what the env steps with (without relabel, what the data record)
+            action = np.clip(policy_action(policy, obs, noise), low, high)  # what the env steps (and, unrelabelled, records)
             label = action if relabel is None else relabelled_actions(relabel, obs, low, high, "rollouts relabel")
             before = obs.copy()
             for i, r, info in step_running(envs, obs, ended, action):

@@ -1,0 +1,87 @@
+"""benchmarks/fall_joints.py: its groups and errors on exact cases, and the shared action against the env."""
+
+import numpy as np
+import pytest
+from helpers import load_benchmark, tiny_flow_checkpoint
+
+fall_joints = load_benchmark("fall_joints")
+onpolicy_gap = load_benchmark("onpolicy_gap")
+
+
+def test_groups_parse_sorted_and_refuse_what_is_not_a_proper_subset():
+    assert fall_joints.parse_group("2,0", 6) == (0, 2)
+    for bad in ("0,0", "6", "-1", "a", "0,1,2,3,4,5"):
+        with pytest.raises(ValueError, match=f"--group '{bad}'"):
+            fall_joints.parse_group(bad, 6)
+
+
+def test_default_groups_are_each_joint_each_leg_and_all_but_each_joint():
+    groups = fall_joints.default_groups(6)
+    assert groups[:8] == [(0,), (1,), (2,), (3,), (4,), (5,), (0, 1, 2), (3, 4, 5)]
+    assert groups[8:] == [(1, 2, 3, 4, 5), (0, 2, 3, 4, 5), (0, 1, 3, 4, 5), (0, 1, 2, 4, 5), (0, 1, 2, 3, 5),
+                          (0, 1, 2, 3, 4)]
+    names = [fall_joints.group_name(g, 6) for g in groups]
+    assert names[0] == "thigh_r" and names[7] == "thigh_l+leg_l+foot_l" and names[8] == "all but thigh_r"
+    assert len(set(names)) == len(names)
+    assert fall_joints.group_name((), 6) == "none" and fall_joints.group_name(tuple(range(6)), 6) == "all"
+
+
+def test_the_mixed_action_is_the_policys_on_its_joints_and_the_experts_elsewhere():
+    expert_out = np.zeros((2, 4))
+    actor = fall_joints.mixed_actor(lambda obs: obs + 1.0, lambda obs: expert_out, (1, 3))
+    obs = np.array([[0.0, 1.0, 2.0, 3.0], [4.0, 5.0, 6.0, 7.0]])
+    np.testing.assert_array_equal(actor(obs), [[0.0, 2.0, 0.0, 4.0], [0.0, 6.0, 0.0, 8.0]])
+    assert not expert_out.any()  # the expert's own array is not written into
+    np.testing.assert_array_equal(fall_joints.mixed_actor(lambda obs: obs + 1.0, lambda obs: expert_out, ())(obs),
+                                  expert_out)
+
+
+def test_joint_errors_average_each_joint_over_standing_steps_and_windows_before_the_fall():
+    stand = onpolicy_gap.Rollout(0, np.zeros((2, 2)), np.array([[1.0, -2.0], [3.0, 2.0]]), False)
+    # a fall of 4 steps: steps before the fall 4, 3, 2, 1
+    fall = onpolicy_gap.Rollout(1, np.zeros((4, 2)), np.array([[8.0, 0.0], [-4.0, 1.0], [2.0, 0.0], [9.0, 9.0]]), True)
+    out = fall_joints.joint_errors([stand, fall], ((2, 3), (5, 9)))
+    assert out["standing"] == {"abs": [2.0, 2.0], "signed": [2.0, 0.0], "steps": 2}
+    assert out["2-3 before the fall"] == {"abs": [3.0, 0.5], "signed": [-1.0, 0.5], "steps": 2}
+    assert out["5-9 before the fall"] == {"abs": None, "signed": None, "steps": 0}
+
+
+def _tanh_expert(obs):
+    return np.tanh(3.0 * obs[:, :6])
+
+
+def test_the_policy_on_every_joint_falls_again_where_it_fell_and_the_expert_alone_is_its_takeover(tmp_path):
+    """load_actor's action is the one rollout_gaps stepped, so sharing all joints with it replays the policy's
+    own fall from k steps before (nothing saved), and sharing none is onpolicy_gap's takeover."""
+    checkpoint = tiny_flow_checkpoint(tmp_path / "policy", 17, 6, action_mean=0.0, action_std=0.5)
+    rollouts = onpolicy_gap.rollout_gaps(checkpoint, "Walker2d-v5", _tanh_expert, 2, 3, "euler", 2)
+    assert all(r.fell and len(r.stepped) > 3 for r in rollouts)
+    policy = fall_joints.load_actor(checkpoint, "Walker2d-v5", "euler", 2)
+    from lerobot_djfm.envs.wrappers import make_state_env
+
+    env = make_state_env("Walker2d-v5", "mujoco", render=False)
+    first = env.reset(seed=3)[0]["agent_pos"]
+    env.close()
+    np.testing.assert_allclose(policy(first[None])[0], rollouts[0].stepped[0], atol=1e-6)
+    everything = fall_joints.mixed_actor(policy, _tanh_expert, tuple(range(6)))
+    assert onpolicy_gap.takeover_rates("Walker2d-v5", everything, rollouts, (3,)) == {"3": {"falls": 2, "saved": 0}}
+    none = fall_joints.mixed_actor(policy, _tanh_expert, ())
+    assert (onpolicy_gap.takeover_rates("Walker2d-v5", none, rollouts, (3,))
+            == onpolicy_gap.takeover_rates("Walker2d-v5", _tanh_expert, rollouts, (3,)))
+
+
+def test_refuses_bad_groups_before_any_rollout(tmp_path, capsys):
+    (tmp_path / "m").mkdir()
+    (tmp_path / "m" / "config.json").write_text("{}")
+    base = ["--model", f"x={tmp_path / 'm'}", "--expert", "walker", "--out", str(tmp_path / "out")]
+    with pytest.raises(SystemExit) as exit_info:
+        fall_joints.main([*base, "--group", "0,7"])
+    assert exit_info.value.code == 2
+    assert "--group '0,7'; expected distinct action indices in [0, 6)" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        fall_joints.main([*base, "--group", "1,0", "--group", "0,1"])
+    assert "a group is given twice" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        fall_joints.main([*base, "--takeover", "0"])
+    assert "--takeover [0]; expected step counts >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
