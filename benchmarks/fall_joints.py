@@ -148,6 +148,39 @@ def plot(rows: dict[str, dict], names: list[str], ks: tuple[int, ...], out: Path
     plt.close(fig)
 
 
+def saved_cell(c: dict) -> str:
+    return "-" if not c["falls"] else f"{c['saved']} of {c['falls']} ({c['saved'] / c['falls']:.0%})"
+
+
+def tables(result: dict) -> str:
+    """The run's markdown tables (one column per model): also for several runs' `rows` merged into one result."""
+    rows, names, joints = result["rows"], list(result["groups"]), result["joints"]
+    text = [(f"Survival with the policy on these joints and the expert on the rest, for the whole episode "
+             f"({result['solver']} N = {result['n']}, noise_scale 0, {result['episodes']} episodes, reset seeds "
+             f"{result['seed']}-). The expert alone survives {result['expert_survival']:.0%}.\n"),
+            table(["joints the policy acts on", *rows],
+                  [["all (the policy alone)", *(f"{r['survival']:.0%}" for r in rows.values())],
+                   *([n, *(f"{r['episode_survival'][n]:.0%}" for r in rows.values())] for n in names)])]
+    for k in result["takeover"]:
+        text += [(f"\nFrom {k} steps before each of the policy's falls (the env replayed there): the falls kept up "
+                  f"to the time limit with the policy on these joints and the expert on the rest. 'none' is the "
+                  f"expert's takeover; 'all' is the policy again.\n"),
+                 table(["joints the policy acts on", *rows],
+                       [[n, *(saved_cell(r["fall_saves"][str(k)][n]) for r in rows.values())]
+                        for n in ["none", "all", *names]])]
+
+    def errors(e):
+        if e["abs"] is None:
+            return ["-"] * len(joints)
+        return [f"{a} ({s:+})" for a, s in zip(e["abs"], e["signed"], strict=True)]
+
+    text += [("\nEach joint's error, the policy's action minus the expert's at the policy's own states: mean |error| "
+              "(mean signed error), over the standing episodes and over the steps before its falls.\n"),
+             table(["model", "steps", "step count", *joints],
+                   [[m, w, e["steps"], *errors(e)] for m, r in rows.items() for w, e in r["errors"].items()])]
+    return "\n".join(text)
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--model", action="append", required=True, metavar="NAME=CHECKPOINT", help="a policy; repeat")
@@ -223,32 +256,9 @@ def main(argv: list[str] | None = None) -> dict:
               "machine": machine(), "date": date.today().isoformat(), "git": git_rev()}
     (args.out / "joints.json").write_text(json.dumps(result, indent=1) + "\n")
     plot(rows, names, ks, args.out / "joints.png")
-    text = [(f"Survival with the policy on these joints and the expert on the rest, for the whole episode "
-             f"({args.solver} N = {args.n}, noise_scale 0, {args.episodes} episodes, reset seeds {args.seed}-). "
-             f"The policy alone is its own survival; the expert alone survives {expert_alone:.0%}.\n"),
-            table(["joints the policy acts on", *rows],
-                  [["all (the policy alone)", *(f"{r['survival']:.0%}" for r in rows.values())],
-                   *([n, *(f"{r['episode_survival'][n]:.0%}" for r in rows.values())] for n in names)])]
-    for k in ks:
-        def cell(c):
-            return "-" if not c["falls"] else f"{c['saved']} of {c['falls']} ({c['saved'] / c['falls']:.0%})"
-
-        text += [(f"\nFrom {k} steps before each of the policy's falls (the env replayed there): the falls kept up "
-                  f"to the time limit with the policy on these joints and the expert on the rest. 'none' is the "
-                  f"expert's takeover; 'all' is the policy again.\n"),
-                 table(["joints the policy acts on", *rows],
-                       [[n, *(cell(r["fall_saves"][str(k)][n]) for r in rows.values())]
-                        for n in ["none", "all", *names]])]
-    windows = list(next(iter(rows.values()))["errors"]) if rows else []
-    text += [("\nEach joint's error, the policy's action minus the expert's at the policy's own states: mean |error| "
-              "(mean signed error), over the standing episodes and over the steps before its falls.\n"),
-             table(["model", "steps", "step count", *JOINTS],
-                   [[m, w, r["errors"][w]["steps"],
-                     *(("-",) * act_dim if r["errors"][w]["abs"] is None else
-                       (f"{a} ({s:+})" for a, s in zip(r["errors"][w]["abs"], r["errors"][w]["signed"], strict=True)))]
-                    for m, r in rows.items() for w in windows])]
-    (args.out / "table.md").write_text("\n".join(text) + "\n")
-    print("\n".join(text))
+    text = tables(result)
+    (args.out / "table.md").write_text(text + "\n")
+    print(text)
     return result
 
 

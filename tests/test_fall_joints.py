@@ -85,3 +85,19 @@ def test_refuses_bad_groups_before_any_rollout(tmp_path, capsys):
         fall_joints.main([*base, "--takeover", "0"])
     assert "--takeover [0]; expected step counts >= 1" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_tables_give_one_column_per_model_and_every_reference_row():
+    row = {"survival": 0.8, "falls": 2, "episode_survival": {"thigh_r": 0.9},
+           "fall_saves": {"100": {"none": {"falls": 2, "saved": 1}, "all": {"falls": 2, "saved": 0},
+                                  "thigh_r": {"falls": 0, "saved": 0}}},
+           "errors": {"standing": {"abs": [0.1, 0.2], "signed": [0.05, -0.2], "steps": 7},
+                      "51-100 before the fall": {"abs": None, "signed": None, "steps": 0}}}
+    result = {"rows": {"a": row, "b": row}, "groups": {"thigh_r": [0]}, "joints": ["thigh_r", "leg_r"],
+              "solver": "euler", "n": 4, "episodes": 10, "seed": 5, "expert_survival": 0.97, "takeover": [100]}
+    text = fall_joints.tables(result)
+    assert "| joints the policy acts on | a | b |" in text and "The expert alone survives 97%" in text
+    assert "| all (the policy alone) | 80% | 80% |" in text and "| thigh_r | 90% | 90% |" in text
+    assert "| none | 1 of 2 (50%) | 1 of 2 (50%) |" in text and "| thigh_r | - | - |" in text
+    assert "| a | standing | 7 | 0.1 (+0.05) | 0.2 (-0.2) |" in text
+    assert "| b | 51-100 before the fall | 0 | - | - |" in text
