@@ -181,10 +181,43 @@ def tables(result: dict) -> str:
     return "\n".join(text)
 
 
+SAME_SETTINGS = ("env_id", "expert", "episodes", "seed", "solver", "n", "joints", "groups", "takeover", "expert_survival")
+
+
+def combine(results: list[dict]) -> dict:
+    """Several runs (other models, the same settings) as one result, each run's command kept."""
+    for r in results[1:]:
+        differ = [k for k in SAME_SETTINGS if r[k] != results[0][k]]
+        if differ:
+            raise ValueError(f"runs differ in {differ}: {[r[differ[0]] for r in results]}; expected the same settings")
+    models = [m for r in results for m in r["rows"]]
+    if len(set(models)) != len(models):
+        raise ValueError(f"models {models}: a name is in two runs; expected distinct models")
+    return {**{k: results[0][k] for k in SAME_SETTINGS}, "models": {m: p for r in results for m, p in r["models"].items()},
+            "noise_scale": 0.0, "rows": {m: row for r in results for m, row in r["rows"].items()},
+            "commands": [c for r in results for c in r.get("commands", [r["command"]])],
+            "machine": results[0]["machine"], "date": max(r["date"] for r in results), "git": results[-1]["git"]}
+
+
+def write(result: dict, out: Path) -> str:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "joints.json").write_text(json.dumps(result, indent=1) + "\n")
+    plot(result["rows"], list(result["groups"]), tuple(result["takeover"]), out / "joints.png")
+    text = tables(result)
+    (out / "table.md").write_text(text + "\n")
+    return text
+
+
+def _command(argv: list[str] | None) -> str:
+    return "python benchmarks/fall_joints.py " + shlex.join(argv if argv is not None else sys.argv[1:])
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--model", action="append", required=True, metavar="NAME=CHECKPOINT", help="a policy; repeat")
-    p.add_argument("--expert", choices=sorted(ENV_IDS), required=True)
+    p.add_argument("--model", action="append", default=[], metavar="NAME=CHECKPOINT", help="a policy; repeat")
+    p.add_argument("--combine", nargs="+", type=Path, default=[], metavar="RUN",
+                   help="instead of rolling out: these runs' --out folders (other models, the same settings) as one")
+    p.add_argument("--expert", choices=sorted(ENV_IDS), help="the expert actor (required with --model)")
     p.add_argument("--experts-dir", type=Path, default=Path("/work/shared/experts"))
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=300_000, help="first reset seed (onpolicy_gap's)")
@@ -197,6 +230,21 @@ def main(argv: list[str] | None = None) -> dict:
                    help="share the action from this many steps before each fall (none: skip)")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
+    if bool(args.model) == bool(args.combine):
+        p.error("give --model NAME=CHECKPOINT (repeat) to roll out, or --combine RUN ... to merge runs, not both")
+    if args.combine:
+        missing = [str(r) for r in args.combine if not (r / "joints.json").is_file()]
+        if missing:
+            p.error(f"--combine {missing}: no joints.json there; expected fall_joints.py --out folders")
+        try:
+            result = combine([json.loads((r / "joints.json").read_text()) for r in args.combine])
+        except ValueError as exc:
+            p.error(str(exc))
+        result["commands"].append(_command(argv))
+        print(write(result, args.out))
+        return result
+    if args.expert is None:
+        p.error(f"--expert is required with --model; expected one of {sorted(ENV_IDS)}")
     models = dict(m.split("=", 1) for m in args.model if "=" in m)
     if len(models) != len(args.model) or not all(models):
         p.error("--model takes NAME=CHECKPOINT with distinct names")
@@ -247,18 +295,13 @@ def main(argv: list[str] | None = None) -> dict:
             rows[model] = row
     expert_alone = round(float(np.mean(takeovers(env_id, expert, resets))), 4)
 
-    args.out.mkdir(parents=True, exist_ok=True)
     result = {"env_id": env_id, "expert": expert_name, "models": models, "episodes": args.episodes,
               "seed": args.seed, "solver": args.solver, "n": args.n, "noise_scale": 0.0, "joints": list(JOINTS),
               "groups": {n: list(g) for n, g in zip(names, groups, strict=True)}, "takeover": list(ks),
               "expert_survival": expert_alone, "rows": rows,
-              "command": "python benchmarks/fall_joints.py " + shlex.join(argv if argv is not None else sys.argv[1:]),
+              "command": _command(argv),
               "machine": machine(), "date": date.today().isoformat(), "git": git_rev()}
-    (args.out / "joints.json").write_text(json.dumps(result, indent=1) + "\n")
-    plot(rows, names, ks, args.out / "joints.png")
-    text = tables(result)
-    (args.out / "table.md").write_text(text + "\n")
-    print(text)
+    print(write(result, args.out))
     return result
 
 

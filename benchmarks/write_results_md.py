@@ -8,6 +8,7 @@ from functools import cache
 from pathlib import Path
 
 from fall_analysis import load_cells  # benchmarks/, the script's own folder
+from fall_joints import tables as fall_joints_tables
 
 from lerobot_djfm.bench.stats import mcnemar_p, wilson_ci95
 
@@ -3065,6 +3066,8 @@ DAGGER100_LATER = (("dagger100_walker_60k_s23", "preset60k_seeds23_walker2d", "s
 ONPOLICY_GAP = "onpolicy_gap_walker"  # benchmarks/onpolicy_gap.py: each model's gap to the expert at its own states
 ONPOLICY_GAP_N1 = "onpolicy_gap_walker_n1"  # the same at N = 1, where the DAgger-42 students are lowest
 ONPOLICY_STATE_ERROR = "onpolicy_gap_state_error"  # the expert with a fixed random linear function of the state added
+FALL_JOINTS = "fall_joints_walker"  # benchmarks/fall_joints.py: the policy on some joints, the expert on the rest
+FALL_JOINTS_VERDICT = "TODO"
 ONPOLICY_STATE_ERROR_VERDICT = (
     "**Where an error points matters as much as its size.** A fixed function of the state of the policies' size\n"
     "  (L2 0.05-0.11) costs the expert from nothing to 26 points of its 97%, by the function drawn: 85-95% at a mean L2 of\n"
@@ -3335,7 +3338,7 @@ out on the same resets, as it is ({gap['expert_survival']:.0%} survive) and with
 ![Walker2d: each policy's gap to the expert before its falls, and the falls the expert saves](results/{ONPOLICY_GAP}/gap.png)
 
 - {ONPOLICY_GAP_VERDICT}
-{onpolicy_state_error()}{onpolicy_gap_n1()}"""
+{onpolicy_state_error()}{onpolicy_gap_n1()}{fall_joints_part()}"""
 
 
 def onpolicy_state_error() -> str:
@@ -3364,6 +3367,30 @@ The same at N = 1, the budget where the DAgger-42 test cells are lowest (the oth
 ![Walker2d at N = 1: each policy's gap to the expert before its falls, and the falls the expert saves](results/{ONPOLICY_GAP_N1}/gap.png)
 
 - {ONPOLICY_GAP_N1_VERDICT}
+"""
+
+
+def fall_joints_part() -> str:
+    """Walker2d: the policy on some joints and the expert on the rest (several runs combined by fall_joints.py)."""
+    path = Path("docs/results") / FALL_JOINTS / "joints.json"
+    if not path.is_file():
+        return ""
+    result = json.loads(path.read_text())
+    k = result["takeover"][0]
+    return f"""
+**Which joints carry a fall** (`benchmarks/fall_joints.py`, the simulator). The policy and the expert share the
+action: the policy acts on some joints (Walker2d's six: thigh, leg and foot of the right and left legs), the expert
+on the rest, at the same states. From each reset for the whole episode, this asks whether the policy's error on
+those joints alone fells the walker; from {k} steps before each of the policy's own falls (the env replayed there,
+where the expert alone saves most of them), how many falls the policy's error on those joints still brings down.
+The models: the preset and the 50-episode student (seed 0, retrained, as above), a DAgger-42 student and a
+second-round student, the two with most falls; the same resets as above.
+
+{fall_joints_tables(result)}
+
+![Walker2d: survival with the policy on some joints and the expert on the rest](results/{FALL_JOINTS}/joints.png)
+
+- {FALL_JOINTS_VERDICT}
 """
 
 

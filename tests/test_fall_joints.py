@@ -101,3 +101,41 @@ def test_tables_give_one_column_per_model_and_every_reference_row():
     assert "| none | 1 of 2 (50%) | 1 of 2 (50%) |" in text and "| thigh_r | - | - |" in text
     assert "| a | standing | 7 | 0.1 (+0.05) | 0.2 (-0.2) |" in text
     assert "| b | 51-100 before the fall | 0 | - | - |" in text
+
+
+def _result(models, **settings):
+    rows = {m: {"survival": 0.5, "falls": 1, "episode_survival": {"thigh_r": 0.6},
+                "fall_saves": {"100": {g: {"falls": 1, "saved": 1} for g in ("none", "all", "thigh_r")}},
+                "errors": {"standing": {"abs": [0.1] * 6, "signed": [0.0] * 6, "steps": 3}}} for m in models}
+    base = {"env_id": "Walker2d-v5", "expert": "e.npz", "episodes": 10, "seed": 5, "solver": "euler", "n": 4,
+            "joints": list(fall_joints.JOINTS), "groups": {"thigh_r": [0]}, "takeover": [100], "expert_survival": 0.9,
+            "models": {m: f"ckpt/{m}" for m in models}, "noise_scale": 0.0, "rows": rows,
+            "command": f"run {'+'.join(models)}", "machine": "here", "date": "2026-12-01", "git": "abc"}
+    return {**base, **settings}
+
+
+def test_combined_runs_are_one_result_and_runs_that_differ_are_refused(tmp_path, capsys):
+    import json
+
+    merged = fall_joints.combine([_result(["a"]), _result(["b", "c"], date="2026-12-02")])
+    assert list(merged["rows"]) == ["a", "b", "c"] and merged["models"]["c"] == "ckpt/c"
+    assert merged["commands"] == ["run a", "run b+c"] and merged["date"] == "2026-12-02"
+    with pytest.raises(ValueError, match=r"runs differ in \['n'\]: \[4, 1\]"):
+        fall_joints.combine([_result(["a"]), _result(["b"], n=1)])
+    with pytest.raises(ValueError, match="a name is in two runs"):
+        fall_joints.combine([_result(["a"]), _result(["a"])])
+    for name, models in (("one", ["a"]), ("two", ["b"])):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "joints.json").write_text(json.dumps(_result(models)))
+    out = fall_joints.main(["--combine", str(tmp_path / "one"), str(tmp_path / "two"), "--out", str(tmp_path / "both")])
+    assert json.loads((tmp_path / "both" / "joints.json").read_text()) == out
+    assert out["commands"][-1].startswith("python benchmarks/fall_joints.py --combine")
+    assert "| joints the policy acts on | a | b |" in (tmp_path / "both" / "table.md").read_text()
+    assert (tmp_path / "both" / "joints.png").stat().st_size > 0
+    with pytest.raises(SystemExit):
+        fall_joints.main(["--combine", str(tmp_path), "--out", str(tmp_path / "x")])
+    assert f"--combine ['{tmp_path}']: no joints.json there" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        fall_joints.main(["--expert", "walker", "--out", str(tmp_path / "x")])
+    assert "give --model NAME=CHECKPOINT (repeat) to roll out, or --combine" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
