@@ -33,7 +33,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import git_rev, machine, table
 from dagger_data import EXPERT_FILES, expert_actor
-from onpolicy_gap import ENV_IDS, Rollout, rollout_gaps, steps_before_end, takeover_rates, takeovers
+from onpolicy_gap import ENV_IDS, Rollout, outcomes, rollout_gaps, steps_before_end, takeover_rates, takeovers
+
+from lerobot_djfm.bench.stats import mcnemar_p
 
 JOINTS = ("thigh_r", "leg_r", "foot_r", "thigh_l", "leg_l", "foot_l")  # Walker2d-v5's action order
 WINDOWS = ((11, 50), (51, 100), (101, 200))  # steps before the fall whose errors are averaged
@@ -152,22 +154,42 @@ def saved_cell(c: dict) -> str:
     return "-" if not c["falls"] else f"{c['saved']} of {c['falls']} ({c['saved'] / c['falls']:.0%})"
 
 
+def paired_p(a: str, b: str) -> float:
+    """Exact McNemar p between two outcome strings of the same episodes (onpolicy_gap.outcomes)."""
+    if len(a) != len(b):
+        raise ValueError(f"outcomes of {len(a)} and {len(b)} episodes; expected the same episodes")
+    pairs = list(zip(a, b, strict=True))
+    return mcnemar_p(sum(x > y for x, y in pairs), sum(x < y for x, y in pairs))
+
+
 def tables(result: dict) -> str:
-    """The run's markdown tables (one column per model): also for several runs' `rows` merged into one result."""
+    """The run's markdown tables (one column per model): also for several runs' `rows` merged into one result.
+    Each share's exact McNemar p against the policy alone (whole episodes) or the expert's takeover (falls)."""
     rows, names, joints = result["rows"], list(result["groups"]), result["joints"]
+
+    def stood_cell(r, n):
+        return f"{r['episode_survival'][n]:.0%} (p {paired_p(r['episode_stood'][n], r['stood']):.2g})"
+
+    def saved_p(cells, n):
+        p = f" (p {paired_p(cells[n]['kept'], cells['none']['kept']):.2g})" if cells[n]["falls"] else ""
+        return saved_cell(cells[n]) + p
+
     text = [(f"Survival with the policy on these joints and the expert on the rest, for the whole episode "
              f"({result['solver']} N = {result['n']}, noise_scale 0, {result['episodes']} episodes, reset seeds "
-             f"{result['seed']}-). The expert alone survives {result['expert_survival']:.0%}.\n"),
+             f"{result['seed']}-), with the exact McNemar p against the policy alone on the same episodes. "
+             f"The expert alone survives {result['expert_survival']:.0%}.\n"),
             table(["joints the policy acts on", *rows],
                   [["all (the policy alone)", *(f"{r['survival']:.0%}" for r in rows.values())],
-                   *([n, *(f"{r['episode_survival'][n]:.0%}" for r in rows.values())] for n in names)])]
+                   *([n, *(stood_cell(r, n) for r in rows.values())] for n in names)])]
     for k in result["takeover"]:
+        saves = {m: r["fall_saves"][str(k)] for m, r in rows.items()}
         text += [(f"\nFrom {k} steps before each of the policy's falls (the env replayed there): the falls kept up "
                   f"to the time limit with the policy on these joints and the expert on the rest. 'none' is the "
-                  f"expert's takeover; 'all' is the policy again.\n"),
+                  f"expert's takeover; 'all' is the policy again; p: exact McNemar against 'none' on the same "
+                  f"falls.\n"),
                  table(["joints the policy acts on", *rows],
-                       [[n, *(saved_cell(r["fall_saves"][str(k)][n]) for r in rows.values())]
-                        for n in ["none", "all", *names]])]
+                       [[n, *(saved_cell(c[n]) for c in saves.values())] for n in ("none", "all")]
+                       + [[n, *(saved_p(c, n) for c in saves.values())] for n in names])]
 
     def errors(e):
         if e["abs"] is None:
@@ -181,7 +203,8 @@ def tables(result: dict) -> str:
     return "\n".join(text)
 
 
-SAME_SETTINGS = ("env_id", "expert", "episodes", "seed", "solver", "n", "joints", "groups", "takeover", "expert_survival")
+SAME_SETTINGS = ("env_id", "expert", "episodes", "seed", "solver", "n", "joints", "groups", "takeover",
+                 "expert_survival")
 
 
 def combine(results: list[dict]) -> dict:
@@ -193,8 +216,9 @@ def combine(results: list[dict]) -> dict:
     models = [m for r in results for m in r["rows"]]
     if len(set(models)) != len(models):
         raise ValueError(f"models {models}: a name is in two runs; expected distinct models")
-    return {**{k: results[0][k] for k in SAME_SETTINGS}, "models": {m: p for r in results for m, p in r["models"].items()},
-            "noise_scale": 0.0, "rows": {m: row for r in results for m, row in r["rows"].items()},
+    return {**{k: results[0][k] for k in SAME_SETTINGS},
+            "models": {m: p for r in results for m, p in r["models"].items()}, "noise_scale": 0.0,
+            "rows": {m: row for r in results for m, row in r["rows"].items()},
             "commands": [c for r in results for c in r.get("commands", [r["command"]])],
             "machine": results[0]["machine"], "date": max(r["date"] for r in results), "git": results[-1]["git"]}
 
@@ -280,14 +304,17 @@ def main(argv: list[str] | None = None) -> dict:
             policy_act = load_actor(Path(checkpoint), env_id, args.solver, args.n)
             bar.update(1)
             row = {"survival": round(float(np.mean([not r.fell for r in rollouts])), 4),
-                   "falls": int(sum(r.fell for r in rollouts)), "errors": joint_errors(rollouts, WINDOWS),
-                   "episode_survival": {}, "fall_saves": {str(k): {} for k in ks}}
+                   "falls": int(sum(r.fell for r in rollouts)), "stood": outcomes([not r.fell for r in rollouts]),
+                   "errors": joint_errors(rollouts, WINDOWS),
+                   "episode_survival": {}, "episode_stood": {}, "fall_saves": {str(k): {} for k in ks}}
             # references at the fall: the expert on every joint (onpolicy_gap's takeover) and the policy on every
             # joint (its own fall again, if its action is the same in a batch of another size)
             for dims, name in [((), "none"), (everything, "all")] + list(zip(groups, names, strict=True)):
                 actor = mixed_actor(policy_act, expert, dims)
                 if dims and dims != everything:
-                    row["episode_survival"][name] = round(float(np.mean(takeovers(env_id, actor, resets))), 4)
+                    stood = takeovers(env_id, actor, resets)
+                    row["episode_survival"][name] = round(float(np.mean(stood)), 4)
+                    row["episode_stood"][name] = outcomes(stood)
                 for k, cell in takeover_rates(env_id, actor, rollouts, ks).items():
                     row["fall_saves"][k][name] = cell
                 if dims and dims != everything:

@@ -255,13 +255,19 @@ def expert_state_stats(env_id: str, expert, resets: list[tuple[int, np.ndarray]]
 
 
 def takeover_rates(env_id: str, expert, rollouts: list[Rollout], before: tuple[int, ...]) -> dict[str, dict]:
-    """For each k in `before`: of the falls longer than k steps, the share the expert saves from k steps before."""
+    """For each k in `before`: of the falls longer than k steps, the share the expert saves from k steps before
+    (`kept`: each such fall's outcome in order, 1 saved, for paired tests)."""
     out = {}
     for k in before:
         starts = [(r.seed, r.stepped[:len(r.stepped) - k]) for r in rollouts if r.fell and len(r.stepped) > k]
         saved = takeovers(env_id, expert, starts) if starts else []
-        out[str(k)] = {"falls": len(starts), "saved": int(sum(saved))}
+        out[str(k)] = {"falls": len(starts), "saved": int(sum(saved)), "kept": outcomes(saved)}
     return out
+
+
+def outcomes(stood: list[bool]) -> str:
+    """Per-episode outcomes as a compact string, '1' for stood (or saved), '0' for fell."""
+    return "".join("1" if s else "0" for s in stood)
 
 
 def plot(rows: dict[str, dict], rollouts: dict[str, list[Rollout]], out: Path, window: int = 300) -> None:

@@ -64,7 +64,7 @@ def test_the_policy_on_every_joint_falls_again_where_it_fell_and_the_expert_alon
     env.close()
     np.testing.assert_allclose(policy(first[None])[0], rollouts[0].stepped[0], atol=1e-6)
     everything = fall_joints.mixed_actor(policy, _tanh_expert, tuple(range(6)))
-    assert onpolicy_gap.takeover_rates("Walker2d-v5", everything, rollouts, (3,)) == {"3": {"falls": 2, "saved": 0}}
+    assert onpolicy_gap.takeover_rates("Walker2d-v5", everything, rollouts, (3,)) == {"3": {"falls": 2, "saved": 0, "kept": "00"}}
     none = fall_joints.mixed_actor(policy, _tanh_expert, ())
     assert (onpolicy_gap.takeover_rates("Walker2d-v5", none, rollouts, (3,))
             == onpolicy_gap.takeover_rates("Walker2d-v5", _tanh_expert, rollouts, (3,)))
@@ -87,25 +87,35 @@ def test_refuses_bad_groups_before_any_rollout(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+def test_paired_p_counts_the_episodes_one_side_keeps_and_the_other_loses():
+    assert fall_joints.paired_p("1111111100", "0000000011") == pytest.approx(2 * (1 + 10 + 45) / 2**10)  # 8 to 2
+    assert fall_joints.paired_p("1010", "1010") == 1.0
+    with pytest.raises(ValueError, match="outcomes of 2 and 3 episodes"):
+        fall_joints.paired_p("10", "101")
+
+
 def test_tables_give_one_column_per_model_and_every_reference_row():
-    row = {"survival": 0.8, "falls": 2, "episode_survival": {"thigh_r": 0.9},
-           "fall_saves": {"100": {"none": {"falls": 2, "saved": 1}, "all": {"falls": 2, "saved": 0},
-                                  "thigh_r": {"falls": 0, "saved": 0}}},
+    row = {"survival": 0.8, "falls": 2, "stood": "0011111111", "episode_survival": {"thigh_r": 0.9},
+           "episode_stood": {"thigh_r": "1111111110"},  # 2 episodes only it keeps, 1 only the policy: p 1
+           "fall_saves": {"100": {"none": {"falls": 2, "saved": 1, "kept": "10"},
+                                  "all": {"falls": 2, "saved": 0, "kept": "00"},
+                                  "thigh_r": {"falls": 0, "saved": 0, "kept": ""}}},
            "errors": {"standing": {"abs": [0.1, 0.2], "signed": [0.05, -0.2], "steps": 7},
                       "51-100 before the fall": {"abs": None, "signed": None, "steps": 0}}}
     result = {"rows": {"a": row, "b": row}, "groups": {"thigh_r": [0]}, "joints": ["thigh_r", "leg_r"],
               "solver": "euler", "n": 4, "episodes": 10, "seed": 5, "expert_survival": 0.97, "takeover": [100]}
     text = fall_joints.tables(result)
     assert "| joints the policy acts on | a | b |" in text and "The expert alone survives 97%" in text
-    assert "| all (the policy alone) | 80% | 80% |" in text and "| thigh_r | 90% | 90% |" in text
+    assert "| all (the policy alone) | 80% | 80% |" in text and "| thigh_r | 90% (p 1) | 90% (p 1) |" in text
     assert "| none | 1 of 2 (50%) | 1 of 2 (50%) |" in text and "| thigh_r | - | - |" in text
     assert "| a | standing | 7 | 0.1 (+0.05) | 0.2 (-0.2) |" in text
     assert "| b | 51-100 before the fall | 0 | - | - |" in text
 
 
 def _result(models, **settings):
-    rows = {m: {"survival": 0.5, "falls": 1, "episode_survival": {"thigh_r": 0.6},
-                "fall_saves": {"100": {g: {"falls": 1, "saved": 1} for g in ("none", "all", "thigh_r")}},
+    rows = {m: {"survival": 0.5, "falls": 1, "stood": "10", "episode_survival": {"thigh_r": 0.5},
+                "episode_stood": {"thigh_r": "01"},
+                "fall_saves": {"100": {g: {"falls": 1, "saved": 1, "kept": "1"} for g in ("none", "all", "thigh_r")}},
                 "errors": {"standing": {"abs": [0.1] * 6, "signed": [0.0] * 6, "steps": 3}}} for m in models}
     base = {"env_id": "Walker2d-v5", "expert": "e.npz", "episodes": 10, "seed": 5, "solver": "euler", "n": 4,
             "joints": list(fall_joints.JOINTS), "groups": {"thigh_r": [0]}, "takeover": [100], "expert_survival": 0.9,

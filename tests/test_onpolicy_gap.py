@@ -91,7 +91,8 @@ def test_a_takeover_starts_at_the_policys_state_and_counts_only_the_time_limit_a
     assert len(calls) == k - 1
     # falls no longer than k are left out of k's count, not counted as lost
     rates = onpolicy_gap.takeover_rates("Walker2d-v5", _tanh_expert, [r], (length, length - 1))
-    assert rates[str(length)] == {"falls": 0, "saved": 0} and rates[str(length - 1)]["falls"] == 1
+    assert rates[str(length)] == {"falls": 0, "saved": 0, "kept": ""} and rates[str(length - 1)]["falls"] == 1
+    assert len(rates[str(length - 1)]["kept"]) == 1
 
 
 def test_persistence_is_the_cosine_between_errors_k_steps_apart():
