@@ -122,7 +122,8 @@ def load_actor(checkpoint: Path, env_id: str, solver: str, n: int):
     return lambda obs: np.clip(policy_action(policy, obs, torch.zeros(len(obs), low.shape[0])), low, high)
 
 
-def plot(rows: dict[str, dict], names: list[str], ks: tuple[int, ...], out: Path) -> None:
+def plot(rows: dict[str, dict], names: list[str], ks: tuple[int, ...], expert: float, out: Path) -> None:
+    """Bars per group and model; dashed, each model's reference: the policy alone (top), the expert's takeover."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -131,17 +132,25 @@ def plot(rows: dict[str, dict], names: list[str], ks: tuple[int, ...], out: Path
     fig, axes = plt.subplots(1 + len(ks), 1, figsize=(12, 3.6 * (1 + len(ks))), sharex=True)
     width = 0.8 / max(len(rows), 1)
     x = np.arange(len(names))
+
+    def share(c):
+        return 100 * c["saved"] / c["falls"] if c["falls"] else 0
+
+    axes[0].axhline(100 * expert, color="0.4", lw=1, label="the expert alone")
     for m, (model, row) in enumerate(rows.items()):
-        shift = (m - (len(rows) - 1) / 2) * width
-        axes[0].bar(x + shift, [100 * row["episode_survival"][g] for g in names], width, label=model, color=f"C{m}")
+        shift, color = (m - (len(rows) - 1) / 2) * width, f"C{m}"
+        axes[0].bar(x + shift, [100 * row["episode_survival"][g] for g in names], width, label=model, color=color)
+        axes[0].axhline(100 * row["survival"], color=color, ls="--", lw=1)
         for ax, k in zip(axes[1:], ks, strict=True):
-            cells = [row["fall_saves"][str(k)][g] for g in names]
-            ax.bar(x + shift, [100 * c["saved"] / c["falls"] if c["falls"] else 0 for c in cells], width, color=f"C{m}")
+            cells = row["fall_saves"][str(k)]
+            ax.bar(x + shift, [share(cells[g]) for g in names], width, color=color)
+            ax.axhline(share(cells["none"]), color=color, ls="--", lw=1)
     axes[0].set_ylabel("survival, whole episode (%)")
-    axes[0].set_title("The policy acts on these joints, the expert on the rest", fontsize=10)
-    axes[0].legend(fontsize=7, ncol=len(rows))
+    axes[0].set_title("The policy acts on these joints, the expert on the rest; dashed: the policy alone", fontsize=10)
+    axes[0].legend(fontsize=7, ncol=len(rows) + 1, loc="lower left")
     for ax, k in zip(axes[1:], ks, strict=True):
         ax.set_ylabel(f"its falls saved from {k} steps before (%)")
+        ax.set_title("the same from before each of its falls; dashed: the expert on every joint", fontsize=10)
     for ax in axes:
         ax.set_ylim(0, 103)
     axes[-1].set_xticks(x, names, rotation=35, ha="right", fontsize=8)
@@ -226,7 +235,7 @@ def combine(results: list[dict]) -> dict:
 def write(result: dict, out: Path) -> str:
     out.mkdir(parents=True, exist_ok=True)
     (out / "joints.json").write_text(json.dumps(result, indent=1) + "\n")
-    plot(result["rows"], list(result["groups"]), tuple(result["takeover"]), out / "joints.png")
+    plot(result["rows"], list(result["groups"]), tuple(result["takeover"]), result["expert_survival"], out / "joints.png")
     text = tables(result)
     (out / "table.md").write_text(text + "\n")
     return text
