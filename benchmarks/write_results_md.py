@@ -3063,6 +3063,8 @@ DAGGER42_LATER = (("dagger42_walker_60k_s23", "preset60k_seeds23_walker2d", "see
                   ("dagger42_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
 DAGGER100_LATER = (("dagger100_walker_60k_s23", "preset60k_seeds23_walker2d", "seeds 2-3"),  # as DAGGER42_LATER
                    ("dagger100_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
+DAGGER2_LATER = (("dagger2_walker_60k_s23", "preset60k_seeds23_walker2d", "seeds 2-3"),  # as DAGGER42_LATER
+                 ("dagger2_walker_60k_4seeds", "preset60k_seeds0123_walker2d", "seeds 0-3"))
 ONPOLICY_GAP = "onpolicy_gap_walker"  # benchmarks/onpolicy_gap.py: each model's gap to the expert at its own states
 ONPOLICY_GAP_N1 = "onpolicy_gap_walker_n1"  # the same at N = 1, where the DAgger-42 students are lowest
 ONPOLICY_STATE_ERROR = "onpolicy_gap_state_error"  # the expert with a fixed random linear function of the state added
@@ -3190,6 +3192,7 @@ def dagger_section() -> str:
         lines.append(f"- **Round 2** (each seed's round-1 student rolled out {students[0]['rollouts']} times: "
                      f"{min(kept)}-{max(kept)} survive, label gap {min(gaps):.3f}-{max(gaps):.3f}) gives\n"
                      f"  {paired_line(DAGGER2, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')}.")
+    lines += later_seeds_lines(DAGGER2_LATER, "round 2")
     findings = "\n".join(lines)
     return f"""
 ## The expert's actions at the policy's states: DAgger (`Rollouts(relabel=...)`)
@@ -3268,6 +3271,14 @@ python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --n 1 --expert-
 djfm-bench run $B --seeds 2 3 --dataset-root runs/dagger100_walker_data --out runs/dagger100_walker_60k_s23
 python benchmarks/pool_seeds.py runs/dagger100_walker_60k_s01 runs/dagger100_walker_60k_s23 --out runs/dagger100_walker_60k_4seeds
 for r in dagger100_walker_60k_s23 dagger100_walker_60k_4seeds; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+# round 2, seeds 2-3: from each seed's round-1 student of dagger42_walker_60k_s23, as for seeds 0-1
+for s in 2 3; do
+  python benchmarks/dagger_data.py djfm/walker2d/expert-v0 --episodes 8 --rollouts runs/selfimit_walker_teacher 42 \\
+    --rollouts runs/dagger42_walker_60k_s23/train/uniform_seed$s/$C 42 --expert walker --output runs/dagger2_walker_data/seed$s
+  djfm-bench run $B --seeds $s --jobs 1 --dataset-root runs/dagger2_walker_data/seed$s --out runs/dagger2_walker_60k_s$s; done
+python benchmarks/pool_seeds.py runs/dagger2_walker_60k_s2 runs/dagger2_walker_60k_s3 --per-seed-data --out runs/dagger2_walker_60k_s23
+python benchmarks/pool_seeds.py runs/dagger2_walker_60k_s{{0,1,2,3}} --per-seed-data --out runs/dagger2_walker_60k_4seeds
+for r in dagger2_walker_60k_s23 dagger2_walker_60k_4seeds; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # pen: each seed's recipe model's 300 rollouts relabelled, and the expert episodes relabelled alone
 P="pen --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg \\
   --train-arg=--policy.shortcut_fraction=0.25"
