@@ -3146,8 +3146,9 @@ DAGGER_VERDICT = ("**The expert's labels at the policy's states do not bring the
                   "  expert's own states, not its labels at the teacher's. All 100 rollouts lifted N = 1 on seeds 0-1 and lowered\n"
                   "  it on seeds 2-3, and over the four seeds they are level with the preset at every N (p >= 0.11); on seeds 0-1\n"
                   "  they are below the teacher's own labels on the same states at N = 2 and 16; the second round, which adds each student's\n"
-                  "  own states, is below the preset at N = 2, 16 and 64. This contradicts the usual DAgger expectation, on four\n"
-                  "  seeds for the 42 and the 100 rows, two for the others (a diagnostic, not a ranking). A first reading, that a horizon-1 student cannot fit the\n"
+                  "  own states, is below the preset at N = 2, 16 and 64 over four seeds (p <= 0.0028; seeds 2-3 alone lower at\n"
+                  "  N >= 2, beyond chance at N = 16). This contradicts the usual DAgger expectation, on four seeds for the 42, the\n"
+                  "  100 and the round-2 rows, two for the others (a diagnostic, not a ranking). A first reading, that a horizon-1 student cannot fit the\n"
                   "  expert's labels away from the expert's states, where they turn sharply on the way to a fall (a gap of 0.34\n"
                   "  there against 0.10 overall), is tested below on the frames and does not hold. Nothing here goes into a\n"
                   "  preset; relabelling by the expert does not close the Walker2d gap at 8 episodes.")
