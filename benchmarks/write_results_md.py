@@ -3069,7 +3069,32 @@ ONPOLICY_GAP = "onpolicy_gap_walker"  # benchmarks/onpolicy_gap.py: each model's
 ONPOLICY_GAP_N1 = "onpolicy_gap_walker_n1"  # the same at N = 1, where the DAgger-42 students are lowest
 ONPOLICY_STATE_ERROR = "onpolicy_gap_state_error"  # the expert with a fixed random linear function of the state added
 FALL_JOINTS = "fall_joints_walker"  # benchmarks/fall_joints.py: the policy on some joints, the expert on the rest
-FALL_JOINTS_VERDICT = "TODO"
+FALL_JOINTS_VERDICT = (
+    "**Which joints carry the falls differs by model; for three of the four, correcting the right thigh alone\n"
+    "  nearly removes them.** With the expert on the right thigh and the policy on the other five joints, the preset\n"
+    "  survives 96% against its own 84% (p 0.0042), the 50-episode student 96% against 90% (p 0.15) and the DAgger-42\n"
+    "  student 94% against 85% (p 0.064), near the expert's 97%. No other single correction lifts them beyond\n"
+    "  chance (69-93%), and"
+    " the DAgger-42 student falls more with its left thigh or left foot corrected (69%, p 0.011-0.014), so the\n"
+    "  expert's action on one joint beside the policy's on the rest can be worse than the policy's on all. The\n"
+    "  second-round student is the reverse: the right thigh's correction leaves it at 59% (60% alone), the right\n"
+    "  foot's or a left-leg joint's lifts it to 78-85% (p 0.00025-0.011).\n"
+    "- **One joint's error can be enough.** With the policy on the right foot alone (the expert on the rest) the\n"
+    "  preset and the DAgger-42 student survive 83-84%, their own rate (p 1); the preset's right thigh or left leg\n"
+    "  alone leaves it at 87-88% (p >= 0.57). On the other joints alone they survive 93-98%, and the 50-episode and\n"
+    "  second-round students 90-99% on any one joint. The right thigh's error is not the largest where they walk\n"
+    "  (a mean |error| of 0.023-0.037 per step, the left knee's 0.031-0.050, the left thigh's 0.013-0.024): its\n"
+    "  weight in a fall is not its size.\n"
+    "- **Once a fall is 100 steps away, it takes the expert on most joints to stop it.** With the policy on one\n"
+    "  joint the expert still saves 40-90% of the falls (on all joints 60-87%; p >= 0.062 in each cell), but the\n"
+    "  expert on one joint alone saves 0-67%, below the full takeover in 19 of 24 cells (p < 0.05), and the\n"
+    "  right thigh's correction, which prevents most of three models' falls from the start, saves 0-40% from here.\n"
+    "  The right"
+    " knee's error leans one way on the way down in all four models (a mean signed error of -0.21 to -0.41 at\n"
+    "  11-50 steps before the fall, -0.01 to -0.22 at 51-100, within 0.001 of zero where they walk); the other\n"
+    "  joints' signs differ by model. So a drift starts, for three of the four models, with an error that the\n"
+    "  right thigh's correction removes; what that error is at which states, and whether weighting the right\n"
+    "  thigh in training moves survival, is not measured here.")
 ONPOLICY_STATE_ERROR_VERDICT = (
     "**Where an error points matters as much as its size.** A fixed function of the state of the policies' size\n"
     "  (L2 0.05-0.11) costs the expert from nothing to 26 points of its 97%, by the function drawn: 85-95% at a mean L2 of\n"
@@ -3268,6 +3293,12 @@ python benchmarks/onpolicy_gap.py --expert walker --episodes 100 --n 1 --expert-
   --model preset60k_s0=runs/fitbase_preset60k_s0/train/uniform_seed0/$C \\
   --model data50_s0=runs/fitbase_data50_60k_s0/train/uniform_seed0/$C \\
   --model dagger42_s0=runs/dagger42_walker_60k_s01/train/uniform_seed0/$C  # ... and dagger42_s1, dagger100_s0, dagger100_s1 as above
+# which joints carry the falls: the policy on some joints, the expert on the rest (two runs of two models, combined)
+python benchmarks/fall_joints.py --expert walker --episodes 100 --out runs/fall_joints2_a \\
+  --model preset60k_s0=runs/fitbase_preset60k_s0/train/uniform_seed0/$C --model data50_s0=runs/fitbase_data50_60k_s0/train/uniform_seed0/$C
+python benchmarks/fall_joints.py --expert walker --episodes 100 --out runs/fall_joints2_b \\
+  --model dagger42_s0=runs/dagger42_walker_60k_s01/train/uniform_seed0/$C --model round2_s1=runs/dagger2_walker_60k_s1/train/uniform_seed1/$C
+python benchmarks/fall_joints.py --combine runs/fall_joints2_a runs/fall_joints2_b --out docs/results/{FALL_JOINTS}
 # seeds 2-3 of the 100 row, pooled with 0-1
 djfm-bench run $B --seeds 2 3 --dataset-root runs/dagger100_walker_data --out runs/dagger100_walker_60k_s23
 python benchmarks/pool_seeds.py runs/dagger100_walker_60k_s01 runs/dagger100_walker_60k_s23 --out runs/dagger100_walker_60k_4seeds
@@ -3395,8 +3426,9 @@ action: the policy acts on some joints (Walker2d's six: thigh, leg and foot of t
 on the rest, at the same states. From each reset for the whole episode, this asks whether the policy's error on
 those joints alone fells the walker; from {k} steps before each of the policy's own falls (the env replayed there,
 where the expert alone saves most of them), how many falls the policy's error on those joints still brings down.
-The models: the preset and the 50-episode student (seed 0, retrained, as above), a DAgger-42 student and a
-second-round student, the two with most falls; the same resets as above.
+The models: the preset and the 50-episode student (seed 0, retrained, as above), and DAgger-42 seed 0 and
+round-2 seed 1 (of each pair, the seed with more falls); the same resets as above. A rerun gave every cell of a first
+run again exactly.
 
 {fall_joints_tables(result)}
 
@@ -3906,7 +3938,7 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   and 14.2 points lower at N = 1: 26.0% against 40.2%, p 3.4e-05); all 100 relabelled are level with the preset at
   every N over four seeds (43.0 / 73.8 / 77.0 / 78.8 / 78.0%, p >= 0.11; seeds 0-1 alone had lifted N = 1 to 47.5%,
   seeds 2-3 lowered it), and a second round with each student's own states relabelled is lower at N = 2, 16 and 64
-  (57.5-67.0%). The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's. On the frames
+  over four seeds (67.2 / 69.5 / 71.8% against 77.0 / 81.2 / 82.8%, p <= 0.0028). The 50 episodes' lift comes with the expert's own states, not with its labels at the policy's. On the frames
   (`benchmarks/dagger_fit.py`) the students do fit the expert's labels, on the way to a fall too (0.10-0.14 L2 from
   them where the preset is 0.37), and are closer to the expert at the teacher's states than the 50-episode student
   (0.053-0.069 against 0.076-0.085), and 42 teacher rollouts lie about as near the expert's held-out states as 21
@@ -3917,7 +3949,11 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   stay close until the fall is nearly decided, and the expert with fresh random noise of that size survives
   95-98%; the policies' errors fade within about 10 steps (a cosine of 0.01-0.04 ten steps apart), so neither their size
   nor a held bias explains the falls, while a fixed function of the state of that size costs the expert from nothing
-  to 26 points by where it points. On pen (5 seeds) the expert's mean action
+  to 26 points by where it points. Sharing the action joint by joint (`benchmarks/fall_joints.py`: the policy on
+  some joints, the expert on the rest), the expert on the right thigh alone lifts the preset from 84% to 96%
+  (p 0.0042) and two students to 94-96% (p 0.064-0.15), and no other single joint's correction lifts them; a
+  second-round student falls another way (the right thigh's correction leaves it at 59%). Once a fall is 100 steps
+  away it takes the expert on most joints to stop it. On pen (5 seeds) the expert's mean action
   at 300 rollouts of each recipe model, or at the 30 expert episodes' own states in place of the recorded noisy
   actions, is level with the preset (79.8-84.8%, p >= 0.097).
 
