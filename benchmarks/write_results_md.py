@@ -3212,13 +3212,17 @@ def dagger_section() -> str:
         lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
                      f"  against self-imitation on the same rollouts (it kept the {selfimit['succeeded']} survivors, these all 100), {own}.")
     lines += later_seeds_lines(DAGGER100_LATER, "the 100 row")
+    def students(run):  # round 2's records, per seed: the round-1 student's rollouts
+        recs = [rounds[1] for rounds in rollout_records(run).values()]
+        gaps, kept = [r["label_gap_mean"] for r in recs], [r["succeeded"] for r in recs]
+        return (f"each seed's round-1 student rolled out {recs[0]['rollouts']} times: {min(kept)}-{max(kept)} survive, "
+                f"label gap {min(gaps):.3f}-{max(gaps):.3f}")
+
     if has_run(DAGGER2):
-        students = [rounds[1] for rounds in rollout_records(DAGGER2).values()]  # round 2's records, per seed
-        gaps, kept = [r["label_gap_mean"] for r in students], [r["succeeded"] for r in students]
-        lines.append(f"- **Round 2** (each seed's round-1 student rolled out {students[0]['rollouts']} times: "
-                     f"{min(kept)}-{max(kept)} survive, label gap {min(gaps):.3f}-{max(gaps):.3f}) gives\n"
+        lines.append(f"- **Round 2** ({students(DAGGER2)}) gives\n"
                      f"  {paired_line(DAGGER2, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')}.")
-    lines += later_seeds_lines(DAGGER2_LATER, "round 2")
+    if has_run(DAGGER2_LATER[0][0]):
+        lines += later_seeds_lines(DAGGER2_LATER, f"round 2 ({students(DAGGER2_LATER[0][0])})")
     findings = "\n".join(lines)
     return f"""
 ## The expert's actions at the policy's states: DAgger (`Rollouts(relabel=...)`)
