@@ -129,7 +129,8 @@ def plot(rows: dict[str, dict], names: list[str], ks: tuple[int, ...], expert: f
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1 + len(ks), 1, figsize=(12, 3.6 * (1 + len(ks))), sharex=True)
+    fig, axes = plt.subplots(1 + len(ks), 1, figsize=(12, 3.6 * (1 + len(ks))), sharex=True, squeeze=False)
+    axes = axes[:, 0]
     width = 0.8 / max(len(rows), 1)
     x = np.arange(len(names))
 

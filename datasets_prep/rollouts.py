@@ -156,7 +156,7 @@ def rollout_batch(
         device = next(policy.parameters()).device  # the preprocessor moves the state there
         while any(e is None for e in ended):
             noise = torch.randn(len(envs), low.shape[0], generator=gen).to(device)  # drawn on the CPU: reproducible
-            action = np.clip(policy_action(policy, obs, noise), low, high)  # what the env steps (and, unrelabelled, records)
+            action = np.clip(policy_action(policy, obs, noise), low, high)  # what the env steps (unrelabelled: records)
             label = action if relabel is None else relabelled_actions(relabel, obs, low, high, "rollouts relabel")
             before = obs.copy()
             for i, r, info in step_running(envs, obs, ended, action):

@@ -142,6 +142,9 @@ def test_combined_runs_are_one_result_and_runs_that_differ_are_refused(tmp_path,
     assert out["commands"][-1].startswith("python benchmarks/fall_joints.py --combine")
     assert "| joints the policy acts on | a | b |" in (tmp_path / "both" / "table.md").read_text()
     assert (tmp_path / "both" / "joints.png").stat().st_size > 0
+    no_takeover = fall_joints.combine([_result(["a"], takeover=[])])  # one panel only
+    fall_joints.write(no_takeover, tmp_path / "whole")
+    assert "From 100 steps" not in (tmp_path / "whole" / "table.md").read_text()
     with pytest.raises(SystemExit):
         fall_joints.main(["--combine", str(tmp_path), "--out", str(tmp_path / "x")])
     assert f"--combine ['{tmp_path}']: no joints.json there" in capsys.readouterr().err
