@@ -3069,6 +3069,8 @@ ONPOLICY_GAP = "onpolicy_gap_walker"  # benchmarks/onpolicy_gap.py: each model's
 ONPOLICY_GAP_N1 = "onpolicy_gap_walker_n1"  # the same at N = 1, where the DAgger-42 students are lowest
 ONPOLICY_STATE_ERROR = "onpolicy_gap_state_error"  # the expert with a fixed random linear function of the state added
 FALL_JOINTS = "fall_joints_walker"  # benchmarks/fall_joints.py: the policy on some joints, the expert on the rest
+FALL_JOINTS_MORE = "fall_joints_walker_more"  # the same, the expert on all joints but one, on four more models
+FALL_JOINTS_MORE_VERDICT = "TODO"
 FALL_JOINTS_VERDICT = (
     "**Which joints carry the falls differs by model; for three of the four, correcting the right thigh alone\n"
     "  nearly removes them.** With the expert on the right thigh and the policy on the other five joints, the preset\n"
@@ -3303,6 +3305,12 @@ python benchmarks/fall_joints.py --expert walker --episodes 100 --out runs/fall_
 python benchmarks/fall_joints.py --expert walker --episodes 100 --out runs/fall_joints2_b \\
   --model dagger42_s0=runs/dagger42_walker_60k_s01/train/uniform_seed0/$C --model round2_s1=runs/dagger2_walker_60k_s1/train/uniform_seed1/$C
 python benchmarks/fall_joints.py --combine runs/fall_joints2_a runs/fall_joints2_b --out docs/results/{FALL_JOINTS}
+# ... the expert on all joints but one, four more models (G: --group 1,2,3,4,5 --group 0,2,3,4,5 ... --group 0,1,2,3,4)
+python benchmarks/fall_joints.py --expert walker --episodes 100 $G --out runs/fall_joints3_a \\
+  --model teacher=runs/selfimit_walker_teacher --model dagger42_s1=runs/dagger42_walker_60k_s01/train/uniform_seed1/$C
+python benchmarks/fall_joints.py --expert walker --episodes 100 $G --out runs/fall_joints3_b \\
+  --model dagger100_s0=runs/dagger100_walker_60k_s01/train/uniform_seed0/$C --model round2_s0=runs/dagger2_walker_60k_s0/train/uniform_seed0/$C
+python benchmarks/fall_joints.py --combine runs/fall_joints3_a runs/fall_joints3_b --out docs/results/{FALL_JOINTS_MORE}
 # seeds 2-3 of the 100 row, pooled with 0-1
 djfm-bench run $B --seeds 2 3 --dataset-root runs/dagger100_walker_data --out runs/dagger100_walker_60k_s23
 python benchmarks/pool_seeds.py runs/dagger100_walker_60k_s01 runs/dagger100_walker_60k_s23 --out runs/dagger100_walker_60k_4seeds
@@ -3439,6 +3447,23 @@ run again exactly.
 ![Walker2d: survival with the policy on some joints and the expert on the rest](results/{FALL_JOINTS}/joints.png)
 
 - {FALL_JOINTS_VERDICT}
+{fall_joints_more()}"""
+
+
+def fall_joints_more() -> str:
+    """The one-joint corrections on four more models (their joint errors left out: the first run shows them)."""
+    path = Path("docs/results") / FALL_JOINTS_MORE / "joints.json"
+    if not path.is_file():
+        return ""
+    result = json.loads(path.read_text())
+    shown = fall_joints_tables(result).split("\n\nEach joint's error")[0]
+    return f"""
+The expert on every joint but one, on four more models: the teacher (the packed recipe models), the other
+DAgger-42 seed, a DAgger-100 student and the other round-2 seed, the same resets.
+
+{shown}
+
+- {FALL_JOINTS_MORE_VERDICT}
 """
 
 
