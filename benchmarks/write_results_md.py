@@ -3076,27 +3076,25 @@ FALL_JOINTS_VERDICT = (
     "  nearly removes them.** With the expert on the right thigh and the policy on the other five joints, the preset\n"
     "  survives 96% against its own 84% (p 0.0042), the 50-episode student 96% against 90% (p 0.15) and the DAgger-42\n"
     "  student 94% against 85% (p 0.064), near the expert's 97%. No other single correction lifts them beyond\n"
-    "  chance (69-93%), and"
-    " the DAgger-42 student falls more with its left thigh or left foot corrected (69%, p 0.011-0.014), so the\n"
-    "  expert's action on one joint beside the policy's on the rest can be worse than the policy's on all. The\n"
-    "  second-round student is the reverse: the right thigh's correction leaves it at 59% (60% alone), the right\n"
-    "  foot's or a left-leg joint's lifts it to 78-85% (p 0.00025-0.011).\n"
+    "  chance (69-93%), and the DAgger-42 student falls more with its left thigh or left foot corrected (69%,\n"
+    "  p 0.011-0.014), so the expert's action on one joint beside the policy's on the rest can be worse than the\n"
+    "  policy's on all. The second-round student is the reverse: the right thigh's correction leaves it at 59% (60%\n"
+    "  alone), the right foot's or a left-leg joint's lifts it to 78-85% (p 0.00025-0.011).\n"
     "- **One joint's error can be enough.** With the policy on the right foot alone (the expert on the rest) the\n"
     "  preset and the DAgger-42 student survive 83-84%, their own rate (p 1); the preset's right thigh or left leg\n"
     "  alone leaves it at 87-88% (p >= 0.57). On the other joints alone they survive 93-98%, and the 50-episode and\n"
     "  second-round students 90-99% on any one joint. The right thigh's error is not the largest where they walk\n"
-    "  (a mean |error| of 0.023-0.037 per step, the left knee's 0.031-0.050, the left thigh's 0.013-0.024): its\n"
-    "  weight in a fall is not its size.\n"
+    "  (a mean |error| of 0.023-0.037 per step, the left knee's (leg_l) 0.031-0.050, the left thigh's\n"
+    "  0.013-0.024): its weight in a fall is not its size.\n"
     "- **Once a fall is 100 steps away, it takes the expert on most joints to stop it.** With the policy on one\n"
     "  joint the expert still saves 40-90% of the falls (on all joints 60-87%; p >= 0.062 in each cell), but the\n"
     "  expert on one joint alone saves 0-67%, below the full takeover in 19 of 24 cells (p < 0.05), and the\n"
     "  right thigh's correction, which prevents most of three models' falls from the start, saves 0-40% from here.\n"
-    "  The right"
-    " knee's error leans one way on the way down in all four models (a mean signed error of -0.21 to -0.41 at\n"
-    "  11-50 steps before the fall, -0.01 to -0.22 at 51-100, within 0.001 of zero where they walk); the other\n"
-    "  joints' signs differ by model. So a drift starts, for three of the four models, with an error that the\n"
-    "  right thigh's correction removes; what that error is at which states, and whether weighting the right\n"
-    "  thigh in training moves survival, is not measured here.")
+    "  The right knee's (leg_r) error leans one way on the way down in all four models (a mean signed error of\n"
+    "  -0.21 to -0.41 at 11-50 steps before the fall, -0.01 to -0.22 at 51-100, within 0.001 of zero where they\n"
+    "  walk); the other joints' signs differ by model. So a drift starts, for three of the four models, with an\n"
+    "  error that the right thigh's correction removes; what that error is at which states, and whether weighting\n"
+    "  the right thigh in training moves survival, is not measured here.")
 ONPOLICY_STATE_ERROR_VERDICT = (
     "**Where an error points matters as much as its size.** A fixed function of the state of the policies' size\n"
     "  (L2 0.05-0.11) costs the expert from nothing to 26 points of its 97%, by the function drawn: 85-95% at a mean L2 of\n"
@@ -3214,6 +3212,7 @@ def dagger_section() -> str:
         lines.append(f"- **All 100 give** {paired_line(DAGGER100, DAGGER_BASE, 'the 60k preset', 'FM', 'euler')};\n"
                      f"  against self-imitation on the same rollouts (it kept the {selfimit['succeeded']} survivors, these all 100), {own}.")
     lines += later_seeds_lines(DAGGER100_LATER, "the 100 row")
+
     def students(run):  # round 2's records, per seed: the round-1 student's rollouts
         recs = [rounds[1] for rounds in rollout_records(run).values()]
         gaps, kept = [r["label_gap_mean"] for r in recs], [r["succeeded"] for r in recs]
