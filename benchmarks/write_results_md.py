@@ -3070,14 +3070,30 @@ ONPOLICY_GAP_N1 = "onpolicy_gap_walker_n1"  # the same at N = 1, where the DAgge
 ONPOLICY_STATE_ERROR = "onpolicy_gap_state_error"  # the expert with a fixed random linear function of the state added
 FALL_JOINTS = "fall_joints_walker"  # benchmarks/fall_joints.py: the policy on some joints, the expert on the rest
 FALL_JOINTS_MORE = "fall_joints_walker_more"  # the same, the expert on all joints but one, on four more models
-FALL_JOINTS_MORE_VERDICT = "TODO"
+FALL_JOINTS_MORE_VERDICT = (
+    "**The right thigh does not repeat: which joints' errors carry the falls differs by model, even between two\n"
+    "  seeds of one recipe.** On these four models the expert on the right thigh alone lifts only the DAgger-100\n"
+    "  student (69% to 91%, p 0.0002; as much with the right foot corrected instead, 91%, p 0.00011); the teacher\n"
+    "  (87% against 83%, p 0.5), the other DAgger-42 seed (88% against 90%, p 0.82) and the other round-2 seed (79%\n"
+    "  against 83%, p 0.61) stay level. Over the eight models the right thigh's correction lifts two beyond chance\n"
+    "  (the preset, the DAgger-100 student), two by margins chance leaves open (p 0.064-0.15) and none of the other\n"
+    "  four; the two DAgger-42 seeds, trained on the same data, differ (94% against 85%; 88% against 90%). One\n"
+    "  joint's correction lowers survival here too (the teacher's left knee 69%, p 0.02; DAgger-42 seed 1's left\n"
+    "  thigh 77%, p 0.029; round-2 seed 0's right knee 69%, p 0.049), and from 100 steps before a fall it is below\n"
+    "  the full takeover in 20 of these 24 cells (p < 0.05; 39 of 48 over both sets). The one sign all eight share:\n"
+    "  at 51-100 steps before a fall the right knee's (leg_r) mean signed error is negative in every model (-0.01 to\n"
+    "  -0.22, within 0.003 of zero where they walk; at 11-50 steps in five of eight), picked out after the fact\n"
+    "  among 6 joints and 3 windows.\n"
+    "- **So a fall is not one joint's doing, and no per-joint fix follows.** The joints' errors act together, and\n"
+    "  which ones matter is a property of each trained model rather than of the task or the recipe: there is no one\n"
+    "  joint to weight in training.")
 FALL_JOINTS_VERDICT = (
-    "**Which joints carry the falls differs by model; for three of the four, correcting the right thigh alone\n"
-    "  nearly removes them.** With the expert on the right thigh and the policy on the other five joints, the preset\n"
-    "  survives 96% against its own 84% (p 0.0042), the 50-episode student 96% against 90% (p 0.15) and the DAgger-42\n"
-    "  student 94% against 85% (p 0.064), near the expert's 97%. No other single correction lifts them beyond\n"
-    "  chance (69-93%), and the DAgger-42 student falls more with its left thigh or left foot corrected (69%,\n"
-    "  p 0.011-0.014), so the expert's action on one joint beside the policy's on the rest can be worse than the\n"
+    "**In the first set, correcting the right thigh alone nearly removes three of the four models' falls (the\n"
+    "  four more models below do not repeat it).** With the expert on the right thigh and the policy on the other\n"
+    "  five joints, the preset survives 96% against its own 84% (p 0.0042), the 50-episode student 96% against 90%\n"
+    "  (p 0.15) and the DAgger-42 student 94% against 85% (p 0.064), near the expert's 97%. No other single\n"
+    "  correction lifts them beyond chance (69-93%), and the DAgger-42 student falls more with its left thigh or\n"
+    "  left foot corrected (69%, p 0.011-0.014), so the expert's action on one joint beside the policy's on the rest can be worse than the\n"
     "  policy's on all. The second-round student is the reverse: the right thigh's correction leaves it at 59% (60%\n"
     "  alone), the right foot's or a left-leg joint's lifts it to 78-85% (p 0.00025-0.011).\n"
     "- **One joint's error can be enough.** With the policy on the right foot alone (the expert on the rest) the\n"
@@ -3089,12 +3105,7 @@ FALL_JOINTS_VERDICT = (
     "- **Once a fall is 100 steps away, it takes the expert on most joints to stop it.** With the policy on one\n"
     "  joint the expert still saves 40-90% of the falls (on all joints 60-87%; p >= 0.062 in each cell), but the\n"
     "  expert on one joint alone saves 0-67%, below the full takeover in 19 of 24 cells (p < 0.05), and the\n"
-    "  right thigh's correction, which prevents most of three models' falls from the start, saves 0-40% from here.\n"
-    "  The right knee's (leg_r) error leans one way on the way down in all four models (a mean signed error of\n"
-    "  -0.21 to -0.41 at 11-50 steps before the fall, -0.01 to -0.22 at 51-100, within 0.001 of zero where they\n"
-    "  walk); the other joints' signs differ by model. So a drift starts, for three of the four models, with an\n"
-    "  error that the right thigh's correction removes; what that error is at which states, and whether weighting\n"
-    "  the right thigh in training moves survival, is not measured here.")
+    "  right thigh's correction, which prevents most of three models' falls from the start, saves 0-40% from here.")
 ONPOLICY_STATE_ERROR_VERDICT = (
     "**Where an error points matters as much as its size.** A fixed function of the state of the policies' size\n"
     "  (L2 0.05-0.11) costs the expert from nothing to 26 points of its 97%, by the function drawn: 85-95% at a mean L2 of\n"
@@ -3978,10 +3989,11 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   95-98%; the policies' errors fade within about 10 steps (a cosine of 0.01-0.04 ten steps apart), so neither their size
   nor a held bias explains the falls, while a fixed function of the state of that size costs the expert from nothing
   to 26 points by where it points. Sharing the action joint by joint (`benchmarks/fall_joints.py`: the policy on
-  some joints, the expert on the rest), the expert on the right thigh alone lifts the preset from 84% to 96%
-  (p 0.0042) and two students to 94-96% (p 0.064-0.15), and no other single joint's correction lifts them; a
-  second-round student falls another way (the right thigh's correction leaves it at 59%). Once a fall is 100 steps
-  away it takes the expert on most joints to stop it. On pen (5 seeds) the expert's mean action
+  some joints, the expert on the rest; 8 models), which joints' errors carry the falls differs by model, even
+  between two seeds of one recipe: the expert on the right thigh alone lifts the preset from 84% to 96% (p 0.0042)
+  and a DAgger-100 student from 69% to 91% (p 0.0002), and leaves four of the eight level; correcting one joint
+  can lower survival, and once a fall is 100 steps away it takes the expert on most joints to stop it. No
+  single joint to fix in training follows. On pen (5 seeds) the expert's mean action
   at 300 rollouts of each recipe model, or at the 30 expert episodes' own states in place of the recorded noisy
   actions, is level with the preset (79.8-84.8%, p >= 0.097).
 
