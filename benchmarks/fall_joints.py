@@ -33,7 +33,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import git_rev, machine, table
 from dagger_data import EXPERT_FILES, expert_actor
-from onpolicy_gap import ENV_IDS, Rollout, outcomes, rollout_gaps, steps_before_end, takeover_rates, takeovers
+from onpolicy_gap import (
+    ENV_IDS,
+    Rollout,
+    checked_models,
+    outcomes,
+    rollout_gaps,
+    steps_before_end,
+    takeover_rates,
+    takeovers,
+)
 
 from lerobot_djfm.bench.stats import mcnemar_p
 
@@ -279,16 +288,7 @@ def main(argv: list[str] | None = None) -> dict:
         return result
     if args.expert is None:
         p.error(f"--expert is required with --model; expected one of {sorted(ENV_IDS)}")
-    models = dict(m.split("=", 1) for m in args.model if "=" in m)
-    if len(models) != len(args.model) or not all(models):
-        p.error("--model takes NAME=CHECKPOINT with distinct names")
-    for path in map(Path, models.values()):
-        if not (path / "config.json").is_file():
-            p.error(f"{path} is not a pretrained_model folder: no config.json there")
-    if args.episodes < 1:
-        p.error(f"--episodes {args.episodes}; expected an integer >= 1")
-    if any(k < 1 for k in args.takeover):
-        p.error(f"--takeover {args.takeover}; expected step counts >= 1")
+    models = checked_models(p, args)
     act_dim = len(JOINTS)
     try:
         groups = [parse_group(g, act_dim) for g in args.group] or default_groups(act_dim)
@@ -320,14 +320,14 @@ def main(argv: list[str] | None = None) -> dict:
             # references at the fall: the expert on every joint (onpolicy_gap's takeover) and the policy on every
             # joint (its own fall again, if its action is the same in a batch of another size)
             for dims, name in [((), "none"), (everything, "all")] + list(zip(groups, names, strict=True)):
-                actor = mixed_actor(policy_act, expert, dims)
-                if dims and dims != everything:
+                actor, reference = mixed_actor(policy_act, expert, dims), dims in ((), everything)
+                if not reference:  # the whole episode: the references' are the policy's and the expert's own
                     stood = takeovers(env_id, actor, resets)
                     row["episode_survival"][name] = round(float(np.mean(stood)), 4)
                     row["episode_stood"][name] = outcomes(stood)
                 for k, cell in takeover_rates(env_id, actor, rollouts, ks).items():
                     row["fall_saves"][k][name] = cell
-                if dims and dims != everything:
+                if not reference:
                     bar.update(1)
             rows[model] = row
     expert_alone = round(float(np.mean(takeovers(env_id, expert, resets))), 4)

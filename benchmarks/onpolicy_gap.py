@@ -312,6 +312,21 @@ def plot(rows: dict[str, dict], rollouts: dict[str, list[Rollout]], out: Path, w
     plt.close(fig)
 
 
+def checked_models(p: argparse.ArgumentParser, args) -> dict[str, str]:
+    """--model NAME=CHECKPOINT as {name: checkpoint}, with --episodes and --takeover checked (p.error names a bad one)."""
+    models = dict(m.split("=", 1) for m in args.model if "=" in m)
+    if len(models) != len(args.model) or not all(models):
+        p.error("--model takes NAME=CHECKPOINT with distinct names")
+    for path in map(Path, models.values()):
+        if not (path / "config.json").is_file():
+            p.error(f"{path} is not a pretrained_model folder: no config.json there")
+    if args.episodes < 1:
+        p.error(f"--episodes {args.episodes}; expected an integer >= 1")
+    if any(k < 1 for k in args.takeover):
+        p.error(f"--takeover {args.takeover}; expected step counts >= 1")
+    return models
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--model", action="append", required=True, metavar="NAME=CHECKPOINT", help="a policy; repeat")
@@ -332,16 +347,7 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--state-error-draws", type=int, default=3, help="random functions per sd")
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
-    models = dict(m.split("=", 1) for m in args.model if "=" in m)
-    if len(models) != len(args.model) or not all(models):
-        p.error("--model takes NAME=CHECKPOINT with distinct names")
-    for path in map(Path, models.values()):
-        if not (path / "config.json").is_file():
-            p.error(f"{path} is not a pretrained_model folder: no config.json there")
-    if args.episodes < 1:
-        p.error(f"--episodes {args.episodes}; expected an integer >= 1")
-    if any(k < 1 for k in args.takeover):
-        p.error(f"--takeover {args.takeover}; expected step counts >= 1")
+    models = checked_models(p, args)
     if any(not sd > 0 for sd in args.expert_noise):
         p.error(f"--expert-noise {args.expert_noise}; expected standard deviations > 0")
     if any(not sd > 0 for sd in args.state_error) or args.state_error_draws < 1:
