@@ -210,8 +210,10 @@ def noisy_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]], sd: 
         sizes.append(np.linalg.norm(step, axis=1))
         return action + step
 
-    stood = takeovers(env_id, act, resets)
-    return {"survival": round(float(np.mean(stood)), 4), "noise_l2": round(float(np.concatenate(sizes).mean()), 4)}
+    lengths = []
+    stood = takeovers(env_id, act, resets, lengths=lengths)
+    return {"survival": round(float(np.mean(stood)), 4),
+            "noise_l2": round(float(np.concatenate(own_rows(sizes, lengths)).mean()), 4)}
 
 
 def state_error_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]], sd: float, mean: np.ndarray,
@@ -234,8 +236,7 @@ def state_error_expert(env_id: str, expert, resets: list[tuple[int, np.ndarray]]
 
     lengths = []
     stood = takeovers(env_id, act, resets, lengths=lengths)
-    errors = np.stack(errors)
-    own = [errors[:n, i] for i, n in enumerate(lengths)]  # each env's own steps, not its calls after it ended
+    own = own_rows(errors, lengths)
     return {"survival": round(float(np.mean(stood)), 4),
             "error_l2": round(float(np.linalg.norm(np.concatenate(own), axis=1).mean()), 4),
             "persistence": persistence(own, (1, 10, 50))}
@@ -249,9 +250,17 @@ def expert_state_stats(env_id: str, expert, resets: list[tuple[int, np.ndarray]]
         seen.append(obs.copy())
         return expert(obs)
 
-    takeovers(env_id, act, resets)
-    states = np.concatenate(seen)
+    lengths = []
+    takeovers(env_id, act, resets, lengths=lengths)
+    states = np.concatenate(own_rows(seen, lengths))
     return states.mean(0), states.std(0) + 1e-8
+
+
+def own_rows(per_call: list[np.ndarray], lengths: list[int]) -> list[np.ndarray]:
+    """Each env's own rows of a record kept per call (one (n_envs, ...) array per call): env i's first `lengths[i]`
+    calls. Once an env has ended, the calls still pass it its last state; those rows are not its steps."""
+    stacked = np.stack(per_call)
+    return [stacked[:n, i] for i, n in enumerate(lengths)]
 
 
 def takeover_rates(env_id: str, expert, rollouts: list[Rollout], before: tuple[int, ...]) -> dict[str, dict]:

@@ -181,3 +181,27 @@ def test_refuses_a_model_that_is_not_a_checkpoint(tmp_path, capsys):
                            "--out", str(tmp_path / "out")])
     assert "--noise-rho [1.5]; expected correlations in [0, 1]" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_expert_state_stats_take_each_env_own_states_only():
+    """Envs that end early are still passed their last state; the stats pool each env's own steps, as if each ran
+    alone (the frozen rows would pull the mean toward the states where envs ended)."""
+    resets = [(s, np.zeros((0, 6))) for s in (0, 1, 2)]
+    mean, scale = onpolicy_gap.expert_state_stats("Walker2d-v5", _tanh_expert, resets)
+    alone, lengths = [], []
+    for start in resets:
+        def record(obs):
+            alone.append(obs.copy())
+            return _tanh_expert(obs)
+        onpolicy_gap.takeovers("Walker2d-v5", record, [start], lengths=lengths)
+    assert len(set(lengths)) > 1  # the envs end at different steps, so the batched run has frozen rows
+    states = np.concatenate(alone)
+    assert len(states) == sum(lengths)
+    np.testing.assert_allclose(mean, states.mean(0), atol=1e-12)
+    np.testing.assert_allclose(scale, states.std(0) + 1e-8, atol=1e-12)
+
+
+def test_own_rows_cut_each_env_at_its_length():
+    calls = [np.array([[1.0], [10.0]]), np.array([[2.0], [10.0]]), np.array([[3.0], [10.0]])]
+    rows = onpolicy_gap.own_rows(calls, [3, 1])
+    assert [r.ravel().tolist() for r in rows] == [[1.0, 2.0, 3.0], [10.0]]
