@@ -3584,7 +3584,82 @@ for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws02_240k ws01_deep_120k ws0
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
 {subset_commands(DEEP_LONG_RUN, "deep120k_seeds01_walker2d", (0, 1))}{subset_commands("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", (0, 1))}```
+{deep401_part()}
+"""
 
+
+# three layers at 60k steps retrained and run on MuJoCo 4.0.1 (the 4.2.0 runs DEEP_RUN and its warm start had made
+# them the flattest 5-seed Walker2d policy); seeds 0-3, set beside those runs' and the presets' same seeds
+DEEP401_RUN, WS_DEEP401_RUN = "deep60k401_walker2d", "ws02_deep60k401_walker2d"
+DEEP401_SUBSETS = (  # (a 5-seed 4.2.0 archive, its seed subsets as pool_seeds.py --seeds writes them)
+    (DEEP_RUN, ("deep60k_seeds01_walker2d", "deep60k_seeds0123_walker2d")),
+    ("ws02_deep_60k_walker2d", ("ws02_deep60k_seeds01_walker2d", "ws02_deep60k_seeds0123_walker2d")))
+DEEP401_VERDICT = ""
+
+
+def worst_budget(run: str) -> tuple[float, int]:
+    """A run's lowest survival over N and the N where it is (the issue's goal holds at every N, so its worst counts)."""
+    cells = bench_cells(run)
+    return min(zip(cells["surv"], cells["n"]))
+
+
+def deep401_part() -> str:
+    """Three layers at 60k steps on MuJoCo 4.0.1, from t = 0 and with the warm start, against their 4.2.0 runs (other
+    weights: retrained) and the presets on the same seeds and test episodes."""
+    if not (has_run(DEEP401_RUN) and has_run(WS_DEEP401_RUN)):
+        return ""
+    seeds = bench_cells(DEEP401_RUN)["seeds"]
+    old_cold, old_warm = (run_on((*subs, full), seeds, full) for full, subs in DEEP401_SUBSETS)
+    preset, preset60 = preset120k_on(seeds), run_on(("preset60k_seeds0123_walker2d", *PRESET60K_RUNS), seeds, "60k-preset")
+    rows = [("two layers, 120k steps (the preset), from t = 0", preset, True, "FM"),
+            ("two layers, 60k steps, from t = 0", preset60, True, "FM"),
+            ("three layers, 60k steps, MuJoCo 4.2.0 (archived), from t = 0", old_cold, True, "FM"),
+            (f"three layers, 60k steps, MuJoCo 4.2.0 (archived), warm_start_t {WARM_T:g}", old_warm, True, "FM"),
+            ("three layers, 60k steps, retrained, MuJoCo 4.0.1, from t = 0", DEEP401_RUN, True, "FM"),
+            (f"three layers, 60k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP401_RUN, True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
+    worst = "; ".join(f"{label.split(', MuJoCo')[0].replace(', retrained', '')}"
+                      f"{' (4.0.1)' if run in (DEEP401_RUN, WS_DEEP401_RUN) else ' (4.2.0)' if run in (old_cold, old_warm) else ''}"
+                      f"{'' if 'warm' not in label else ', warm start'}: {worst_budget(run)[0]:.1f}% (N = {worst_budget(run)[1]})"
+                      for label, run, *_ in rows)
+    lines = [
+        f"- **Retrained, from t = 0, against the 4.2.0 run's models** (other weights, the same recipe, seeds and test episodes): "
+        f"{paired_line(DEEP401_RUN, old_cold, 'those', 'FM', 'euler')}.",
+        f"- **With the warm start, likewise:** {paired_line(WS_DEEP401_RUN, old_warm, 'those', 'FM', 'euler')}.",
+        f"- **The warm start on the retrained models:** {paired_line(WS_DEEP401_RUN, DEEP401_RUN, 'the same models from t = 0', 'FM', 'euler')}.",
+        f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP401_RUN, preset, 'the preset', 'FM', 'euler')}.",
+        f"- **Against the 120k preset, with the warm start:** {paired_line(WS_DEEP401_RUN, preset, 'the preset', 'FM', 'euler')}.",
+        f"- **Against two layers at the same 60k steps, from t = 0:** {paired_line(DEEP401_RUN, preset60, 'two layers', 'FM', 'euler')}.",
+        f"- **Each row's worst budget** (the goal asks for every N): {worst}.",
+    ]
+    verdict = f"- {DEEP401_VERDICT}\n" if DEEP401_VERDICT else ""
+    subsets = "".join(subset_commands(full, sub, seeds) for (full, _), sub in zip(DEEP401_SUBSETS, (old_cold, old_warm)))
+    seed_args = " ".join(map(str, seeds))
+    return f"""
+**On MuJoCo 4.0.1: three layers at 60k steps, retrained** ({seeds_label(seeds)}). The two 60k three-layer rows above ran
+on MuJoCo 4.2.0 and are set beside a preset made on 4.0.1. Their models are not kept, so the recipe was trained again
+(`--policy.velocity_dims=[256,256,256]`, 60k steps; the training does not touch the simulator, but other weights
+come out of it than the first time) and run on the pinned 4.0.1, from t = 0 and with warm_start_t {WARM_T:g}, on the
+same seeds and test episodes as the archived runs and the presets.
+
+{table}
+{chr(10).join(lines)}
+{verdict}
+Commands (the variable B of the section "More steps or wider members" above, without its --dataset-root: each seed's
+run converts the 8 episodes itself; each seed run on its own, then pooled):
+
+```bash
+for s in {seed_args}; do
+  djfm-bench run $B --steps 60000 --seeds $s '--train-arg=--policy.velocity_dims=[256,256,256]' --out runs/deep60k401_s$s
+  mkdir -p runs/ws02_deep60k401_s$s/train
+  ln -sfn $(realpath runs/deep60k401_s$s/train/uniform_seed$s) runs/ws02_deep60k401_s$s/train/uniform_seed$s
+  djfm-bench run $B --steps 60000 --seeds $s '--train-arg=--policy.velocity_dims=[256,256,256]' \\
+    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_deep60k401_s$s
+done
+python benchmarks/pool_seeds.py {' '.join(f'runs/deep60k401_s{s}' for s in seeds)} --out runs/{DEEP401_RUN}
+python benchmarks/pool_seeds.py {' '.join(f'runs/ws02_deep60k401_s{s}' for s in seeds)} --out runs/{WS_DEEP401_RUN}
+for r in {DEEP401_RUN} {WS_DEEP401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+{subsets}```
 """
 
 
