@@ -3108,11 +3108,15 @@ FALL_JOINTS_VERDICT = (
     "  right thigh's correction, which prevents most of three models' falls from the start, saves 0-40% from here.")
 ONPOLICY_STATE_ERROR_VERDICT = (
     "**Where an error points matters as much as its size.** A fixed function of the state of the policies' size\n"
-    "  (L2 0.05-0.11) costs the expert from nothing to 26 points of its 97%, by the function drawn: 85-95% at a mean L2 of\n"
-    "  0.05, 71-100% at 0.10-0.11, 56-90% at 0.20-0.24 (3 draws each), where fresh noise of those sizes leaves it at\n"
-    "  95-98% and 85%. These errors are smoother than the policies' (a cosine of 0.95 one step apart and 0.26-0.37\n"
-    "  ten steps apart, against 0.38-0.47 and 0.01-0.04), so they show that the direction of a state-dependent error\n"
-    "  can decide survival at the policies' size, not which direction the policies' errors take.")
+    "  (L2 0.05-0.12) costs the expert from nothing to 30 points of its 97%, by the function drawn: 82-99% at a mean L2 of\n"
+    "  0.05-0.06, 67-99% at 0.10-0.12, 29-93% at 0.20-0.31 (3 draws each), where fresh noise of L2 0.06-0.12 leaves it at\n"
+    "  95-98% and of 0.24 at 85%. These errors are smoother than the policies' (a cosine of 0.95-0.96 one step apart and\n"
+    "  0.26-0.39 ten steps apart, against 0.38-0.47 and 0.01-0.04), so they show that the direction of a state-dependent\n"
+    "  error can decide survival at the policies' size, not which direction the policies' errors take. (Run again on\n"
+    "  2026-12-24: the first run standardised the state by statistics that also pooled the last state of each episode\n"
+    "  that had ended, passed again at every later step; that widened the scale and shrank the errors. With each\n"
+    "  episode's own steps the same draws give larger errors, and the largest cost rose from 26 to 30 points at the\n"
+    "  policies' size, and at sd 0.1 from 41 to 68.)")
 ONPOLICY_GAP_VERDICT = (
     "**Falls are decided 50-100 steps (0.4-0.8 s) ahead, and the DAgger-42 students walk into theirs close to the\n"
     "  expert's action.** From 200 steps before a fall the expert saves 76-100% of each model's falls, from 100 steps\n"
@@ -4063,7 +4067,7 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   stay close until the fall is nearly decided, and the expert with fresh random noise of that size survives
   95-98%; the policies' errors fade within about 10 steps (a cosine of 0.01-0.04 ten steps apart), so neither their size
   nor a held bias explains the falls, while a fixed function of the state of that size costs the expert from nothing
-  to 26 points by where it points. Sharing the action joint by joint (`benchmarks/fall_joints.py`: the policy on
+  to 30 points by where it points. Sharing the action joint by joint (`benchmarks/fall_joints.py`: the policy on
   some joints, the expert on the rest; 8 models), which joints' errors carry the falls differs by model, even
   between two seeds of one recipe: the expert on the right thigh alone lifts the preset from 84% to 96% (p 0.0042)
   and a DAgger-100 student from 69% to 91% (p 0.0002), and leaves four of the eight level; correcting one joint
