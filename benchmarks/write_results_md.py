@@ -2037,6 +2037,108 @@ lerobot-eval loop on the same episodes, and pairs each policy episode with the e
 {expert_bar_findings()}"""
 
 
+# the goal holds at every N, so a policy is as good as its worst budget; runs ranked by it (djfm-bench archives with
+# every N, enough seeds, 100 episodes a cell, the goal's data: not the DAgger or denoised runs, which ask the expert
+# actor at training time, nor the runs on more expert episodes, nor seed subsets of another archive)
+WORST_MIN_SEEDS = {"walker2d": 4, "pen": 5}
+TASK_EPISODES = {"walker2d": 8, "pen": 30}  # the goal's data: the paper's sizes
+TASK_NAMES = {"walker2d": "Walker2d", "pen": "Pen"}
+PINNED_MUJOCO = "4.0.1"  # constraints.txt
+WORST_EXPERT_LABELS = ("dagger", "denoised")
+WORST_SHOWN = 10
+WORST_WHAT = {  # what a ranked run changed, in the words of its section (unnamed runs show their flags)
+    "ens5_120k_walker2d": "the ensemble preset (`configs/walker2d_recipe_ensemble.json`)",
+    "ens5_240k_walker2d": "the preset at twice its steps", "ws02_240k_walker2d": "the preset at twice its steps, warm_start_t 0.2",
+    "ens5_deep_60k_walker2d": "three hidden layers", "ens5_deep_120k_walker2d": "three hidden layers",
+    "ws02_deep_60k_walker2d": "three hidden layers, warm_start_t 0.2", "ws02_deep_120k_walker2d": "three hidden layers, warm_start_t 0.2",
+    "deep60k401_walker2d": "three hidden layers, retrained", "ws02_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.2",
+    "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
+    "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "selfimit_walker_60k": "its own rollouts appended",
+    "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
+    "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
+    "sc025_pen_repro_mujoco401": "the shortcut preset, retrained", "sc025_pen_60k": "the shortcut preset at twice its steps",
+    "sc025_obsnoise_pen_30k": "shortcut preset, observation noise 0.05", "sc025_obsnoise_pen_mujoco401": "shortcut preset, observation noise 0.05",
+    "sc025_deep_obsnoise_pen_30k": "shortcut preset, three hidden layers, observation noise 0.05",
+    "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "selfimit_pen": "shortcut preset, its own successes appended",
+    "selfimit2_pen": "shortcut preset, its own successes appended (round 2)", "selfimit3_pen": "shortcut preset, its own successes appended (round 3)",
+}
+WORST_PRESETS = {"walker2d": "ens5_120k_walker2d", "pen": "sc025_pen_30k_10seeds"}
+
+
+def worst_budget_rows(task: str) -> list[tuple]:
+    """(worst survival %, its N, mean over N, run, method, plan) of every archived run that qualifies, best first."""
+    rows = []
+    for f in sorted(Path("docs/results").glob("*/results.json")):
+        run, plan_file = f.parent.name, f.parent / "plan.json"
+        if not plan_file.is_file() or run.startswith(WORST_EXPERT_LABELS):
+            continue
+        plan = json.loads(plan_file.read_text())
+        sources = plan.get("pooled_from", [])
+        if (plan.get("task") != task or plan.get("eval_episodes") != 100 or list(plan.get("n_values", [])) != list(N_VALUES)
+                or len(plan.get("seeds", [])) < WORST_MIN_SEEDS[task] or plan.get("train_episodes") != TASK_EPISODES[task]
+                or (len(sources) == 1 and sources[0].startswith("docs/results"))):
+            continue
+        results = json.loads(f.read_text())
+        for method in sorted({c["variant"] for c in results["cells"]}):
+            surv = [c["success_pc"] for c in sorted((c for c in results["cells"] if c["variant"] == method), key=lambda c: c["n"])]
+            if len(surv) == len(N_VALUES):
+                worst = min(zip(surv, N_VALUES))
+                rows.append((worst[0], worst[1], sum(surv) / len(surv), run, method, plan))
+    return sorted(rows, key=lambda r: (-r[0], -r[2]))
+
+
+def worst_budget_table(task: str, title: str) -> str:
+    rows = worst_budget_rows(task)
+    shown = rows[:WORST_SHOWN] + [r for r in rows[WORST_SHOWN:] if r[3] == WORST_PRESETS[task]]
+    lines = [f"| {title} | what | method | seeds | MuJoCo | steps | worst budget | mean over N |",
+             "|---|---|---|---|---|---|---|---|"]
+    for worst, n, mean, run, method, plan in shown:
+        flags = " ".join(a for a in (*plan.get("train_args", []), *plan.get("eval_args", [])))
+        what = WORST_WHAT.get(run) or (f"`{flags}`" if flags else "-")
+        rank = rows.index(next(r for r in rows if r[3] == run and r[4] == method)) + 1
+        lines.append(f"| {rank}. `{run}` | {what} | {method} | {len(plan['seeds'])} | {engine(run)} | {plan['steps'] // 1000}k | "
+                     f"{worst:.1f}% (N = {n}) | {mean:.1f}% |")
+    return "\n".join(lines) + f"\n\n{len(rows)} runs qualify; the first {WORST_SHOWN} are shown, and the preset where it ranks lower.\n"
+
+
+def worst_budget_findings(task: str, goal: float) -> str:
+    """The ranking in words: the best worst budget, the best on the pinned simulator, the preset's place, the spread."""
+    rows = worst_budget_rows(task)
+    best, pinned = rows[0], next(r for r in rows if engine(r[3]) == PINNED_MUJOCO)
+    preset = next(i for i, r in enumerate(rows) if r[3] == WORST_PRESETS[task])
+    top = [r[0] for r in rows[:WORST_SHOWN]]
+    where = lambda r: f"`{r[3]}`, {r[0]:.1f}% at N = {r[1]}, MuJoCo {engine(r[3])}"
+    on_pinned = "" if pinned is best else f"; on the pinned {PINNED_MUJOCO} it is {where(pinned)}"
+    return (f"- **{TASK_NAMES[task]}:** the best worst budget is {where(best)}{on_pinned}. The preset ranks\n"
+            f"  {preset + 1} of {len(rows)} ({rows[preset][0]:.1f}% at N = {rows[preset][1]}). The first {WORST_SHOWN} lie within "
+            f"{min(top):.1f}-{max(top):.1f}%,\n  {goal - max(top):.1f}-{goal - min(top):.1f} points short of the goal's {goal:g}%.")
+
+
+def worst_budget_section() -> str:
+    """Every qualifying archived run ranked by its worst budget, per task: the goal's own measure of a policy."""
+    return f"""## By the goal's own measure: each policy's worst budget
+
+The goal asks for its bar at every N, so a policy is as good as its worst budget. The archived djfm-bench runs with all
+five budgets, 100 test episodes a cell, at least {WORST_MIN_SEEDS['walker2d']} seeds (Walker2d) or {WORST_MIN_SEEDS['pen']} (pen)
+and the goal's data (the first 8 or 30 expert episodes, with or without the policy's own rollouts; not the runs that ask
+the expert actor at training time, nor seed subsets of another run), ranked by their lowest survival or success over
+N (ties by the mean over N). "What" names the change from the preset of the run's section (its config and commands are
+there; a run without a name shows the flags it added to its config). Runs on MuJoCo 4.2.0 are scored on other physics
+than the presets (section "The physics engine").
+
+{worst_budget_table("walker2d", "Walker2d-v5: survival")}
+{worst_budget_table("pen", "AdroitHandPenSparse-v1: success")}
+The goal: 98% survival on Walker2d (its expert 96.3% on these episodes) and 87% success on pen (85.9%) at every N.
+
+{worst_budget_findings("walker2d", 98)}
+{worst_budget_findings("pen", 87)}
+- A cell of 400-500 episodes has a 95% interval of about +/-3.5-4 points at these rates, and a worst budget is the
+  lowest of five such cells, so it is biased low and its order among close rows is not a measured difference: the
+  paired comparisons in each run's section are.
+
+"""
+
+
 ENGINE_PEN = (  # the pen recipe's 5 archived models, the same test episodes, three evaluations
     ("as archived 2026-12-16 (MuJoCo 4.0.1)", "recipe_pen_5x100", True),
     ("again, MuJoCo 4.0.1 (2026-12-21, pinned)", "recipe_pen_mujoco401", True),
@@ -4248,7 +4350,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}{selfimit_section()}{dagger_section()}
+{long_section()}{expert_bar_section()}{worst_budget_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}{selfimit_section()}{dagger_section()}
 ## Commands
 
 ```bash
