@@ -3709,6 +3709,18 @@ def worst_budget(run: str) -> tuple[float, int]:
     return min(zip(cells["surv"], cells["n"]))
 
 
+def repeated_returns(new: str, old: str, seeds, solver: str = "euler", n_values=N_VALUES) -> tuple[int, int]:
+    """Episodes of two archived runs whose returns agree to 1e-6 over these seeds and every N, and all episodes: the
+    same weights on one simulator repeat all of them, on two they repeat those the physics does not part."""
+    same = total = 0
+    for seed in seeds:
+        for n in n_values:
+            a, b = (episode_returns(run, seed, f"{solver}_N{n}") for run in (new, old))
+            same += sum(abs(x - y) < 1e-6 for x, y in zip(a, b, strict=True))
+            total += len(a)
+    return same, total
+
+
 def deep401_part() -> str:
     """Three layers at 60k steps on MuJoCo 4.0.1, from t = 0 and with the warm start, against their 4.2.0 runs (other
     weights: retrained) and the presets on the same seeds and test episodes."""
@@ -3724,14 +3736,19 @@ def deep401_part() -> str:
             ("three layers, 60k steps, retrained, MuJoCo 4.0.1, from t = 0", DEEP401_RUN, True, "FM"),
             (f"three layers, 60k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP401_RUN, True, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
-    worst = "; ".join(f"{label.split(', MuJoCo')[0].replace(', retrained', '')}"
-                      f"{' (4.0.1)' if run in (DEEP401_RUN, WS_DEEP401_RUN) else ' (4.2.0)' if run in (old_cold, old_warm) else ''}"
-                      f"{'' if 'warm' not in label else ', warm start'}: {worst_budget(run)[0]:.1f}% (N = {worst_budget(run)[1]})"
-                      for label, run, *_ in rows)
+    short = (("the 120k preset", preset), ("two layers at 60k", preset60), ("three layers on 4.2.0", old_cold),
+             ("with the warm start", old_warm), ("three layers retrained on 4.0.1", DEEP401_RUN), ("with the warm start", WS_DEEP401_RUN))
+    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(run)])
+    same = [repeated_returns(new, old, seeds) for new, old in ((DEEP401_RUN, old_cold), (WS_DEEP401_RUN, old_warm))]
+    other = repeated_returns("fitbase_preset60k_s0", "recipe_walker2d_ensemble5_60k", (0,), n_values=(4,))
     lines = [
-        f"- **Retrained, from t = 0, against the 4.2.0 run's models** (other weights, the same recipe, seeds and test episodes): "
-        f"{paired_line(DEEP401_RUN, old_cold, 'those', 'FM', 'euler')}.",
-        f"- **With the warm start, likewise:** {paired_line(WS_DEEP401_RUN, old_warm, 'those', 'FM', 'euler')}.",
+        (f"- **The same weights.** The training is deterministic: of the retrained models' episodes, {same[0][0]} of "
+         f"{same[0][1]} from t = 0 and {same[1][0]} of {same[1][1]} with the warm start repeat the 4.2.0 run's return to "
+         f"1e-6; the rest part where the two simulators' physics do. For other weights: the 60k preset's seed 0 (archived\n"
+         f"  2026-12-17), retrained on 2026-12-23 by later code, repeats {other[0]} of its {other[1]} N = 4 returns on the same 4.0.1."),
+        (f"- **So the pair is the simulator alone, from t = 0:** "
+         f"{paired_line(DEEP401_RUN, old_cold, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}."),
+        f"- **With the warm start:** {paired_line(WS_DEEP401_RUN, old_warm, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}.",
         f"- **The warm start on the retrained models:** {paired_line(WS_DEEP401_RUN, DEEP401_RUN, 'the same models from t = 0', 'FM', 'euler')}.",
         f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP401_RUN, preset, 'the preset', 'FM', 'euler')}.",
         f"- **Against the 120k preset, with the warm start:** {paired_line(WS_DEEP401_RUN, preset, 'the preset', 'FM', 'euler')}.",
@@ -3744,9 +3761,9 @@ def deep401_part() -> str:
     return f"""
 **On MuJoCo 4.0.1: three layers at 60k steps, retrained** ({seeds_label(seeds)}). The two 60k three-layer rows above ran
 on MuJoCo 4.2.0 and are set beside a preset made on 4.0.1. Their models are not kept, so the recipe was trained again
-(`--policy.velocity_dims=[256,256,256]`, 60k steps; the training does not touch the simulator, but other weights
-come out of it than the first time) and run on the pinned 4.0.1, from t = 0 and with warm_start_t {WARM_T:g}, on the
-same seeds and test episodes as the archived runs and the presets.
+(`--policy.velocity_dims=[256,256,256]`, 60k steps; the training does not touch the simulator) and run on the pinned
+4.0.1, from t = 0 and with warm_start_t {WARM_T:g}, on the same seeds and test episodes as the archived runs and the
+presets.
 
 {table}
 {chr(10).join(lines)}
