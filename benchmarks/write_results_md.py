@@ -3700,7 +3700,16 @@ DEEP401_RUN, WS_DEEP401_RUN = "deep60k401_walker2d", "ws02_deep60k401_walker2d"
 DEEP401_SUBSETS = (  # (a 5-seed 4.2.0 archive, its seed subsets as pool_seeds.py --seeds writes them)
     (DEEP_RUN, ("deep60k_seeds01_walker2d", "deep60k_seeds0123_walker2d")),
     ("ws02_deep_60k_walker2d", ("ws02_deep60k_seeds01_walker2d", "ws02_deep60k_seeds0123_walker2d")))
-DEEP401_VERDICT = ""
+DEEP401_VERDICT = (
+    "**The 4.2.0 verdicts hold on 4.0.1.** The retrained models carry the 4.2.0 run's weights, and the two simulators\n"
+    "  give them level cells at every N with both samplers (within 1.2 points, p >= 0.18), as the shortcut models' pair\n"
+    "  in \"The physics engine\" had. On the pinned simulator three layers at 60k steps (0.64x the preset's training)\n"
+    "  are above the 120k preset at N = 1 and 2 (+8.0 and +5.2 points) and below it at N = 4 (-7.2), level at N = 16-64.\n"
+    "  With the warm start they have the best worst budget of any Walker2d policy run on 4.0.1: 76.0% (N = 64)\n"
+    "  against the preset's 60.2% (N = 1) on these seeds, at the cost of 7.5-8.8 points at N = 16-64. By the goal's\n"
+    "  own measure that is the better recipe, so `configs/walker2d_recipe_flat.json` ships it (three layers, 60k steps,\n"
+    "  warm_start_t 0.2); the ensemble preset stays for a budget of N = 4-64, where it is the better one. Both are\n"
+    "  22-38 points short of the goal's 98% at their worst N, and seed 4 has not been run on 4.0.1.")
 
 
 def worst_budget(run: str) -> tuple[float, int]:
@@ -4152,7 +4161,11 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   ensembles (beyond chance on the two three-layer ones; level on a fourth, the 240k one, whose N = 1 was not
   its weak budget) and N = 16-64 fall by 1.8-9.6 on all four. The 60k three-layer
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
-  budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64; a start at t = 0.5
+  budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64. Retrained and run on the
+  pinned MuJoCo 4.0.1 (seeds 0-3) it is the same weights and level at every N (77.0 / 79.0 / 83.5 / 76.8 / 76.0%;
+  from t = 0 68.2 / 82.8 / 79.5 / 83.8 / 82.8%), so it ships as `configs/walker2d_recipe_flat.json`: the best
+  worst budget on 4.0.1 (76.0% against the preset's 60.2% on those seeds), 7.5-8.8 points below the preset at
+  N = 16-64. A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
   on MuJoCo 4.0.1, had made it look 3.6-3.8 points lower at N = 16-64. The presets leave it off.
