@@ -2371,6 +2371,9 @@ Their paired lines say **across simulators**. They compare the physics as well a
 are provisional until the runs are repeated on 4.0.1. The pen runs made on 4.2.0 (chunks, 60k steps, observation
 noise, Mish, three layers) are paired with the pen shortcut preset retrained and run on the same 4.2.0, and the two
 that had looked higher there, observation noise and three layers, were retrained and run again on 4.0.1 (2026-12-22).
+The Walker2d three-layer 60k models, with and without the warm start, were retrained and run on 4.0.1 for seeds 0-3
+(2026-12-24): the training repeats the same weights, and the two simulators give them level cells at every N (section
+"Starting each action from the last one").
 
 Commands:
 
