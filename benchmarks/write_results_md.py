@@ -3711,7 +3711,7 @@ DEEP401_VERDICT = (
     "  With the warm start they have the best worst budget of any Walker2d policy run on 4.0.1: 76.0% (N = 64)\n"
     "  against the preset's 60.2% (N = 1) on these seeds, at the cost of 7.5-8.8 points at N = 16-64. By the goal's\n"
     "  own measure that is the better recipe, so `configs/walker2d_recipe_flat.json` ships it (three layers, 60k steps,\n"
-    "  warm_start_t 0.2); the ensemble preset stays for a budget of N = 4-64, where it is the better one. Both are\n"
+    "  warm_start_t 0.2); the ensemble preset stays for N = 4-64, where it scores higher (beyond chance at 16-64). Both are\n"
     "  22-38 points short of the goal's 98% at their worst N, and seed 4 has not been run on 4.0.1.")
 
 
