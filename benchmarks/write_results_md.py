@@ -2065,6 +2065,12 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
 WORST_PRESETS = {"walker2d": "ens5_120k_walker2d", "pen": "sc025_pen_30k_10seeds"}
 
 
+def worst_budget(row: dict) -> tuple[float, int]:
+    """A bench_cells row's lowest survival % over N and the N where it is (the first such N on a tie)."""
+    return min(zip(row["surv"], row["n"]))
+
+
+@cache
 def worst_budget_rows(task: str) -> list[tuple]:
     """(worst survival %, its N, mean over N, run, method, plan) of every archived run that qualifies, best first."""
     rows = []
@@ -2078,24 +2084,21 @@ def worst_budget_rows(task: str) -> list[tuple]:
                 or len(plan.get("seeds", [])) < WORST_MIN_SEEDS[task] or plan.get("train_episodes") != TASK_EPISODES[task]
                 or (len(sources) == 1 and sources[0].startswith("docs/results"))):
             continue
-        results = json.loads(f.read_text())
-        for method in sorted({c["variant"] for c in results["cells"]}):
-            surv = [c["success_pc"] for c in sorted((c for c in results["cells"] if c["variant"] == method), key=lambda c: c["n"])]
-            if len(surv) == len(N_VALUES):
-                worst = min(zip(surv, N_VALUES))
-                rows.append((worst[0], worst[1], sum(surv) / len(surv), run, method, plan))
+        for method in sorted({c["variant"] for c in json.loads(f.read_text())["cells"]}):
+            cells = bench_cells(run, method)
+            rows.append((*worst_budget(cells), sum(cells["surv"]) / len(cells["surv"]), run, method, plan))
     return sorted(rows, key=lambda r: (-r[0], -r[2]))
 
 
 def worst_budget_table(task: str, title: str) -> str:
     rows = worst_budget_rows(task)
-    shown = rows[:WORST_SHOWN] + [r for r in rows[WORST_SHOWN:] if r[3] == WORST_PRESETS[task]]
     lines = [f"| {title} | what | method | seeds | MuJoCo | steps | worst budget | mean over N |",
              "|---|---|---|---|---|---|---|---|"]
-    for worst, n, mean, run, method, plan in shown:
+    for rank, (worst, n, mean, run, method, plan) in enumerate(rows, 1):
+        if rank > WORST_SHOWN and run != WORST_PRESETS[task]:
+            continue
         flags = " ".join(a for a in (*plan.get("train_args", []), *plan.get("eval_args", [])))
         what = WORST_WHAT.get(run) or (f"`{flags}`" if flags else "-")
-        rank = rows.index(next(r for r in rows if r[3] == run and r[4] == method)) + 1
         lines.append(f"| {rank}. `{run}` | {what} | {method} | {len(plan['seeds'])} | {engine(run)} | {plan['steps'] // 1000}k | "
                      f"{worst:.1f}% (N = {n}) | {mean:.1f}% |")
     return "\n".join(lines) + f"\n\n{len(rows)} runs qualify; the first {WORST_SHOWN} are shown, and the preset where it ranks lower.\n"
@@ -2553,8 +2556,7 @@ def depth_findings() -> str:
     """The deeper velocity MLP against the preset's at the same steps and at twice them, paired per N."""
     two, deep, preset = (bench_cells(run) for _, run, *_ in DEPTH_RUNS)
     first = _pooled(DEEP_RUN, (0, 1)), _pooled("recipe_walker2d_ensemble5_60k", (0, 1))
-    worst = {name: (min(row["surv"]), row["n"][row["surv"].index(min(row["surv"]))]) for name, row in
-             (("deep", deep), ("preset", preset))}
+    worst = {"deep": worst_budget(deep), "preset": worst_budget(preset)}
     cells = deep["surv"] + preset["surv"]
     return f"""- **Against two layers at the same 60k steps, three give** {paired_line(DEEP_RUN, "recipe_walker2d_ensemble5_60k",
                                                                     "two", "FM", "euler")}.
@@ -3715,12 +3717,6 @@ DEEP401_VERDICT = (
     "  22-38 points short of the goal's 98% at their worst N, and seed 4 has not been run on 4.0.1.")
 
 
-def worst_budget(run: str) -> tuple[float, int]:
-    """A run's lowest survival over N and the N where it is (the issue's goal holds at every N, so its worst counts)."""
-    cells = bench_cells(run)
-    return min(zip(cells["surv"], cells["n"]))
-
-
 def repeated_returns(new: str, old: str, seeds, solver: str = "euler", n_values=N_VALUES) -> tuple[int, int]:
     """Episodes of two archived runs whose returns agree to 1e-6 over these seeds and every N, and all episodes: the
     same weights on one simulator repeat all of them, on two they repeat those the physics does not part."""
@@ -3750,7 +3746,7 @@ def deep401_part() -> str:
     table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
     short = (("the 120k preset", preset), ("two layers at 60k", preset60), ("three layers on 4.2.0", old_cold),
              ("with the warm start", old_warm), ("three layers retrained on 4.0.1", DEEP401_RUN), ("with the warm start", WS_DEEP401_RUN))
-    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(run)])
+    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(bench_cells(run))])
     same = [repeated_returns(new, old, seeds) for new, old in ((DEEP401_RUN, old_cold), (WS_DEEP401_RUN, old_warm))]
     other = repeated_returns("fitbase_preset60k_s0", "recipe_walker2d_ensemble5_60k", (0,), n_values=(4,))
     lines = [
@@ -3767,7 +3763,6 @@ def deep401_part() -> str:
         f"- **Against two layers at the same 60k steps, from t = 0:** {paired_line(DEEP401_RUN, preset60, 'two layers', 'FM', 'euler')}.",
         f"- **Each row's worst budget** (the goal asks for every N): {worst}.",
     ]
-    verdict = f"- {DEEP401_VERDICT}\n" if DEEP401_VERDICT else ""
     subsets = "".join(subset_commands(full, sub, seeds) for (full, _), sub in zip(DEEP401_SUBSETS, (old_cold, old_warm)))
     seed_args = " ".join(map(str, seeds))
     return f"""
@@ -3779,7 +3774,8 @@ presets.
 
 {table}
 {chr(10).join(lines)}
-{verdict}
+- {DEEP401_VERDICT}
+
 Commands (the variable B of the section "More steps or wider members" above, without its --dataset-root: each seed's
 run converts the 8 episodes itself; each seed run on its own, then pooled):
 
