@@ -1939,6 +1939,7 @@ def expert_rate(name: str) -> dict:
 
 GOAL_PRESETS = (  # (task, label, archived run, method): the presets issue #10's goal is measured on
     ("walker2d", "Walker2d ensemble preset (`configs/walker2d_recipe_ensemble.json`, Euler)", "ens5_120k_walker2d", "FM"),
+    ("walker2d", "Walker2d flat preset (`configs/walker2d_recipe_flat.json`, Euler, warm_start_t 0.2)", "ws02_deep60k401_walker2d", "FM"),
     ("pen", "pen shortcut preset (`configs/pen_recipe_shortcut.json`, dense-jump)", "sc025_pen_30k_10seeds", "FM-DJ"),
 )
 
@@ -2052,6 +2053,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ens5_deep_60k_walker2d": "three hidden layers", "ens5_deep_120k_walker2d": "three hidden layers",
     "ws02_deep_60k_walker2d": "three hidden layers, warm_start_t 0.2", "ws02_deep_120k_walker2d": "three hidden layers, warm_start_t 0.2",
     "deep60k401_walker2d": "three hidden layers, retrained", "ws02_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.2",
+    "ws01_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.1",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
     "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
@@ -2374,9 +2376,9 @@ Their paired lines say **across simulators**. They compare the physics as well a
 are provisional until the runs are repeated on 4.0.1. The pen runs made on 4.2.0 (chunks, 60k steps, observation
 noise, Mish, three layers) are paired with the pen shortcut preset retrained and run on the same 4.2.0, and the two
 that had looked higher there, observation noise and three layers, were retrained and run again on 4.0.1 (2026-12-22).
-The Walker2d three-layer 60k models, with and without the warm start, were retrained and run on 4.0.1 for seeds 0-3
-(2026-12-24): the training repeats the same weights, and the two simulators give them level cells at every N (section
-"Starting each action from the last one").
+The Walker2d three-layer 60k models, with and without the warm start, were retrained and run on 4.0.1 for seeds 0-4
+(2026-12-24): the training repeats the same weights, and the two simulators give them level cells (one of ten paired
+tests beyond chance, +1.8 points; section "Starting each action from the last one").
 
 Commands:
 
@@ -3700,21 +3702,23 @@ python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RU
 
 
 # three layers at 60k steps retrained and run on MuJoCo 4.0.1 (the 4.2.0 runs DEEP_RUN and its warm start had made
-# them the flattest 5-seed Walker2d policy); seeds 0-3, set beside those runs' and the presets' same seeds
+# them the flattest 5-seed Walker2d policy), with warm_start_t 0.2 and 0.1, set beside those runs and the presets
 DEEP401_RUN, WS_DEEP401_RUN = "deep60k401_walker2d", "ws02_deep60k401_walker2d"
-DEEP401_SUBSETS = (  # (a 5-seed 4.2.0 archive, its seed subsets as pool_seeds.py --seeds writes them)
-    (DEEP_RUN, ("deep60k_seeds01_walker2d", "deep60k_seeds0123_walker2d")),
-    ("ws02_deep_60k_walker2d", ("ws02_deep60k_seeds01_walker2d", "ws02_deep60k_seeds0123_walker2d")))
+WS01_DEEP401_RUN, WS01_T = "ws01_deep60k401_walker2d", 0.1  # the dose between t = 0 and the flat preset's start
+DEEP401_OLD = (DEEP_RUN, "ws02_deep_60k_walker2d")  # the same recipe's 4.2.0 runs, from t = 0 and with the warm start
 DEEP401_VERDICT = (
     "**The 4.2.0 verdicts hold on 4.0.1.** The retrained models carry the 4.2.0 run's weights, and the two simulators\n"
-    "  give them level cells at every N with both samplers (within 1.2 points, p >= 0.18), as the shortcut models' pair\n"
-    "  in \"The physics engine\" had. On the pinned simulator three layers at 60k steps (0.64x the preset's training)\n"
-    "  are above the 120k preset at N = 1 and 2 (+8.0 and +5.2 points) and below it at N = 4 (-7.2), level at N = 16-64.\n"
-    "  With the warm start they have the best worst budget of any Walker2d policy run on 4.0.1: 76.0% (N = 64)\n"
-    "  against the preset's 60.2% (N = 1) on these seeds, at the cost of 7.5-8.8 points at N = 16-64. By the goal's\n"
-    "  own measure that is the better recipe, so `configs/walker2d_recipe_flat.json` ships it (three layers, 60k steps,\n"
-    "  warm_start_t 0.2); the ensemble preset stays for N = 4-64, where it scores higher (beyond chance at 16-64). Both are\n"
-    "  22-38 points short of the goal's 98% at their worst N, and seed 4 has not been run on 4.0.1.")
+    "  give them level cells with both samplers (within 1.8 points; one of the ten paired tests beyond chance, +1.8 at\n"
+    "  N = 64 from t = 0, p 0.022, about what ten tests give by chance), as the shortcut models' pair in \"The physics\n"
+    "  engine\" had. On the pinned simulator three layers at 60k steps (0.64x the preset's training) are above the 120k\n"
+    "  preset at N = 1 and 2 (+7.8 points at both) and below it at N = 4 (-7.0), level at N = 16-64. With the warm start\n"
+    "  they have the best worst budget of any Walker2d policy run on 4.0.1: 76.6% (N = 1) against the preset's 58.4%\n"
+    "  (N = 1), at the cost of 3.2-5.4 points at N = 4-64 (beyond chance at N = 64 only). By the goal's own measure that\n"
+    "  is the better recipe, so `configs/walker2d_recipe_flat.json` ships it (three layers, 60k steps, warm_start_t\n"
+    "  0.2); the ensemble preset stays the choice for N = 4-64, where it scores higher. Half the dose, warm_start_t\n"
+    "  0.1, lifts N = 1 less (+6.4 points from t = 0 against +10.4) and costs nothing beyond chance elsewhere, so its\n"
+    "  worst budget is lower (72.6%, N = 1); against 0.2 it is at no N beyond chance, and the preset keeps 0.2. All\n"
+    "  are 21-40 points short of the goal's 98% at their worst N.")
 
 
 def repeated_returns(new: str, old: str, seeds, solver: str = "euler", n_values=N_VALUES) -> tuple[int, int]:
@@ -3732,20 +3736,22 @@ def repeated_returns(new: str, old: str, seeds, solver: str = "euler", n_values=
 def deep401_part() -> str:
     """Three layers at 60k steps on MuJoCo 4.0.1, from t = 0 and with the warm start, against their 4.2.0 runs (other
     weights: retrained) and the presets on the same seeds and test episodes."""
-    if not (has_run(DEEP401_RUN) and has_run(WS_DEEP401_RUN)):
+    if not all(map(has_run, (DEEP401_RUN, WS_DEEP401_RUN, WS01_DEEP401_RUN))):
         return ""
     seeds = bench_cells(DEEP401_RUN)["seeds"]
-    old_cold, old_warm = (run_on((*subs, full), seeds, full) for full, subs in DEEP401_SUBSETS)
+    old_cold, old_warm = (run_on((run,), seeds, run) for run in DEEP401_OLD)
     preset, preset60 = preset120k_on(seeds), run_on(("preset60k_seeds0123_walker2d", *PRESET60K_RUNS), seeds, "60k-preset")
     rows = [("two layers, 120k steps (the preset), from t = 0", preset, True, "FM"),
             ("two layers, 60k steps, from t = 0", preset60, True, "FM"),
             ("three layers, 60k steps, MuJoCo 4.2.0 (archived), from t = 0", old_cold, True, "FM"),
             (f"three layers, 60k steps, MuJoCo 4.2.0 (archived), warm_start_t {WARM_T:g}", old_warm, True, "FM"),
             ("three layers, 60k steps, retrained, MuJoCo 4.0.1, from t = 0", DEEP401_RUN, True, "FM"),
-            (f"three layers, 60k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP401_RUN, True, "FM")]
+            (f"three layers, 60k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP401_RUN, True, "FM"),
+            (f"three layers, 60k steps, retrained, MuJoCo 4.0.1, warm_start_t {WS01_T:g}", WS01_DEEP401_RUN, True, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
     short = (("the 120k preset", preset), ("two layers at 60k", preset60), ("three layers on 4.2.0", old_cold),
-             ("with the warm start", old_warm), ("three layers retrained on 4.0.1", DEEP401_RUN), ("with the warm start", WS_DEEP401_RUN))
+             ("with the warm start", old_warm), ("three layers retrained on 4.0.1", DEEP401_RUN), ("with the warm start", WS_DEEP401_RUN),
+             (f"with warm_start_t {WS01_T:g}", WS01_DEEP401_RUN))
     worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(bench_cells(run))])
     same = [repeated_returns(new, old, seeds) for new, old in ((DEEP401_RUN, old_cold), (WS_DEEP401_RUN, old_warm))]
     other = repeated_returns("fitbase_preset60k_s0", "recipe_walker2d_ensemble5_60k", (0,), n_values=(4,))
@@ -3761,9 +3767,12 @@ def deep401_part() -> str:
         f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP401_RUN, preset, 'the preset', 'FM', 'euler')}.",
         f"- **Against the 120k preset, with the warm start:** {paired_line(WS_DEEP401_RUN, preset, 'the preset', 'FM', 'euler')}.",
         f"- **Against two layers at the same 60k steps, from t = 0:** {paired_line(DEEP401_RUN, preset60, 'two layers', 'FM', 'euler')}.",
+        (f"- **The dose: warm_start_t {WS01_T:g}** on the same models gives "
+         f"{paired_line(WS01_DEEP401_RUN, DEEP401_RUN, 'them from t = 0', 'FM', 'euler')}; against {WARM_T:g}: "
+         f"{paired_line(WS01_DEEP401_RUN, WS_DEEP401_RUN, f'warm_start_t {WARM_T:g}', 'FM', 'euler')}; against the 120k preset: "
+         f"{paired_line(WS01_DEEP401_RUN, preset, 'the preset', 'FM', 'euler')}."),
         f"- **Each row's worst budget** (the goal asks for every N): {worst}.",
     ]
-    subsets = "".join(subset_commands(full, sub, seeds) for (full, _), sub in zip(DEEP401_SUBSETS, (old_cold, old_warm)))
     seed_args = " ".join(map(str, seeds))
     return f"""
 **On MuJoCo 4.0.1: three layers at 60k steps, retrained** ({seeds_label(seeds)}). The two 60k three-layer rows above ran
@@ -3786,11 +3795,16 @@ for s in {seed_args}; do
   ln -sfn $(realpath runs/deep60k401_s$s/train/uniform_seed$s) runs/ws02_deep60k401_s$s/train/uniform_seed$s
   djfm-bench run $B --steps 60000 --seeds $s '--train-arg=--policy.velocity_dims=[256,256,256]' \\
     --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_deep60k401_s$s
+  mkdir -p runs/ws01_deep60k401_s$s/train
+  ln -sfn $(realpath runs/deep60k401_s$s/train/uniform_seed$s) runs/ws01_deep60k401_s$s/train/uniform_seed$s
+  djfm-bench run $B --steps 60000 --seeds $s '--train-arg=--policy.velocity_dims=[256,256,256]' \\
+    --eval-arg=--policy.warm_start_t=0.1 --out runs/ws01_deep60k401_s$s
 done
 python benchmarks/pool_seeds.py {' '.join(f'runs/deep60k401_s{s}' for s in seeds)} --out runs/{DEEP401_RUN}
 python benchmarks/pool_seeds.py {' '.join(f'runs/ws02_deep60k401_s{s}' for s in seeds)} --out runs/{WS_DEEP401_RUN}
-for r in {DEEP401_RUN} {WS_DEEP401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
-{subsets}```
+python benchmarks/pool_seeds.py {' '.join(f'runs/ws01_deep60k401_s{s}' for s in seeds)} --out runs/{WS01_DEEP401_RUN}
+for r in {DEEP401_RUN} {WS_DEEP401_RUN} {WS01_DEEP401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
 """
 
 
@@ -4161,10 +4175,11 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   its weak budget) and N = 16-64 fall by 1.8-9.6 on all four. The 60k three-layer
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
   budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64. Retrained and run on the
-  pinned MuJoCo 4.0.1 (seeds 0-3) it is the same weights and level at every N (77.0 / 79.0 / 83.5 / 76.8 / 76.0%;
-  from t = 0 68.2 / 82.8 / 79.5 / 83.8 / 82.8%), so it ships as `configs/walker2d_recipe_flat.json`: the best
-  worst budget on 4.0.1 (76.0% against the preset's 60.2% on those seeds), 7.5-8.8 points below the preset at
-  N = 16-64. A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
+  pinned MuJoCo 4.0.1 (5 seeds) it is the same weights and level with its 4.2.0 cells (76.6 / 81.6 / 83.2 / 76.8 /
+  78.0%; from t = 0 66.2 / 83.0 / 79.4 / 84.2 / 82.6%), so it ships as `configs/walker2d_recipe_flat.json`: the best
+  worst budget on 4.0.1 (76.6% against the preset's 58.4%, both at N = 1), 3.2-5.4 points below the preset at
+  N = 4-64. warm_start_t 0.1 on the same models lifts N = 1 less (72.6%) and keeps N = 16-64 level with t = 0.
+  A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
   on MuJoCo 4.0.1, had made it look 3.6-3.8 points lower at N = 16-64. The presets leave it off.
