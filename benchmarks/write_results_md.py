@@ -3713,12 +3713,12 @@ DEEP401_VERDICT = (
     "  engine\" had. On the pinned simulator three layers at 60k steps (0.64x the preset's training) are above the 120k\n"
     "  preset at N = 1 and 2 (+7.8 points at both) and below it at N = 4 (-7.0), level at N = 16-64. With the warm start\n"
     "  they have the best worst budget of any Walker2d policy run on 4.0.1: 76.6% (N = 1) against the preset's 58.4%\n"
-    "  (N = 1), at the cost of 3.2-5.4 points at N = 4-64 (beyond chance at N = 64 only). By the goal's own measure that\n"
-    "  is the better recipe, so `configs/walker2d_recipe_flat.json` ships it (three layers, 60k steps, warm_start_t\n"
-    "  0.2); the ensemble preset stays the choice for N = 4-64, where it scores higher. Half the dose, warm_start_t\n"
-    "  0.1, lifts N = 1 less (+6.4 points from t = 0 against +10.4) and costs nothing beyond chance elsewhere, so its\n"
-    "  worst budget is lower (72.6%, N = 1); against 0.2 it is at no N beyond chance, and the preset keeps 0.2. All\n"
-    "  are 21-40 points short of the goal's 98% at their worst N.")
+    "  (N = 1); they are above it at N = 1 and 2 (+18.2 and +6.4 points) and below it by 3.2-5.4 at N = 4-64 (beyond\n"
+    "  chance at N = 64 only). By the goal's own measure that is the better recipe, so `configs/walker2d_recipe_flat.json`\n"
+    "  ships it (three layers, 60k steps, warm_start_t 0.2); the ensemble preset stays the choice for N = 4-64, where it\n"
+    "  scores higher. Half the dose, warm_start_t 0.1, lifts N = 1 less (+6.4 points from t = 0 against +10.4) and costs\n"
+    "  nothing beyond chance elsewhere, so its worst budget is lower (72.6%, N = 1); against 0.2 it is at no N beyond\n"
+    "  chance, and the preset keeps 0.2. All are 21-40 points short of the goal's 98% at their worst N.")
 
 
 def repeated_returns(new: str, old: str, seeds, solver: str = "euler", n_values=N_VALUES) -> tuple[int, int]:
@@ -3778,8 +3778,8 @@ def deep401_part() -> str:
 **On MuJoCo 4.0.1: three layers at 60k steps, retrained** ({seeds_label(seeds)}). The two 60k three-layer rows above ran
 on MuJoCo 4.2.0 and are set beside a preset made on 4.0.1. Their models are not kept, so the recipe was trained again
 (`--policy.velocity_dims=[256,256,256]`, 60k steps; the training does not touch the simulator) and run on the pinned
-4.0.1, from t = 0 and with warm_start_t {WARM_T:g}, on the same seeds and test episodes as the archived runs and the
-presets.
+4.0.1, from t = 0, with warm_start_t {WARM_T:g} and, as a dose between the two, {WS01_T:g}, on the same seeds and test
+episodes as the archived runs and the presets.
 
 {table}
 {chr(10).join(lines)}
