@@ -2054,6 +2054,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws02_deep_60k_walker2d": "three hidden layers, warm_start_t 0.2", "ws02_deep_120k_walker2d": "three hidden layers, warm_start_t 0.2",
     "deep60k401_walker2d": "three hidden layers, retrained", "ws02_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.2",
     "ws01_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.1",
+    "deep4_60k_walker2d": "four hidden layers", "ws02_deep4_60k_walker2d": "four hidden layers, warm_start_t 0.2",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
     "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
@@ -3697,7 +3698,7 @@ for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws02_240k ws01_deep_120k ws0
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
 {subset_commands(DEEP_LONG_RUN, "deep120k_seeds01_walker2d", (0, 1))}{subset_commands("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", (0, 1))}```
-{deep401_part()}
+{deep401_part()}{deep4_part()}
 """
 
 
@@ -3804,6 +3805,73 @@ python benchmarks/pool_seeds.py {' '.join(f'runs/deep60k401_s{s}' for s in seeds
 python benchmarks/pool_seeds.py {' '.join(f'runs/ws02_deep60k401_s{s}' for s in seeds)} --out runs/{WS_DEEP401_RUN}
 python benchmarks/pool_seeds.py {' '.join(f'runs/ws01_deep60k401_s{s}' for s in seeds)} --out runs/{WS01_DEEP401_RUN}
 for r in {DEEP401_RUN} {WS_DEEP401_RUN} {WS01_DEEP401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
+
+
+# four hidden layers at 60k steps on MuJoCo 4.0.1: the depth series one layer on (two to three lifted N = 1 by 26 points)
+DEEP4_RUN, WS_DEEP4_RUN = "deep4_60k_walker2d", "ws02_deep4_60k_walker2d"
+DEEP4_VERDICT = (
+    "**A fourth layer does not continue the third's gain.** From t = 0 it is below three layers at N = 1 and 2 (-12.0\n"
+    "  and -5.4 points, beyond chance) and level at N = 4-64; one seed's one-step policy falls to 18% (the other four are\n"
+    "  at 53-71%, and their mean, 63.2%, is still below three layers' 66.2%). The warm start lifts its N = 1 by 8.6 points,\n"
+    "  as it does on three layers, and leaves it 13.8 points below the flat preset there (p 3.7e-07), level at N = 2-64:\n"
+    "  its worst budget is 62.8% (N = 1) against the flat preset's 76.6%. The flat preset keeps three layers.")
+
+
+def deep4_part() -> str:
+    """Four hidden layers at 60k steps, from t = 0 and with the warm start, against three (the flat preset's models,
+    retrained on the same simulator) and the 120k preset on the same seeds and test episodes."""
+    if not (has_run(DEEP4_RUN) and has_run(WS_DEEP4_RUN)):
+        return ""
+    seeds = bench_cells(DEEP4_RUN)["seeds"]
+    preset = preset120k_on(seeds)
+    rows = [("two layers, 120k steps (the preset), from t = 0", preset, True, "FM"),
+            ("three layers, 60k steps, from t = 0", DEEP401_RUN, True, "FM"),
+            (f"three layers, 60k steps, warm_start_t {WARM_T:g} (the flat preset)", WS_DEEP401_RUN, True, "FM"),
+            ("four layers, 60k steps, from t = 0", DEEP4_RUN, True, "FM"),
+            (f"four layers, 60k steps, warm_start_t {WARM_T:g}", WS_DEEP4_RUN, True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, MuJoCo 4.0.1, {seeds_label(seeds)} x 100 episodes",
+                        rows)
+    short = (("the 120k preset", preset), ("three layers", DEEP401_RUN), ("the flat preset", WS_DEEP401_RUN),
+             ("four layers", DEEP4_RUN), ("four layers with the warm start", WS_DEEP4_RUN))
+    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(bench_cells(run))])
+    new = bench_cells(DEEP4_RUN)
+    lines = [
+        f"- **Four layers against three, from t = 0:** {paired_line(DEEP4_RUN, DEEP401_RUN, 'three', 'FM', 'euler')}.",
+        (f"- **With the warm start, against the flat preset:** "
+         f"{paired_line(WS_DEEP4_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
+        f"- **The warm start on four layers:** {paired_line(WS_DEEP4_RUN, DEEP4_RUN, 'them from t = 0', 'FM', 'euler')}.",
+        f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP4_RUN, preset, 'the preset', 'FM', 'euler')}.",
+        f"- Return from t = 0: {min(new['ret']):,}-{max(new['ret']):,}. Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): "
+        + "; ".join(f"seed {s} {slash(new['per_seed'][s])}%" for s in seeds) + ".",
+        f"- **Each row's worst budget:** {worst}.",
+    ]
+    return f"""
+**Four hidden layers** ({seeds_label(seeds)}, MuJoCo 4.0.1). A third layer of 256 lifted N = 1 by 26 points over two
+at 60k steps; here every member gets a fourth (`--policy.velocity_dims=[256,256,256,256]`) and nothing else changes: the
+flat preset's training, from t = 0 and with warm_start_t {WARM_T:g}, on the seeds and test episodes of the rows above.
+
+{table}
+{chr(10).join(lines)}
+- {DEEP4_VERDICT}
+
+Commands (B as in the part above, without its --dataset-root; seeds 0-1 in one run, 2-4 in another, then pooled;
+the warm start on links to their models):
+
+```bash
+V='--train-arg=--policy.velocity_dims=[256,256,256,256]'
+djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" --out runs/deep4_60k_s01
+djfm-bench run $B --steps 60000 --seeds 2 3 4 --jobs 2 "$V" --out runs/deep4_60k_s24
+for r in s01 s24; do
+  mkdir -p runs/ws02_deep4_60k_$r/train
+  for d in runs/deep4_60k_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_deep4_60k_$r/train/; done
+  djfm-bench run $B --steps 60000 --seeds $([ $r = s01 ] && echo 0 1 || echo 2 3 4) --jobs 2 "$V" \\
+    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_deep4_60k_$r
+done
+python benchmarks/pool_seeds.py runs/deep4_60k_s01 runs/deep4_60k_s24 --out runs/{DEEP4_RUN}
+python benchmarks/pool_seeds.py runs/ws02_deep4_60k_s01 runs/ws02_deep4_60k_s24 --out runs/{WS_DEEP4_RUN}
+for r in {DEEP4_RUN} {WS_DEEP4_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -4179,6 +4247,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   78.0%; from t = 0 66.2 / 83.0 / 79.4 / 84.2 / 82.6%), so it ships as `configs/walker2d_recipe_flat.json`: the best
   worst budget on 4.0.1 (76.6% against the preset's 58.4%, both at N = 1), 3.2-5.4 points below the preset at
   N = 4-64. warm_start_t 0.1 on the same models lifts N = 1 less (72.6%) and keeps N = 16-64 level with t = 0.
+  A fourth hidden layer (5 seeds, 4.0.1) does not continue the third's gain: from t = 0 54.2 / 77.6 / 81.0 / 85.6 /
+  79.0% (-12.0 and -5.4 points against three at N = 1-2, beyond chance; level at N = 4-64), and with the warm start
+  62.8% at N = 1, 13.8 points below the flat preset, which keeps three.
   A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
