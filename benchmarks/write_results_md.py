@@ -3815,8 +3815,9 @@ DEEP4_VERDICT = (
     "**A fourth layer does not continue the third's gain.** From t = 0 it is below three layers at N = 1 and 2 (-12.0\n"
     "  and -5.4 points, beyond chance) and level at N = 4-64; one seed's one-step policy falls to 18% (the other four are\n"
     "  at 53-71%, and their mean, 63.2%, is still below three layers' 66.2%). The warm start lifts its N = 1 by 8.6 points,\n"
-    "  as it does on three layers, and leaves it 13.8 points below the flat preset there (p 3.7e-07), level at N = 2-64:\n"
-    "  its worst budget is 62.8% (N = 1) against the flat preset's 76.6%. The flat preset keeps three layers.")
+    "  as it does on three layers, and leaves it 13.8 points below the flat preset there (p 3.7e-07), not beyond chance\n"
+    "  at N = 2-64 (-4.8 to +4.2 points):"
+    " its worst budget is 62.8% (N = 1) against the flat preset's 76.6%.\n  The flat preset keeps three layers.")
 
 
 def deep4_part() -> str:
