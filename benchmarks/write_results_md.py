@@ -2607,7 +2607,10 @@ def batch_commands() -> str:
     seeds = " ".join(map(str, seed_list))
     subsets = (subset_commands("recipe_walker2d_ensemble5_60k", preset60k_on(seed_list), seed_list)
                + subset_commands("ens5_120k_walker2d", preset120k_on(seed_list), seed_list))
-    return f"""djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds {seeds} --jobs 2 --train-arg=--batch_size=256
+    return f"""# (run with --train-arg=--batch_size=256, which trained at 256 while plan.json and table.md said 128; djfm-bench now
+#  refuses the flags it sets itself in --train-arg / --eval-arg, and this run's and ws02_b256_60k_walker2d's plans were
+#  corrected to batch 256 on 2026-12-24)
+djfm-bench run $B --out runs/{BATCH_RUN} --steps 60000 --seeds {seeds} --jobs 2 --batch-size 256
 python benchmarks/archive_bench.py runs/{BATCH_RUN} docs/results/{BATCH_RUN} --no-models
 python benchmarks/bench_ensemble_cost.py --sizes 1 5 --batch-sizes 128 256 --out docs/results/batch_cost
 """ + subsets
@@ -2825,7 +2828,7 @@ def batch_part() -> str:
         (f"batch 256, 60k steps, {seeds}", BATCH_RUN, True, "FM"),
         (f"batch 128, 120k steps (the preset's {seeds})", preset120k_on(seed_list), True, "FM"),
     ))
-    return f"""**A larger batch** (`--batch_size=256`, the preset's network; a {len(seed_list)}-seed screening): at the same steps it sees
+    return f"""**A larger batch** (`--batch-size 256`, the preset's network; a {len(seed_list)}-seed screening): at the same steps it sees
 twice the samples, as the 120k preset does.
 
 {table}
@@ -3677,7 +3680,7 @@ djfm-bench run $B --out runs/ws02_deep_120k_walker2d --steps 120000 --seeds 0 1 
 djfm-bench run $B --out runs/ws02_deep_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 \\
   '--train-arg=--policy.velocity_dims=[256,256,256]' --eval-arg=--policy.warm_start_t=0.2
 djfm-bench run $B --out runs/ws02_b256_60k_walker2d --steps 60000 --seeds 0 1 2 3 4 \\
-  --train-arg=--batch_size=256 --eval-arg=--policy.warm_start_t=0.2
+  --batch-size 256 --eval-arg=--policy.warm_start_t=0.2
 # the 240k models' seeds 0-3, linked as above from runs/{LONG_RUN}/train:
 djfm-bench run $B --out runs/{WARM_LONG_RUN} --steps 240000 --seeds 0 1 2 3 --eval-arg=--policy.warm_start_t=0.2
 # the dose, seeds 0-1 (links to the 120k three-layer models as above, into runs/ws0X_deep_120k_walker2d/train):

@@ -54,6 +54,30 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+# lerobot-train / lerobot-eval flags djfm-bench sets itself, and the option of its own that sets each: passed again
+# through --train-arg / --eval-arg they would win on the command line while plan.json and the table state the bench's value.
+OWNED_TRAIN_FLAGS = {
+    "--config_path": "--config-dir", "--steps": "--steps or --epochs", "--batch_size": "--batch-size", "--seed": "--seeds",
+    "--save_freq": "--save-every-steps", "--output_dir": "--out", "--dataset.root": "--dataset-root",
+    "--dataset.repo_id": "--episodes or --dataset-root", "--job_name": "--out (each model's job is named by the bench)",
+}
+OWNED_EVAL_FLAGS = {
+    "--policy.path": "--out (each cell's checkpoint is the bench's)", "--policy.solver": "--solvers",
+    "--policy.num_inference_steps": "--n-values", "--eval.n_episodes": "--eval-episodes",
+    "--eval.batch_size": "--eval-batch-size", "--eval.use_async_envs": "--async-envs",
+    "--seed": "--seeds (the test episodes are seeded from them)", "--output_dir": "--out", "--env.type": "the task",
+    "--env.task": "the task",
+}
+
+
+def _check_not_owned(parser, option: str, extra: list[str], owned: dict[str, str]) -> None:
+    for arg in extra:
+        flag = arg.split("=", 1)[0].strip()
+        if flag in owned:
+            parser.error(f"{option}={arg}: djfm-bench sets {flag} itself; use {owned[flag]} (an override there "
+                         "would train or evaluate with a value that plan.json and the table do not show)")
+
+
 def _check_positive(parser, **values) -> None:
     for name, value in values.items():
         if value is not None and value < 1:
@@ -74,6 +98,8 @@ def main(argv: list[str] | None = None) -> int:
                     save_every_steps=args.save_every_steps)
     for n in args.n_values:
         _check_positive(parser, n_values=n)
+    _check_not_owned(parser, "--train-arg", args.train_arg, OWNED_TRAIN_FLAGS)
+    _check_not_owned(parser, "--eval-arg", args.eval_arg, OWNED_EVAL_FLAGS)
     task = TASKS[args.task]
     plan = BenchPlan(
         task=task, out=args.out, seeds=args.seeds, models=args.models, solvers=args.solvers,
