@@ -3701,7 +3701,7 @@ for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws02_240k ws01_deep_120k ws0
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
 {subset_commands(DEEP_LONG_RUN, "deep120k_seeds01_walker2d", (0, 1))}{subset_commands("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", (0, 1))}```
-{deep401_part()}{deep4_part()}
+{deep401_part()}{deep4_part()}{deep_b256_part()}
 """
 
 
@@ -3876,6 +3876,71 @@ done
 python benchmarks/pool_seeds.py runs/deep4_60k_s01 runs/deep4_60k_s24 --out runs/{DEEP4_RUN}
 python benchmarks/pool_seeds.py runs/ws02_deep4_60k_s01 runs/ws02_deep4_60k_s24 --out runs/{WS_DEEP4_RUN}
 for r in {DEEP4_RUN} {WS_DEEP4_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
+
+
+# three layers and batch 256 at 60k steps, seeds 0-1 (a screening: seeds 2-4 are for a later session, to pool with these)
+DEEP_B256_RUN, WS_DEEP_B256_RUN = "deep_b256_60k_s01_walker2d", "ws02_deep_b256_60k_s01_walker2d"
+DEEP401_SEEDS01 = ("deep60k401_seeds01_walker2d", "ws02_deep60k401_seeds01_walker2d")  # the flat preset's models, seeds 0-1
+DEEP_B256_VERDICT = (
+    "**A one-step gain without the warm start, on two seeds.** From t = 0 batch 256 lifts N = 1 by 12.5 points (beyond\n"
+    "  chance) and is 3.5-6.0 points lower at N = 2-16 (not beyond chance), the trade the warm start makes; with the warm\n"
+    "  start on top it is level with the flat preset at every N (-1.5 to +4.5). Its worst budget from t = 0, 72.5% (N = 2),\n"
+    "  is 2.5 points above the flat preset's on these seeds (70.0%, N = 2), well inside either cell's interval. Two-seed\n"
+    "  readings have not held over five seeds before (the sections above), so seeds 2-4 decide; the flat preset is unchanged.")
+
+
+def deep_b256_part() -> str:
+    """Three layers with batch 256 (twice the samples at the flat preset's 60k steps), from t = 0 and with the warm start,
+    against the flat preset's models on the same seeds and test episodes: the two N = 1 gains of 60k training together."""
+    if not (has_run(DEEP_B256_RUN) and has_run(WS_DEEP_B256_RUN)):
+        return ""
+    seeds = bench_cells(DEEP_B256_RUN)["seeds"]
+    cold, warm = (run_on((run,), seeds, run) for run in DEEP401_SEEDS01)
+    rows = [("three layers, batch 128, from t = 0", cold, True, "FM"),
+            (f"three layers, batch 128, warm_start_t {WARM_T:g} (the flat preset)", warm, True, "FM"),
+            ("three layers, batch 256, from t = 0", DEEP_B256_RUN, True, "FM"),
+            (f"three layers, batch 256, warm_start_t {WARM_T:g}", WS_DEEP_B256_RUN, True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks), 60k steps, Euler, noise_scale 0, MuJoCo 4.0.1, {seeds_label(seeds)} x 100 "
+                        "episodes", rows)
+    short = (("batch 128", cold), ("the flat preset", warm), ("batch 256", DEEP_B256_RUN),
+             ("batch 256 with the warm start", WS_DEEP_B256_RUN))
+    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(bench_cells(run))])
+    lines = [
+        f"- **Batch 256 against 128, from t = 0:** {paired_line(DEEP_B256_RUN, cold, 'batch 128', 'FM', 'euler')}.",
+        (f"- **With the warm start, against the flat preset:** "
+         f"{paired_line(WS_DEEP_B256_RUN, warm, 'the flat preset', 'FM', 'euler')}."),
+        f"- **The warm start on batch 256:** {paired_line(WS_DEEP_B256_RUN, DEEP_B256_RUN, 'them from t = 0', 'FM', 'euler')}.",
+        f"- **Each row's worst budget:** {worst}.",
+    ]
+    return f"""
+**Three layers and batch 256** ({seeds_label(seeds)}: a screening, MuJoCo 4.0.1). On two layers batch 256 lifted N = 1 by
+10 points at the same 60k steps (above); here the flat preset's three-layer ensemble gets it (`--batch-size 256`, 1.41x
+the cost of a batch-128 step on two layers, `docs/results/batch_cost`), from t = 0 and with warm_start_t {WARM_T:g}, against
+the flat preset's models on their seeds and test episodes.
+
+{table}
+{chr(10).join(lines)}
+- {DEEP_B256_VERDICT}
+
+Commands (B as in the part above; seeds 2-4 with `--seeds 2 3 4 --out runs/deep_b256_60k_s24` and the same warm-start
+step, then pooled with these archives by `benchmarks/pool_seeds.py`):
+
+```bash
+V='--train-arg=--policy.velocity_dims=[256,256,256]'
+djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" --batch-size 256 --out runs/deep_b256_60k_s01
+mkdir -p runs/ws02_deep_b256_60k_s01/train
+for d in runs/deep_b256_60k_s01/train/*; do ln -sfn $(realpath $d) runs/ws02_deep_b256_60k_s01/train/; done
+djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" --batch-size 256 --eval-arg=--policy.warm_start_t=0.2 \\
+  --out runs/ws02_deep_b256_60k_s01
+for r in deep60k401 ws02_deep60k401; do
+  python benchmarks/pool_seeds.py docs/results/${{r}}_walker2d --seeds 0 1 --out runs/${{r}}_seeds01_walker2d
+  python benchmarks/archive_bench.py runs/${{r}}_seeds01_walker2d docs/results/${{r}}_seeds01_walker2d --no-models
+done
+for r in deep_b256_60k_s01 ws02_deep_b256_60k_s01; do
+  python benchmarks/archive_bench.py runs/$r docs/results/${{r}}_walker2d --no-models
+done
 ```
 """
 
@@ -4253,7 +4318,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   N = 4-64. warm_start_t 0.1 on the same models lifts N = 1 less (72.6%) and keeps N = 16-64 level with t = 0.
   A fourth hidden layer (5 seeds, 4.0.1) does not continue the third's gain: from t = 0 54.2 / 77.6 / 81.0 / 85.6 /
   79.0% (-12.0 and -5.4 points against three at N = 1-2, beyond chance; level at N = 4-64), and with the warm start
-  62.8% at N = 1, 13.8 points below the flat preset, which keeps three.
+  62.8% at N = 1, 13.8 points below the flat preset, which keeps three. Batch 256 on three layers (seeds 0-1, a
+  screening) lifts N = 1 from t = 0 by 12.5 points and is level with the flat preset at its worst budget there (72.5%
+  against 70.0%, both N = 2); seeds 2-4 are not run yet.
   A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
