@@ -2073,6 +2073,11 @@ def worst_budget(row: dict) -> tuple[float, int]:
     return min(zip(row["surv"], row["n"]))
 
 
+def worst_budgets_line(named_runs) -> str:
+    """'name W% (N = n); ...' for (name, archived run) pairs: each run's worst budget, for a part's summary line."""
+    return "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in named_runs for w, n in [worst_budget(bench_cells(run))])
+
+
 @cache
 def worst_budget_rows(task: str) -> list[tuple]:
     """(worst survival %, its N, mean over N, run, method, plan) of every archived run that qualifies, best first."""
@@ -3756,7 +3761,7 @@ def deep401_part() -> str:
     short = (("the 120k preset", preset), ("two layers at 60k", preset60), ("three layers on 4.2.0", old_cold),
              ("with the warm start", old_warm), ("three layers retrained on 4.0.1", DEEP401_RUN), ("with the warm start", WS_DEEP401_RUN),
              (f"with warm_start_t {WS01_T:g}", WS01_DEEP401_RUN))
-    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(bench_cells(run))])
+    worst = worst_budgets_line(short)
     same = [repeated_returns(new, old, seeds) for new, old in ((DEEP401_RUN, old_cold), (WS_DEEP401_RUN, old_warm))]
     other = repeated_returns("fitbase_preset60k_s0", "recipe_walker2d_ensemble5_60k", (0,), n_values=(4,))
     lines = [
@@ -3819,8 +3824,8 @@ DEEP4_VERDICT = (
     "  and -5.4 points, beyond chance) and level at N = 4-64; one seed's one-step policy falls to 18% (the other four are\n"
     "  at 53-71%, and their mean, 63.2%, is still below three layers' 66.2%). The warm start lifts its N = 1 by 8.6 points,\n"
     "  as it does on three layers, and leaves it 13.8 points below the flat preset there (p 3.7e-07), not beyond chance\n"
-    "  at N = 2-64 (-4.8 to +4.2 points):"
-    " its worst budget is 62.8% (N = 1) against the flat preset's 76.6%.\n  The flat preset keeps three layers.")
+    "  at N = 2-64 (-4.8 to +4.2 points): its worst budget is 62.8% (N = 1) against the flat preset's 76.6%.\n"
+    "  The flat preset keeps three layers.")
 
 
 def deep4_part() -> str:
@@ -3828,7 +3833,8 @@ def deep4_part() -> str:
     retrained on the same simulator) and the 120k preset on the same seeds and test episodes."""
     if not (has_run(DEEP4_RUN) and has_run(WS_DEEP4_RUN)):
         return ""
-    seeds = bench_cells(DEEP4_RUN)["seeds"]
+    new = bench_cells(DEEP4_RUN)
+    seeds = new["seeds"]
     preset = preset120k_on(seeds)
     rows = [("two layers, 120k steps (the preset), from t = 0", preset, True, "FM"),
             ("three layers, 60k steps, from t = 0", DEEP401_RUN, True, "FM"),
@@ -3839,8 +3845,7 @@ def deep4_part() -> str:
                         rows)
     short = (("the 120k preset", preset), ("three layers", DEEP401_RUN), ("the flat preset", WS_DEEP401_RUN),
              ("four layers", DEEP4_RUN), ("four layers with the warm start", WS_DEEP4_RUN))
-    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(bench_cells(run))])
-    new = bench_cells(DEEP4_RUN)
+    worst = worst_budgets_line(short)
     lines = [
         f"- **Four layers against three, from t = 0:** {paired_line(DEEP4_RUN, DEEP401_RUN, 'three', 'FM', 'euler')}.",
         (f"- **With the warm start, against the flat preset:** "
@@ -3906,7 +3911,7 @@ def deep_b256_part() -> str:
                         "episodes", rows)
     short = (("batch 128", cold), ("the flat preset", warm), ("batch 256", DEEP_B256_RUN),
              ("batch 256 with the warm start", WS_DEEP_B256_RUN))
-    worst = "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in short for w, n in [worst_budget(bench_cells(run))])
+    worst = worst_budgets_line(short)
     lines = [
         f"- **Batch 256 against 128, from t = 0:** {paired_line(DEEP_B256_RUN, cold, 'batch 128', 'FM', 'euler')}.",
         (f"- **With the warm start, against the flat preset:** "
