@@ -1655,7 +1655,10 @@ PEN_PUSH_401_RUNS = (
     ("+ observation noise, std 0.05 (training only), retrained 2026-12-22", "sc025_obsnoise_pen_mujoco401", False),
     ("the retrained preset sampled with noise_scale 0.75 (the same models)", "sc025_pen_noise0.75_mujoco401", False),
     ("the retrained preset sampled with noise_scale 1.25 (the same models)", "sc025_pen_noise1.25_mujoco401", False),
+    ("+ batch 256 (30k steps: twice the samples), trained 2026-12-24", "sc025_b256_pen_30k", False),
 )
+PEN_B256_VERDICT = ("Level at every N; its seeds spread wider (73-92% a cell against the preset's 77-86%). On Walker2d batch\n"
+                    "  256 lifted the one-step policy; on pen N = 1 is the lowest cell (3.6 points, p 0.085), so the preset keeps 128.")
 PEN_NOISE_SCALES = ("0.75", "1.25")  # the sampler's width around 1 on the retrained preset, MuJoCo 4.0.1
 PEN_PUSH_420_RUNS = (
     ("the preset retrained (2026-12-21)", PEN_PRESET_ON["4.2.0"], True),
@@ -1751,6 +1754,11 @@ def pen_push_findings() -> str:
         wider = bench_cells(near[-1][1], "FM-DJ")["surv"]
         assert near[-1][0] == "1.25" and all(x < y for x, y in zip(wider, bench_cells(base, "FM-DJ")["surv"])), \
             "reword the noise-scale finding"
+    if has_run("sc025_b256_pen_30k"):
+        lines.append(
+            f"- **Batch 256 (twice the samples at the preset's 30k steps) gives** "
+            f"{on_own_engine('sc025_b256_pen_30k', 'the retrained preset')}.\n"
+            f"  {PEN_B256_VERDICT}")
     return "\n".join(lines) + "\n"
 
 
@@ -1774,7 +1782,8 @@ with noise_scale 1.5.
 
 These ran on MuJoCo 4.2.0 (the section "The physics engine"), and each is paired with the preset
 retrained and run on the same simulator. Observation noise, the one change that had looked higher there,
-was retrained and run again on 4.0.1, the simulator that recorded the data, beside the same retrained preset.
+was retrained and run again on 4.0.1, the simulator that recorded the data, beside the same retrained preset;
+batch 256 (later) was trained and run on 4.0.1 alone.
 {pen_retrain_note()}
 
 {rows_401}
@@ -1807,7 +1816,11 @@ for r in sc025_chunk4_pen_30k sc025_chunk4_first_pen_30k sc025_chunk4_open4_pen_
   sc025_obsnoise_pen_30k recipe_chunk4_pen_30k sc025_pen_60k_noise1.5 sc025_obsnoise_pen_30k_noise1.5; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 # on MuJoCo 4.0.1 (constraints.txt; 2026-12-22): observation noise retrained, the retrained preset's models again
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.obs_noise_std=0.05 --out runs/sc025_obsnoise_pen_mujoco401
-{PEN_REPRO_401_COMMANDS}```
+{PEN_REPRO_401_COMMANDS}# batch 256 (2026-12-24)
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 --batch-size 256 \\
+  --out runs/sc025_b256_pen_30k
+python benchmarks/archive_bench.py runs/sc025_b256_pen_30k docs/results/sc025_b256_pen_30k --no-models
+```
 """
 
 
@@ -2055,6 +2068,9 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "deep60k401_walker2d": "three hidden layers, retrained", "ws02_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.2",
     "ws01_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.1",
     "deep4_60k_walker2d": "four hidden layers", "ws02_deep4_60k_walker2d": "four hidden layers, warm_start_t 0.2",
+    "deep_b256_60k_walker2d": "three hidden layers, batch 256",
+    "ws02_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.2",
+    "ws01_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.1",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
     "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
@@ -2062,7 +2078,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "sc025_pen_repro_mujoco401": "the shortcut preset, retrained", "sc025_pen_60k": "the shortcut preset at twice its steps",
     "sc025_obsnoise_pen_30k": "shortcut preset, observation noise 0.05", "sc025_obsnoise_pen_mujoco401": "shortcut preset, observation noise 0.05",
     "sc025_deep_obsnoise_pen_30k": "shortcut preset, three hidden layers, observation noise 0.05",
-    "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "selfimit_pen": "shortcut preset, its own successes appended",
+    "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "sc025_b256_pen_30k": "shortcut preset, batch 256", "selfimit_pen": "shortcut preset, its own successes appended",
     "selfimit2_pen": "shortcut preset, its own successes appended (round 2)", "selfimit3_pen": "shortcut preset, its own successes appended (round 3)",
 }
 WORST_PRESETS = {"walker2d": "ens5_120k_walker2d", "pen": "sc025_pen_30k_10seeds"}
@@ -3885,67 +3901,79 @@ for r in {DEEP4_RUN} {WS_DEEP4_RUN}; do python benchmarks/archive_bench.py runs/
 """
 
 
-# three layers and batch 256 at 60k steps, seeds 0-1 (a screening: seeds 2-4 are for a later session, to pool with these)
-DEEP_B256_RUN, WS_DEEP_B256_RUN = "deep_b256_60k_s01_walker2d", "ws02_deep_b256_60k_s01_walker2d"
-DEEP401_SEEDS01 = ("deep60k401_seeds01_walker2d", "ws02_deep60k401_seeds01_walker2d")  # the flat preset's models, seeds 0-1
+# three layers and batch 256 at 60k steps, 5 seeds (seeds 0-1 were a screening in session 29, seeds 2-4 pooled with them)
+DEEP_B256_RUN, WS_DEEP_B256_RUN = "deep_b256_60k_walker2d", "ws02_deep_b256_60k_walker2d"
+WS01_DEEP_B256_RUN = "ws01_deep_b256_60k_walker2d"  # warm_start_t 0.1 on the same models, seeds 0-4 in one run
 DEEP_B256_VERDICT = (
-    "**A one-step gain without the warm start, on two seeds.** From t = 0 batch 256 lifts N = 1 by 12.5 points (beyond\n"
-    "  chance) and is 3.5-6.0 points lower at N = 2-16 (not beyond chance), the trade the warm start makes; with the warm\n"
-    "  start on top it is level with the flat preset at every N (-1.5 to +4.5). Its worst budget from t = 0, 72.5% (N = 2),\n"
-    "  is 2.5 points above the flat preset's on these seeds (70.0%, N = 2), well inside either cell's interval. Two-seed\n"
-    "  readings have not held over five seeds before (the sections above), so seeds 2-4 decide; the flat preset is unchanged.")
+    "**Batch 256 makes the same trade as the warm start, and the two do not add up.** From t = 0 it lifts N = 1 by\n"
+    "  6.0 points and costs 5.0 at N = 2 and 16 (all three beyond chance); the seed-0-1 screening's +12.5 at N = 1\n"
+    "  halved over five seeds. With warm_start_t 0.2 on top it is level with the flat preset at N = 1 (+0.8) and lower at\n"
+    "  N = 2 (-5.4, beyond chance), with its worst budget at N = 64 (73.6%); with 0.1 no N is beyond chance either way\n"
+    "  and its worst budget is 73.6% at N = 1. Every batch-256 row's worst budget (72.2-73.6%) is below the flat preset's\n"
+    "  76.6%, at 1.41x the cost of a training step: the flat preset keeps batch 128.")
 
 
 def deep_b256_part() -> str:
     """Three layers with batch 256 (twice the samples at the flat preset's 60k steps), from t = 0 and with the warm start,
     against the flat preset's models on the same seeds and test episodes: the two N = 1 gains of 60k training together."""
-    if not (has_run(DEEP_B256_RUN) and has_run(WS_DEEP_B256_RUN)):
+    if not all(has_run(run) for run in (DEEP_B256_RUN, WS_DEEP_B256_RUN, WS01_DEEP_B256_RUN)):
         return ""
-    seeds = bench_cells(DEEP_B256_RUN)["seeds"]
-    cold, warm = (run_on((run,), seeds, run) for run in DEEP401_SEEDS01)
-    rows = [("three layers, batch 128, from t = 0", cold, True, "FM"),
-            (f"three layers, batch 128, warm_start_t {WARM_T:g} (the flat preset)", warm, True, "FM"),
+    new = bench_cells(DEEP_B256_RUN)
+    seeds = new["seeds"]
+    rows = [("three layers, batch 128, from t = 0", DEEP401_RUN, True, "FM"),
+            (f"three layers, batch 128, warm_start_t {WARM_T:g} (the flat preset)", WS_DEEP401_RUN, True, "FM"),
             ("three layers, batch 256, from t = 0", DEEP_B256_RUN, True, "FM"),
-            (f"three layers, batch 256, warm_start_t {WARM_T:g}", WS_DEEP_B256_RUN, True, "FM")]
+            (f"three layers, batch 256, warm_start_t {WARM_T:g}", WS_DEEP_B256_RUN, True, "FM"),
+            (f"three layers, batch 128, warm_start_t {WS01_T:g}", WS01_DEEP401_RUN, True, "FM"),
+            (f"three layers, batch 256, warm_start_t {WS01_T:g}", WS01_DEEP_B256_RUN, True, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks), 60k steps, Euler, noise_scale 0, MuJoCo 4.0.1, {seeds_label(seeds)} x 100 "
                         "episodes", rows)
-    short = (("batch 128", cold), ("the flat preset", warm), ("batch 256", DEEP_B256_RUN),
-             ("batch 256 with the warm start", WS_DEEP_B256_RUN))
+    short = (("batch 128", DEEP401_RUN), ("the flat preset", WS_DEEP401_RUN), ("batch 256", DEEP_B256_RUN),
+             (f"batch 256, warm_start_t {WARM_T:g}", WS_DEEP_B256_RUN), (f"batch 256, warm_start_t {WS01_T:g}", WS01_DEEP_B256_RUN))
     worst = worst_budgets_line(short)
     lines = [
-        f"- **Batch 256 against 128, from t = 0:** {paired_line(DEEP_B256_RUN, cold, 'batch 128', 'FM', 'euler')}.",
+        f"- **Batch 256 against 128, from t = 0:** {paired_line(DEEP_B256_RUN, DEEP401_RUN, 'batch 128', 'FM', 'euler')}.",
         (f"- **With the warm start, against the flat preset:** "
-         f"{paired_line(WS_DEEP_B256_RUN, warm, 'the flat preset', 'FM', 'euler')}."),
+         f"{paired_line(WS_DEEP_B256_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
         f"- **The warm start on batch 256:** {paired_line(WS_DEEP_B256_RUN, DEEP_B256_RUN, 'them from t = 0', 'FM', 'euler')}.",
+        (f"- **warm_start_t {WS01_T:g} on batch 256, against the flat preset:** "
+         f"{paired_line(WS01_DEEP_B256_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
+        (f"- **warm_start_t {WS01_T:g} on batch 256, against them from t = 0:** "
+         f"{paired_line(WS01_DEEP_B256_RUN, DEEP_B256_RUN, 'them from t = 0', 'FM', 'euler')}."),
+        f"- Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): "
+        + "; ".join(f"seed {s} {slash(new['per_seed'][s])}%" for s in seeds) + ".",
         f"- **Each row's worst budget:** {worst}.",
     ]
     return f"""
-**Three layers and batch 256** ({seeds_label(seeds)}: a screening, MuJoCo 4.0.1). On two layers batch 256 lifted N = 1 by
-10 points at the same 60k steps (above); here the flat preset's three-layer ensemble gets it (`--batch-size 256`, 1.41x
-the cost of a batch-128 step on two layers, `docs/results/batch_cost`), from t = 0 and with warm_start_t {WARM_T:g}, against
-the flat preset's models on their seeds and test episodes.
+**Three layers and batch 256** ({seeds_label(seeds)}, MuJoCo 4.0.1). On two layers batch 256 lifted N = 1 by 10 points at the
+same 60k steps (above); here the flat preset's three-layer ensemble gets it (`--batch-size 256`, 1.41x the cost of a
+batch-128 step on two layers, `docs/results/batch_cost`), from t = 0 and with warm_start_t {WARM_T:g}, against the flat
+preset's models on their seeds and test episodes; warm_start_t {WS01_T:g} too, on the same models.
 
 {table}
 {chr(10).join(lines)}
 - {DEEP_B256_VERDICT}
 
-Commands (B as in the part above; seeds 2-4 with `--seeds 2 3 4 --out runs/deep_b256_60k_s24` and the same warm-start
-step, then pooled with these archives by `benchmarks/pool_seeds.py`):
+Commands (B as in the part above; seeds 0-1 in one run, 2-4 in another, then pooled; the warm start on links to their
+models):
 
 ```bash
 V='--train-arg=--policy.velocity_dims=[256,256,256]'
 djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" --batch-size 256 --out runs/deep_b256_60k_s01
-mkdir -p runs/ws02_deep_b256_60k_s01/train
-for d in runs/deep_b256_60k_s01/train/*; do ln -sfn $(realpath $d) runs/ws02_deep_b256_60k_s01/train/; done
-djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" --batch-size 256 --eval-arg=--policy.warm_start_t=0.2 \\
-  --out runs/ws02_deep_b256_60k_s01
-for r in deep60k401 ws02_deep60k401; do
-  python benchmarks/pool_seeds.py docs/results/${{r}}_walker2d --seeds 0 1 --out runs/${{r}}_seeds01_walker2d
-  python benchmarks/archive_bench.py runs/${{r}}_seeds01_walker2d docs/results/${{r}}_seeds01_walker2d --no-models
+djfm-bench run $B --steps 60000 --seeds 2 3 4 --jobs 2 "$V" --batch-size 256 --out runs/deep_b256_60k_s24
+for r in s01 s24; do
+  mkdir -p runs/ws02_deep_b256_60k_$r/train
+  for d in runs/deep_b256_60k_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_deep_b256_60k_$r/train/; done
+  djfm-bench run $B --steps 60000 --seeds $([ $r = s01 ] && echo 0 1 || echo 2 3 4) --jobs 2 "$V" --batch-size 256 \\
+    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_deep_b256_60k_$r
 done
-for r in deep_b256_60k_s01 ws02_deep_b256_60k_s01; do
-  python benchmarks/archive_bench.py runs/$r docs/results/${{r}}_walker2d --no-models
-done
+mkdir -p runs/{WS01_DEEP_B256_RUN}/train
+for d in runs/deep_b256_60k_s01/train/* runs/deep_b256_60k_s24/train/*; do ln -sfn $(realpath $d) runs/{WS01_DEEP_B256_RUN}/train/; done
+djfm-bench run $B --steps 60000 --seeds 0 1 2 3 4 --jobs 2 "$V" --batch-size 256 --eval-arg=--policy.warm_start_t=0.1 \\
+  --out runs/{WS01_DEEP_B256_RUN}
+python benchmarks/pool_seeds.py runs/deep_b256_60k_s01 runs/deep_b256_60k_s24 --out runs/{DEEP_B256_RUN}
+python benchmarks/pool_seeds.py runs/ws02_deep_b256_60k_s01 runs/ws02_deep_b256_60k_s24 --out runs/{WS_DEEP_B256_RUN}
+for r in {DEEP_B256_RUN} {WS_DEEP_B256_RUN} {WS01_DEEP_B256_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -4323,9 +4351,10 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   N = 4-64. warm_start_t 0.1 on the same models lifts N = 1 less (72.6%) and keeps N = 16-64 level with t = 0.
   A fourth hidden layer (5 seeds, 4.0.1) does not continue the third's gain: from t = 0 54.2 / 77.6 / 81.0 / 85.6 /
   79.0% (-12.0 and -5.4 points against three at N = 1-2, beyond chance; level at N = 4-64), and with the warm start
-  62.8% at N = 1, 13.8 points below the flat preset, which keeps three. Batch 256 on three layers (seeds 0-1, a
-  screening) lifts N = 1 from t = 0 by 12.5 points and is level with the flat preset at its worst budget there (72.5%
-  against 70.0%, both N = 2); seeds 2-4 are not run yet.
+  62.8% at N = 1, 13.8 points below the flat preset, which keeps three. Batch 256 on three layers (5 seeds, 4.0.1)
+  lifts N = 1 from t = 0 by 6.0 points and costs 5.0 at N = 2 and 16 (72.2 / 78.0 / 80.0 / 79.2 / 81.2%; the seed-0-1
+  screening had +12.5 at N = 1); with warm_start_t 0.2 or 0.1 on top its worst budget is 73.6%, below the flat
+  preset's 76.6%, which keeps batch 128.
   A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
