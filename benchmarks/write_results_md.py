@@ -3940,7 +3940,7 @@ def deep_b256_part() -> str:
          f"{paired_line(WS01_DEEP_B256_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
         (f"- **warm_start_t {WS01_T:g} on batch 256, against them from t = 0:** "
          f"{paired_line(WS01_DEEP_B256_RUN, DEEP_B256_RUN, 'them from t = 0', 'FM', 'euler')}."),
-        f"- Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): "
+        "- Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): "
         + "; ".join(f"seed {s} {slash(new['per_seed'][s])}%" for s in seeds) + ".",
         f"- **Each row's worst budget:** {worst}.",
     ]
