@@ -2078,7 +2078,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "sc025_pen_repro_mujoco401": "the shortcut preset, retrained", "sc025_pen_60k": "the shortcut preset at twice its steps",
     "sc025_obsnoise_pen_30k": "shortcut preset, observation noise 0.05", "sc025_obsnoise_pen_mujoco401": "shortcut preset, observation noise 0.05",
     "sc025_deep_obsnoise_pen_30k": "shortcut preset, three hidden layers, observation noise 0.05",
-    "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "sc025_b256_pen_30k": "shortcut preset, batch 256", "selfimit_pen": "shortcut preset, its own successes appended",
+    "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "sc025_b256_pen_30k": "shortcut preset, batch 256", "sc025_ema4_pen_30k": "shortcut preset, EMA 0.9999", "selfimit_pen": "shortcut preset, its own successes appended",
     "selfimit2_pen": "shortcut preset, its own successes appended (round 2)", "selfimit3_pen": "shortcut preset, its own successes appended (round 3)",
 }
 WORST_PRESETS = {"walker2d": "ens5_120k_walker2d", "pen": "sc025_pen_30k_10seeds"}
@@ -2087,6 +2087,12 @@ WORST_PRESETS = {"walker2d": "ens5_120k_walker2d", "pen": "sc025_pen_30k_10seeds
 def worst_budget(row: dict) -> tuple[float, int]:
     """A bench_cells row's lowest survival % over N and the N where it is (the first such N on a tie)."""
     return min(zip(row["surv"], row["n"]))
+
+
+def each_seed(run: str) -> str:
+    """'seed 0 a / b / c / d / e%; seed 1 ...': an archived run's survival per seed over N, for a part's per-seed line."""
+    cells = bench_cells(run)
+    return "; ".join(f"seed {s} {slash(cells['per_seed'][s])}%" for s in cells["seeds"])
 
 
 def worst_budgets_line(named_runs) -> str:
@@ -3722,7 +3728,7 @@ for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws02_240k ws01_deep_120k ws0
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
 {subset_commands(DEEP_LONG_RUN, "deep120k_seeds01_walker2d", (0, 1))}{subset_commands("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", (0, 1))}```
-{deep401_part()}{deep4_part()}{deep_b256_part()}
+{deep401_part()}{deep4_part()}{deep_b256_part()}{ema_part()}
 """
 
 
@@ -3868,8 +3874,8 @@ def deep4_part() -> str:
          f"{paired_line(WS_DEEP4_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
         f"- **The warm start on four layers:** {paired_line(WS_DEEP4_RUN, DEEP4_RUN, 'them from t = 0', 'FM', 'euler')}.",
         f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP4_RUN, preset, 'the preset', 'FM', 'euler')}.",
-        f"- Return from t = 0: {min(new['ret']):,}-{max(new['ret']):,}. Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): "
-        + "; ".join(f"seed {s} {slash(new['per_seed'][s])}%" for s in seeds) + ".",
+        (f"- Return from t = 0: {min(new['ret']):,}-{max(new['ret']):,}. Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): "
+         f"{each_seed(DEEP4_RUN)}."),
         f"- **Each row's worst budget:** {worst}.",
     ]
     return f"""
@@ -3940,8 +3946,7 @@ def deep_b256_part() -> str:
          f"{paired_line(WS01_DEEP_B256_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
         (f"- **warm_start_t {WS01_T:g} on batch 256, against them from t = 0:** "
          f"{paired_line(WS01_DEEP_B256_RUN, DEEP_B256_RUN, 'them from t = 0', 'FM', 'euler')}."),
-        "- Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): "
-        + "; ".join(f"seed {s} {slash(new['per_seed'][s])}%" for s in seeds) + ".",
+        f"- Each seed's survival from t = 0 (N = 1 / 2 / 4 / 16 / 64): {each_seed(DEEP_B256_RUN)}.",
         f"- **Each row's worst budget:** {worst}.",
     ]
     return f"""
@@ -3975,6 +3980,79 @@ python benchmarks/pool_seeds.py runs/deep_b256_60k_s01 runs/deep_b256_60k_s24 --
 python benchmarks/pool_seeds.py runs/ws02_deep_b256_60k_s01 runs/ws02_deep_b256_60k_s24 --out runs/{WS_DEEP_B256_RUN}
 for r in {DEEP_B256_RUN} {WS_DEEP_B256_RUN} {WS01_DEEP_B256_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
+"""
+
+
+# a longer EMA (decay 0.9999 instead of 0.999) on both tasks' best models: Walker2d's flat preset training (seeds 0-1, a
+# screening) from t = 0 and with its warm start, and the pen shortcut preset (seeds 0-4), each against its own models
+EMA_RUN, WS_EMA_RUN, PEN_EMA_RUN = "ema4_deep60k_s01_walker2d", "ws02_ema4_deep60k_s01_walker2d", "sc025_ema4_pen_30k"
+DEEP401_SEEDS01 = ("deep60k401_seeds01_walker2d", "ws02_deep60k401_seeds01_walker2d")  # the flat preset's models, seeds 0-1
+EMA_VERDICT = (
+    "**On Walker2d, a screening that leaves it open.** From t = 0 the longer average is level with 0.999 (-6.0 to +0.5\n"
+    "  points, none beyond chance). With the warm start it is level with the flat preset except at N = 2 (+8.5, p 0.05),\n"
+    "  and its worst budget is 75.5% (N = 4) against the flat preset's 70.0% (N = 2) on these seeds; the warm start lifts\n"
+    "  its N = 1 by 21.0 points (seed 1 from 43% to 69%). Two-seed readings have not held over five seeds before (batch 256\n"
+    "  on three layers: +12.5 at N = 1 on seeds 0-1, +6.0 over five), so seeds 2-4 decide; the presets keep 0.999.")
+PEN_EMA_VERDICT = "VERDICT"
+
+
+def ema_part() -> str:
+    """EMA decay 0.9999 against the presets' 0.999, on the Walker2d flat preset's training and the pen shortcut preset."""
+    if not (has_run(EMA_RUN) and has_run(WS_EMA_RUN)):
+        return ""
+    seeds = bench_cells(EMA_RUN)["seeds"]
+    cold = run_on((DEEP401_RUN, DEEP401_SEEDS01[0]), seeds, "three-layer")
+    warm = run_on((WS_DEEP401_RUN, DEEP401_SEEDS01[1]), seeds, "flat-preset")
+    walker = method_rows(f"Walker2d ensemble (5 networks, three layers), 60k steps, Euler, noise_scale 0, MuJoCo 4.0.1, "
+                         f"{seeds_label(seeds)} x 100 episodes",
+                         [("EMA 0.999, from t = 0", cold, True, "FM"),
+                          (f"EMA 0.999, warm_start_t {WARM_T:g} (the flat preset)", warm, True, "FM"),
+                          ("EMA 0.9999, from t = 0", EMA_RUN, True, "FM"),
+                          (f"EMA 0.9999, warm_start_t {WARM_T:g}", WS_EMA_RUN, True, "FM")])
+    worst = worst_budgets_line((("EMA 0.999", cold), ("the flat preset", warm), ("EMA 0.9999", EMA_RUN),
+                                (f"EMA 0.9999, warm_start_t {WARM_T:g}", WS_EMA_RUN)))
+    lines = [
+        f"- **Walker2d, from t = 0:** {paired_line(EMA_RUN, cold, 'EMA 0.999', 'FM', 'euler')}.",
+        f"- **Walker2d, with the warm start:** {paired_line(WS_EMA_RUN, warm, 'the flat preset', 'FM', 'euler')}.",
+        f"- **Walker2d, each row's worst budget:** {worst}.",
+        (f"- Walker2d, each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(EMA_RUN)}; with the warm "
+         f"start: {each_seed(WS_EMA_RUN)}."),
+        f"- {EMA_VERDICT}",
+    ]
+    pen = ""
+    if has_run(PEN_EMA_RUN):
+        pen_base = PEN_PRESET_ON[engine(PEN_EMA_RUN)]
+        pen = method_rows(f"pen, dense-jump, noise_scale 1, {seeds_label(bench_cells(PEN_EMA_RUN, 'FM-DJ')['seeds'])} x 100 "
+                          f"episodes, MuJoCo {engine(PEN_EMA_RUN)}",
+                          [("the shortcut preset (EMA 0.999), retrained", pen_base, True),
+                           ("the shortcut preset with EMA 0.9999", PEN_EMA_RUN, True)])
+        lines.append(f"- **Pen:** {on_own_engine(PEN_EMA_RUN, 'the retrained preset')}.\n  {PEN_EMA_VERDICT}")
+    return f"""
+**A longer EMA of the weights** (`--policy.ema_decay=0.9999`; the presets have 0.999). With the warm-up
+d_k = min(decay, (1 + k) / (10 + k)) (lerobot_djfm/ema.py), 0.999 is reached at step 8,990 and the saved weights
+average about the last 1k steps; 0.9999 would be reached at step 89,990, so at 30k-60k steps the warm-up term
+decides, and the saved weights average about the last tenth of training (a mean age of k / 10 steps: 6k at 60k,
+3k at 30k). On Walker2d the flat preset's training ({seeds_label(seeds)}, a screening), from t = 0 and with warm_start_t
+{WARM_T:g}; on pen the shortcut preset (5 seeds); each against its preset's models on the same seeds and test episodes.
+
+{walker}
+{pen}
+{chr(10).join(lines)}
+
+Commands (B as in the parts above; P as in "Pen beyond the shortcut preset"):
+
+```bash
+V='--train-arg=--policy.velocity_dims=[256,256,256]'
+E='--train-arg=--policy.ema_decay=0.9999'
+djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" "$E" --out runs/ema4_deep60k_s01
+mkdir -p runs/ws02_ema4_deep60k_s01/train
+for d in runs/ema4_deep60k_s01/train/*; do ln -sfn $(realpath $d) runs/ws02_ema4_deep60k_s01/train/; done
+djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" "$E" --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_ema4_deep60k_s01
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 "$E" \\
+  --out runs/{PEN_EMA_RUN}
+for r in ema4_deep60k_s01 ws02_ema4_deep60k_s01; do python benchmarks/archive_bench.py runs/$r docs/results/${{r}}_walker2d --no-models; done
+python benchmarks/archive_bench.py runs/{PEN_EMA_RUN} docs/results/{PEN_EMA_RUN} --no-models
+{subset_commands(DEEP401_RUN, cold, seeds)}{subset_commands(WS_DEEP401_RUN, warm, seeds)}```
 """
 
 
@@ -4355,6 +4433,8 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   lifts N = 1 from t = 0 by 6.0 points and costs 5.0 at N = 2 and 16 (72.2 / 78.0 / 80.0 / 79.2 / 81.2%; the seed-0-1
   screening had +12.5 at N = 1); with warm_start_t 0.2 or 0.1 on top its worst budget is 73.6%, below the flat
   preset's 76.6%, which keeps batch 128.
+  A longer EMA of the weights (decay 0.9999; Walker2d seeds 0-1, a screening) is level with 0.999 from t = 0, and
+  with the warm start its worst budget is 75.5% against the flat preset's 70.0% on those seeds; seeds 2-4 decide.
   A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
