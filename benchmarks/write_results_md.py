@@ -3993,7 +3993,8 @@ EMA_VERDICT = (
     "  and its worst budget is 75.5% (N = 4) against the flat preset's 70.0% (N = 2) on these seeds; the warm start lifts\n"
     "  its N = 1 by 21.0 points (seed 1 from 43% to 69%). Two-seed readings have not held over five seeds before (batch 256\n"
     "  on three layers: +12.5 at N = 1 on seeds 0-1, +6.0 over five), so seeds 2-4 decide; the presets keep 0.999.")
-PEN_EMA_VERDICT = "VERDICT"
+PEN_EMA_VERDICT = ("Level at every N (-1.4 to +2.0 points): on pen the longer average neither helps nor hurts, and the\n"
+                   "  shortcut preset keeps 0.999.")
 
 
 def ema_part() -> str:
@@ -4435,6 +4436,8 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   preset's 76.6%, which keeps batch 128.
   A longer EMA of the weights (decay 0.9999; Walker2d seeds 0-1, a screening) is level with 0.999 from t = 0, and
   with the warm start its worst budget is 75.5% against the flat preset's 70.0% on those seeds; seeds 2-4 decide.
+  On pen (5 seeds) it is level with the shortcut preset at every N (-1.4 to +2.0 points), and so is batch 256 (-3.6
+  to +0.4).
   A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
