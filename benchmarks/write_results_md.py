@@ -2069,6 +2069,8 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws01_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.1",
     "deep4_60k_walker2d": "four hidden layers", "ws02_deep4_60k_walker2d": "four hidden layers, warm_start_t 0.2",
     "deep_b256_60k_walker2d": "three hidden layers, batch 256",
+    "ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999",
+    "ws02_ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999, warm_start_t 0.2",
     "ws02_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.2",
     "ws01_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.1",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
@@ -3983,16 +3985,16 @@ for r in {DEEP_B256_RUN} {WS_DEEP_B256_RUN} {WS01_DEEP_B256_RUN}; do python benc
 """
 
 
-# a longer EMA (decay 0.9999 instead of 0.999) on both tasks' best models: Walker2d's flat preset training (seeds 0-1, a
-# screening) from t = 0 and with its warm start, and the pen shortcut preset (seeds 0-4), each against its own models
-EMA_RUN, WS_EMA_RUN, PEN_EMA_RUN = "ema4_deep60k_s01_walker2d", "ws02_ema4_deep60k_s01_walker2d", "sc025_ema4_pen_30k"
-DEEP401_SEEDS01 = ("deep60k401_seeds01_walker2d", "ws02_deep60k401_seeds01_walker2d")  # the flat preset's models, seeds 0-1
+# a longer EMA (decay 0.9999 instead of 0.999) on both tasks' best models: Walker2d's flat preset training (seeds 0-1 a
+# screening in session 30, seeds 2-4 pooled with them) from t = 0 and with its warm start, and the pen shortcut preset
+# (seeds 0-4), each against its own models
+EMA_RUN, WS_EMA_RUN, PEN_EMA_RUN = "ema4_deep60k_walker2d", "ws02_ema4_deep60k_walker2d", "sc025_ema4_pen_30k"
 EMA_VERDICT = (
-    "**On Walker2d, a screening that leaves it open.** From t = 0 the longer average is level with 0.999 (-6.0 to +0.5\n"
-    "  points, none beyond chance). With the warm start it is level with the flat preset except at N = 2 (+8.5, p 0.05),\n"
-    "  and its worst budget is 75.5% (N = 4) against the flat preset's 70.0% (N = 2) on these seeds; the warm start lifts\n"
-    "  its N = 1 by 21.0 points (seed 1 from 43% to 69%). Two-seed readings have not held over five seeds before (batch 256\n"
-    "  on three layers: +12.5 at N = 1 on seeds 0-1, +6.0 over five), so seeds 2-4 decide; the presets keep 0.999.")
+    "**Over five seeds the screening's gain is gone.** From t = 0 the longer average is level with 0.999 at N = 1, 2,\n"
+    "  4 and 64 and lower at N = 16 (-5.8 points, p 0.013). With the warm start it is level with the flat preset at every\n"
+    "  N (-3.8 to +1.8 points, none beyond chance): the seed-0-1 screening's +8.5 at N = 2 is +1.2 over five seeds, as\n"
+    "  batch 256's +12.5 at N = 1 became +6.0. Its worst budget, 78.0% at N = 16, ranks first, 1.4 points above the flat\n"
+    "  preset's 76.6% at N = 1; no paired test separates the two, so the presets keep 0.999.")
 PEN_EMA_VERDICT = ("Level at every N (-1.4 to +2.0 points): on pen the longer average neither helps nor hurts, and the\n"
                    "  shortcut preset keeps 0.999.")
 
@@ -4002,8 +4004,7 @@ def ema_part() -> str:
     if not (has_run(EMA_RUN) and has_run(WS_EMA_RUN)):
         return ""
     seeds = bench_cells(EMA_RUN)["seeds"]
-    cold = run_on((DEEP401_RUN, DEEP401_SEEDS01[0]), seeds, "three-layer")
-    warm = run_on((WS_DEEP401_RUN, DEEP401_SEEDS01[1]), seeds, "flat-preset")
+    cold, warm = run_on((DEEP401_RUN,), seeds, "three-layer"), run_on((WS_DEEP401_RUN,), seeds, "flat-preset")
     walker = method_rows(f"Walker2d ensemble (5 networks, three layers), 60k steps, Euler, noise_scale 0, MuJoCo 4.0.1, "
                          f"{seeds_label(seeds)} x 100 episodes",
                          [("EMA 0.999, from t = 0", cold, True, "FM"),
@@ -4016,6 +4017,7 @@ def ema_part() -> str:
         f"- **Walker2d, from t = 0:** {paired_line(EMA_RUN, cold, 'EMA 0.999', 'FM', 'euler')}.",
         f"- **Walker2d, with the warm start:** {paired_line(WS_EMA_RUN, warm, 'the flat preset', 'FM', 'euler')}.",
         f"- **Walker2d, each row's worst budget:** {worst}.",
+        f"- **Walker2d, the warm start on EMA 0.9999:** {paired_line(WS_EMA_RUN, EMA_RUN, 'them from t = 0', 'FM', 'euler')}.",
         (f"- Walker2d, each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(EMA_RUN)}; with the warm "
          f"start: {each_seed(WS_EMA_RUN)}."),
         f"- {EMA_VERDICT}",
@@ -4033,27 +4035,33 @@ def ema_part() -> str:
 d_k = min(decay, (1 + k) / (10 + k)) (lerobot_djfm/ema.py), 0.999 is reached at step 8,990 and the saved weights
 average about the last 1k steps; 0.9999 would be reached at step 89,990, so at 30k-60k steps the warm-up term
 decides, and the saved weights average about the last tenth of training (a mean age of k / 10 steps: 6k at 60k,
-3k at 30k). On Walker2d the flat preset's training ({seeds_label(seeds)}, a screening), from t = 0 and with warm_start_t
+3k at 30k). On Walker2d the flat preset's training ({seeds_label(seeds)}; seeds 0-1 were a screening first), from t = 0 and with warm_start_t
 {WARM_T:g}; on pen the shortcut preset (5 seeds); each against its preset's models on the same seeds and test episodes.
 
 {walker}
 {pen}
 {chr(10).join(lines)}
 
-Commands (B as in the parts above; P as in "Pen beyond the shortcut preset"):
+Commands (B as in the parts above; P as in "Pen beyond the shortcut preset"; Walker2d seeds 0-1 in one run, 2-4 in
+another, then pooled; the warm start on links to their models):
 
 ```bash
 V='--train-arg=--policy.velocity_dims=[256,256,256]'
 E='--train-arg=--policy.ema_decay=0.9999'
 djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" "$E" --out runs/ema4_deep60k_s01
-mkdir -p runs/ws02_ema4_deep60k_s01/train
-for d in runs/ema4_deep60k_s01/train/*; do ln -sfn $(realpath $d) runs/ws02_ema4_deep60k_s01/train/; done
-djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" "$E" --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_ema4_deep60k_s01
+djfm-bench run $B --steps 60000 --seeds 2 3 4 --jobs 2 "$V" "$E" --out runs/ema4_deep60k_s24
+for r in s01 s24; do
+  mkdir -p runs/ws02_ema4_deep60k_$r/train
+  for d in runs/ema4_deep60k_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_ema4_deep60k_$r/train/; done
+  djfm-bench run $B --steps 60000 --seeds $([ $r = s01 ] && echo 0 1 || echo 2 3 4) --jobs 2 "$V" "$E" \\
+    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_ema4_deep60k_$r
+done
+python benchmarks/pool_seeds.py runs/ema4_deep60k_s01 runs/ema4_deep60k_s24 --out runs/{EMA_RUN}
+python benchmarks/pool_seeds.py runs/ws02_ema4_deep60k_s01 runs/ws02_ema4_deep60k_s24 --out runs/{WS_EMA_RUN}
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 "$E" \\
   --out runs/{PEN_EMA_RUN}
-for r in ema4_deep60k_s01 ws02_ema4_deep60k_s01; do python benchmarks/archive_bench.py runs/$r docs/results/${{r}}_walker2d --no-models; done
-python benchmarks/archive_bench.py runs/{PEN_EMA_RUN} docs/results/{PEN_EMA_RUN} --no-models
-{subset_commands(DEEP401_RUN, cold, seeds)}{subset_commands(WS_DEEP401_RUN, warm, seeds)}```
+for r in {EMA_RUN} {WS_EMA_RUN} {PEN_EMA_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
 """
 
 
@@ -4425,17 +4433,18 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
   budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64. Retrained and run on the
   pinned MuJoCo 4.0.1 (5 seeds) it is the same weights and level with its 4.2.0 cells (76.6 / 81.6 / 83.2 / 76.8 /
-  78.0%; from t = 0 66.2 / 83.0 / 79.4 / 84.2 / 82.6%), so it ships as `configs/walker2d_recipe_flat.json`: the best
-  worst budget on 4.0.1 (76.6% against the preset's 58.4%, both at N = 1), 3.2-5.4 points below the preset at
-  N = 4-64. warm_start_t 0.1 on the same models lifts N = 1 less (72.6%) and keeps N = 16-64 level with t = 0.
+  78.0%; from t = 0 66.2 / 83.0 / 79.4 / 84.2 / 82.6%), so it ships as `configs/walker2d_recipe_flat.json`: a worst
+  budget on 4.0.1 of 76.6% against the preset's 58.4% (both at N = 1), 3.2-5.4 points below the preset at
+  N = 4-64; only the longer EMA on its training (below) ranks higher, by a gap no paired test separates. warm_start_t 0.1 on the same models lifts N = 1 less (72.6%) and keeps N = 16-64 level with t = 0.
   A fourth hidden layer (5 seeds, 4.0.1) does not continue the third's gain: from t = 0 54.2 / 77.6 / 81.0 / 85.6 /
   79.0% (-12.0 and -5.4 points against three at N = 1-2, beyond chance; level at N = 4-64), and with the warm start
   62.8% at N = 1, 13.8 points below the flat preset, which keeps three. Batch 256 on three layers (5 seeds, 4.0.1)
   lifts N = 1 from t = 0 by 6.0 points and costs 5.0 at N = 2 and 16 (72.2 / 78.0 / 80.0 / 79.2 / 81.2%; the seed-0-1
   screening had +12.5 at N = 1); with warm_start_t 0.2 or 0.1 on top its worst budget is 73.6%, below the flat
   preset's 76.6%, which keeps batch 128.
-  A longer EMA of the weights (decay 0.9999; Walker2d seeds 0-1, a screening) is level with 0.999 from t = 0, and
-  with the warm start its worst budget is 75.5% against the flat preset's 70.0% on those seeds; seeds 2-4 decide.
+  A longer EMA of the weights (decay 0.9999, 5 seeds) is level with 0.999 from t = 0 except N = 16 (-5.8 points),
+  and with the warm start level with the flat preset at every N (78.2 / 82.8 / 79.4 / 78.0 / 79.8%); its worst budget
+  (78.0%) ranks first, 1.4 points above the flat preset's, a gap no paired test separates.
   On pen (5 seeds) it is level with the shortcut preset at every N (-1.4 to +2.0 points), and so is batch 256 (-3.6
   to +0.4).
   A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
