@@ -738,6 +738,12 @@ def n_list(ns) -> str:
     return ", ".join(map(str, ns)) or "none"
 
 
+def at_n(ns) -> str:
+    """Where a finding holds: "at N = 1, 4", or "at no N" (not "at N = none")."""
+    ns = list(ns)
+    return f"at N = {n_list(ns)}" if ns else "at no N"
+
+
 def slash(xs) -> str:
     """Per-N percentages as the findings quote them: 58.4 / 75.2 / ..."""
     return " / ".join(f"{x:.1f}" for x in xs)
@@ -1034,7 +1040,7 @@ def prediction_findings() -> str:
         f"- **Predicting the action (action-space loss) lifts N = 1 and flattens the budgets, at a cost from N = 4:**\n"
         f"  {slash(xloss)}% survival at N = 1 / 2 / 4 / 16 / 64 (seeds 0-1 pooled), against the velocity\n"
         f"  ensemble's {slash(base)}% on the same seeds and test episodes. N = 1 gains {xloss[0] - base[0]:+.1f} points,\n"
-        f"  N = 4..64 change by {change(xloss, base, late)}; the pooled intervals are apart at N = {n_list(apart)}.\n"
+        f"  N = 4..64 change by {change(xloss, base, late)}; the pooled intervals are apart {at_n(apart)}.\n"
         f"  The spread over N is {max(xloss) - min(xloss):.1f} points, against {max(base) - min(base):.1f}. Both seeds agree: N = 1 goes\n"
         f"  from {velocity30['per_seed'][0][0]:.0f}% and {velocity30['per_seed'][1][0]:.0f}% to "
         f"{action30['per_seed'][0][0]:.0f}% and {action30['per_seed'][1][0]:.0f}%, "
@@ -1074,8 +1080,8 @@ def prediction_findings() -> str:
     lines.append(
         f"- **At 120k steps** (the preset's training, the last open question here) it has {slash(x120)}%:\n"
         f"  {change(x120, x60, range(len(N_VALUES)))} points per N against 60k, and against the velocity preset at 120k on the same\n"
-        f"  seeds {x120[0] - v120[0]:+.1f} at N = 1 and {change(x120, v120, range(1, len(N_VALUES)))} at N >= 2, the intervals apart at\n"
-        f"  N = {n_list(a120)}. The spread over N is {max(x120) - min(x120):.1f} points. It has stopped rising, while the\n"
+        f"  seeds {x120[0] - v120[0]:+.1f} at N = 1 and {change(x120, v120, range(1, len(N_VALUES)))} at N >= 2, the intervals apart\n"
+        f"  {at_n(a120)}. The spread over N is {max(x120) - min(x120):.1f} points. It has stopped rising, while the\n"
         f"  velocity ensemble gains {change(v120, v60, range(len(N_VALUES)))} points per N from 60k to 120k steps on these seeds.")
     lines.append(
         "- **So the preset keeps velocity prediction,** which is better from N = 2 on and still rises with\n"
@@ -1241,7 +1247,7 @@ def trim_findings() -> str:
     rep_apart = apart_at(repeated, whole)
     return f"""- **Trimming the fall hurts at every N: {slash(trimmed['surv'])}% survival**, against
   {slash(whole['surv'])}% on the 8 episodes as they are (the same seeds and test episodes):
-  {per_n_change(trimmed['surv'], whole['surv'])} points per N, the intervals apart at N = {n_list(apart)}. Seeds 0-1 are
+  {per_n_change(trimmed['surv'], whole['surv'])} points per N, the intervals apart {at_n(apart)}. Seeds 0-1 are
   the 1e-3 run's two best of five (mean survival over N >= 2); against its 5-seed cells ({slash(five['surv'])}%)
   the trimmed run is {'lower' if all(x < y for x, y in zip(trimmed['surv'][1:], five['surv'][1:])) else 'not lower'} at every N >= 2 ({per_n_change(trimmed['surv'], five['surv'])} per N).
 - **And it hurts where it was cut:** the hazard at steps 301-400 / 401-500 is {haz('trim100_lr1e3_30k_walker2d')}% per 100 steps
@@ -1336,7 +1342,7 @@ def corrective_findings() -> str:
   against {100 * max(r['expert_saturated'] for r in rows):.0f}% of the recorded actions); so the correction is held over several steps.
 - **In closed loop the copies hurt: {slash(corr['surv'])}% survival**, against {slash(whole['surv'])}% on the
   8 episodes alone (the same seeds, test episodes and training), {per_n_change(corr['surv'], whole['surv'])} points per N,
-  the intervals apart at N = {n_list(apart)}; {lower} of the 10 seed cells are lower. The setting run (noise 0.05, horizon 8)
+  the intervals apart {at_n(apart)}; {lower} of the 10 seed cells are lower. The setting run (noise 0.05, horizon 8)
   has labels {used['size_ratio']:.2f}x the size of the expert's response (median) at a cosine of {used['cosine']:.2f}, and
   leaves {100 * used['error_ratio']:.0f}% of the state error at the target. A tracking controller's
   correction is a different policy from the expert's feedback, and mixing its labels into the data
@@ -1413,8 +1419,8 @@ def shortcut_findings() -> str:
     lines = [
         f"- **On Walker2d the shortcut buys N = 1 and costs N >= 2: {slash(sc['surv'])}% survival** against\n"
         f"  {slash(base['surv'])}% for the same ensemble without it (30k steps, the same seeds and test episodes),\n"
-        f"  {per_n_change(sc['surv'], base['surv'])} points per N; the intervals are apart at N =\n"
-        f"  {n_list(apart_at(sc, base))}. N = 1 doubles, to the level of the best one-step policy measured\n"
+        f"  {per_n_change(sc['surv'], base['surv'])} points per N; the intervals are apart\n"
+        f"  {at_n(apart_at(sc, base))}. N = 1 doubles, to the level of the best one-step policy measured\n"
         "  before it (the action-predicting ensemble's 67.5-69.5%), and the policy is nearly as flat in N as that one; N = 4\n"
         f"  and 16 lose {loss_range(sc['surv'], base['surv'], (2, 3))} points.",
         f"- **Queried at step size 0, the same weights give {slash(inst['surv'])}%** ({per_n_change(inst['surv'], base['surv'])}\n"
@@ -1432,8 +1438,8 @@ def shortcut_findings() -> str:
     preset = bench_cells("preset120k_seeds01_walker2d")
     lines.append(
         f"- **At 60k steps the trade stays: {slash(long['surv'])}%** with the shortcut against {slash(long_base['surv'])}%\n"
-        f"  without (the same seeds), {per_n_change(long['surv'], long_base['surv'])} points per N, the intervals apart at N =\n"
-        f"  {n_list(apart_at(long, long_base))}. Its N = 1, {long['surv'][0]:.1f}% ({long['ret'][0]:,} return; seeds\n"
+        f"  without (the same seeds), {per_n_change(long['surv'], long_base['surv'])} points per N, the intervals apart\n"
+        f"  {at_n(apart_at(long, long_base))}. Its N = 1, {long['surv'][0]:.1f}% ({long['ret'][0]:,} return; seeds\n"
         f"  {' and '.join(f'{x:.0f}%' for x in (long['per_seed'][s][0] for s in long['seeds']))}), is the best one-step\n"
         f"  policy measured here, above the 120k preset's {preset['surv'][0]:.1f}% on these seeds, and its N = 2 is level with\n"
         f"  the preset's ({long['surv'][1]:.1f}% vs {preset['surv'][1]:.1f}%); from N = 4 on it stays at\n"
@@ -1448,7 +1454,7 @@ def shortcut_findings() -> str:
         lines.append(
             f"- **A smaller fraction does not give N >= 2 back: with 0.1, {slash(small['surv'])}%** (60k steps, the same\n"
             f"  seeds), {per_n_change(small['surv'], long_base['surv'])} points against the ensemble without the shortcut (the\n"
-            f"  intervals apart at N = {n_list(apart_at(small, long_base))}) and\n"
+            f"  intervals apart {at_n(apart_at(small, long_base))}) and\n"
             f"  {per_n_change(small['surv'], long['surv'])} against the fraction 0.25. N = 1 keeps most of the gain\n"
             f"  ({small['surv'][0]:.1f}% against {long_base['surv'][0]:.1f}%); N = 2 and 4 are the lowest cells of both seeds\n"
             f"  ({', '.join(f'{x:.0f}%' for s in small['seeds'] for x in small['per_seed'][s][1:3])}). Queried at step size 0 the same\n"
@@ -1463,7 +1469,7 @@ def shortcut_findings() -> str:
         lines.append(
             f"- **At the preset's 120k steps (peak lr 3e-4): {slash(pre_sc['surv'])}%** with the shortcut against\n"
             f"  {slash(pre['surv'])}% for the preset (seeds 0-1), {per_n_change(pre_sc['surv'], pre['surv'])} points per N,\n"
-            f"  the intervals apart at N = {n_list(apart_at(pre_sc, pre))}; return\n"
+            f"  the intervals apart {at_n(apart_at(pre_sc, pre))}; return\n"
             f"  {' / '.join(f'{x:,}' for x in pre_sc['ret'])} against {' / '.join(f'{x:,}' for x in pre['ret'])}. The trade of the\n"
             "  1e-3 runs holds at the preset's length and learning rate: N = 1 gains (less than at 60k with\n"
             f"  1e-3), N = 2 to 16 lose {loss_range(pre_sc['surv'], pre['surv'], (1, 2, 3))} points, and only N = 64 is level. No\n"
@@ -1489,8 +1495,8 @@ def pen_shortcut_findings() -> str:
         n1 = sum(sc10["per_seed"][s][0] > vel10["per_seed"][s][0] for s in sc10["seeds"])
         lines.append(
             f"- **Over 10 seeds (0-9): {slash(sc10['surv'])}%** against {slash(vel10['surv'])}%, {per_n_change(sc10['surv'], vel10['surv'])}\n"
-            f"  points per N; at N = 1 the shortcut is higher for {n1} of the 10 seeds, the intervals apart at N =\n"
-            f"  {n_list(apart_at(sc10, vel10))} (at N = 1 {sc10['ci'][0]} against {vel10['ci'][0]}). Seeds 5-9 score lower than 0-4 at most N\n"
+            f"  points per N; at N = 1 the shortcut is higher for {n1} of the 10 seeds, the intervals apart\n"
+            f"  {at_n(apart_at(sc10, vel10))} (at N = 1 {sc10['ci'][0]} against {vel10['ci'][0]}). Seeds 5-9 score lower than 0-4 at most N\n"
             "  with both recipes; the difference shrinks at N >= 2 and holds at N = 1. Higher at every N,\n"
             "  the shortcut gets its own preset, `configs/pen_recipe_shortcut.json`; `configs/pen_recipe.json`\n"
             "  stays as it was, so every pen result above can be reproduced. Pen is still short of the\n"
@@ -1499,7 +1505,7 @@ def pen_shortcut_findings() -> str:
         half = bench_cells("sc050_pen_30k", "FM-DJ")
         assert half["seeds"] == sc["seeds"]
         apart = apart_at(half, sc)
-        overlap = f"apart from 0.25's at N = {n_list(apart)}" if apart else "every interval overlaps 0.25's"
+        overlap = f"apart from 0.25's {at_n(apart)}" if apart else "every interval overlaps 0.25's"
         lines.append(
             f"- **Half of every batch (fraction 0.5) instead of a quarter: {slash(half['surv'])}%** (seeds 0-4),\n"
             f"  {per_n_change(half['surv'], sc['surv'])} points against 0.25 and {per_n_change(half['surv'], vel['surv'])}\n"
@@ -1520,7 +1526,7 @@ def pen_shortcut_euler() -> str:
 
     vel, sc = (bench_cells(run, "FM", (4, 16, 64)) for run in ("recipe_pen_euler_noise1", "sc025_pen_euler"))
     apart = apart_at(sc, vel)
-    overlap = f"apart at N = {n_list(apart)}" if apart else "every interval overlaps"
+    overlap = f"apart {at_n(apart)}" if apart else "every interval overlaps"
     dj = bench_cells("sc025_pen_30k", "FM-DJ")["surv"][2:]
     return f"""With Euler instead of dense-jump (N = 1 and 2 are the same steps with both solvers, so only N = 4,
 16 and 64 were run; the shortcut's Euler steps at N = 4, 16 and 64 are trained sizes):
@@ -1896,7 +1902,7 @@ def long_findings() -> str:
     return f"""- **240k steps give {slash(new['surv'])}% survival at N = 1 / 2 / 4 / 16 / 64** ({min(new['ret']):,}-{max(new['ret']):,} return),
   against {slash(old['surv'])}% for the 120k preset on the same {seeds_label(new['seeds'])} and test episodes
   ({per_n_change(new['surv'], old['surv'])} points per N). Paired episode by episode (exact McNemar: p
-  {", ".join(f"{p:.2g}" for p in ps)}), the change is beyond chance at N = {n_list(sure)}.
+  {", ".join(f"{p:.2g}" for p in ps)}), the change is beyond chance {at_n(sure)}.
 - The best cell, {best:.1f}% at N = {new['n'][new['surv'].index(best)]}, is {98 - best:.1f} points short of the goal's 98% and
   {expert_rate("walker")["pc"] - best:.1f} short of the expert's own {expert_rate("walker")["pc"]:.1f}% on these episodes (the section below).
 - **Across N it spans {min(new['surv']):.1f}-{best:.1f}%, the 120k preset {min(old['surv']):.1f}-{max(old['surv']):.1f}%**: its worst budget is
@@ -2009,9 +2015,9 @@ def expert_bar_findings() -> str:
   mean action); the README's 87/100, one 100-episode sample (its interval [{readme[0]:.0f}, {readme[1]:.0f}]) on the
   dataset's reset seeds 0-99, is inside that interval, so the bar is the expert's level. On the same
   episodes the pen shortcut preset ({len(pen_cells['seeds'])} seeds) is {per_n_change(pen_gap, [0] * len(pen_gap))} points from the
-  expert per N: below it at every N, by {-max(pen_gap):.1f}-{-min(pen_gap):.1f} points, with the intervals overlapping at
-  N = {n_list(overlap)}. Paired episode by episode (McNemar), the gap is beyond chance at
-  N = {n_list(r['n'] for r in sure)} (p {p_list(sure)}) and not at N = {n_list(r['n'] for r in unsure)} (p {p_list(unsure)}): the preset
+  expert per N: below it at every N, by {-max(pen_gap):.1f}-{-min(pen_gap):.1f} points, with the intervals overlapping
+  {at_n(overlap)}. Paired episode by episode (McNemar), the gap is beyond chance
+  {at_n(r['n'] for r in sure)} (p {p_list(sure)}) and not {at_n(r['n'] for r in unsure)} (p {p_list(unsure)}): the preset
   is close to the expert, and below it.
 - **Pen has hard episodes; Walker2d has none.** On pen the policies' failures and the expert's go
   together (phi {min(pen_phi):.2f} to {max(pen_phi):.2f}): the preset reaches the goal in {100 * min(saved):.0f}-{100 * max(saved):.0f}% of the episodes the
@@ -2030,7 +2036,7 @@ def expert_short() -> str:
     return f"""- **The bar where the policies are scored** (`benchmarks/expert_bar.py`: the expert actors through
   lerobot-eval on the same test episodes, 10 seeds x 100, MuJoCo {expert_bar()["meta"]["rollouts"]["machine"].split("mujoco ")[1].split(",")[0]}): the Walker2d expert survives {walker['pc']:.1f}%, below the
   goal's 98%, and the pen expert reaches {pen['pc']:.1f}% [{pen['ci'][0]}, {pen['ci'][1]}], the README's 87/100 inside that interval. The pen
-  shortcut preset is {min(pen_gap):.1f}-{max(pen_gap):.1f} points below it at every N (paired, beyond chance at N = {n_list(sure)}), the
+  shortcut preset is {min(pen_gap):.1f}-{max(pen_gap):.1f} points below it at every N (paired, beyond chance {at_n(sure)}), the
   Walker2d ensemble preset {min(walker_gap):.0f}-{max(walker_gap):.0f} points at N >= 2; pen shares hard episodes with its expert, Walker2d does
   not."""
 
@@ -2238,7 +2244,7 @@ def engine_walker() -> tuple[str, str]:
             + "|---|" + "---|" * len(ENGINE_WALKER_N))
     rows = [f"| MuJoCo {engine(run)} | " + " | ".join(f"{x:.1f}%" for x in surv[run]) + " |" for run in ENGINE_WALKER]
     ps = [paired_p(newer, pinned, seeds, f"euler_N{n}") for n in ENGINE_WALKER_N]
-    line = (f"{slash(surv[newer])}% against {slash(surv[pinned])}% at N = {n_list(ENGINE_WALKER_N)} "
+    line = (f"{slash(surv[newer])}% against {slash(surv[pinned])}% {at_n(ENGINE_WALKER_N)} "
             f"({per_n_change(surv[newer], surv[pinned])} points; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)})")
     return head + "\n" + "\n".join(rows) + "\n", line
 
@@ -2495,7 +2501,7 @@ def paired_line(new_run: str, old_run: str, what: str, method: str, solver: str,
     assert new["seeds"] == old["seeds"], (new_run, old_run)
     ps, sure = paired_per_n(new_run, old_run, new, solver)
     return (f"{slash(new['surv'])}% against {slash(old['surv'])}% for {what} ({per_n_change(new['surv'], old['surv'])}\n"
-            f"  points per N; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance at N = {n_list(sure)}"
+            f"  points per N; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance {at_n(sure)}"
             f"{engine_note(new_run, old_run) if across_note else ''})")
 
 
@@ -2959,7 +2965,7 @@ def warm_mechanism() -> str:
     base = bench_cells(cold_run)
     sure = {run: paired_per_n(run, cold_run, cells, "euler")[1]
             for run, cells in ((WARM_DOSE_RUNS[1][1], low), (WARM_DOSE_RUNS[-1][1], high))}
-    beyond = lambda label, ns: f"{label} beyond chance at N = {n_list(ns)}" if ns else f"{label} at no N beyond chance"
+    beyond = lambda label, ns: f"{label} beyond chance {at_n(ns)}" if ns else f"{label} at no N beyond chance"
     return f"""- **What lifts N = 1, the guess or the later start?** With the guess patched to 0 (every action after an
   episode's first starts from the origin at t = {WARM_T:g}: the later, shorter path alone), {seeds_label(zero['seeds'])} give
   {slash(zero['surv'])}% at N = 1 / 2, against {slash(warm)}% with the guess and {slash(cold)}% from t = 0. Two seeds cannot split
