@@ -1662,7 +1662,16 @@ PEN_PUSH_401_RUNS = (
     ("the retrained preset sampled with noise_scale 0.75 (the same models)", "sc025_pen_noise0.75_mujoco401", False),
     ("the retrained preset sampled with noise_scale 1.25 (the same models)", "sc025_pen_noise1.25_mujoco401", False),
     ("+ batch 256 (30k steps: twice the samples), trained 2026-12-24", "sc025_b256_pen_30k", False),
+    ("+ chunks of 4, temporal ensembling (coeff 0.01), retrained 2026-12-24", "sc025_chunk4_pen_mujoco401", False),
+    ("the same models, each chunk's first action (no ensembling)", "sc025_chunk4_first_pen_mujoco401", False),
+    ("the same models, each chunk's 4 actions open loop", "sc025_chunk4_open4_pen_mujoco401", False),
+    ("60k steps instead of 30k, retrained 2026-12-24", "sc025_pen_60k_mujoco401", False),
 )
+# the two 4.2.0 comparisons that were trained again and run on 4.0.1 (2026-12-24), with the 4.2.0 run each repeats
+PEN_AGAIN_401 = (("sc025_chunk4_pen_mujoco401", "sc025_chunk4_pen_30k"), ("sc025_pen_60k_mujoco401", "sc025_pen_60k"))
+PEN_AGAIN_VERDICTS = {
+    "sc025_chunk4_pen_mujoco401": "The cost holds on the simulator that recorded the data, at every N: chunks stay out.",
+}
 PEN_B256_VERDICT = ("Level at every N; its seeds spread wider (73-92% a cell against the preset's 77-86%). On Walker2d batch\n"
                     "  256 lifted the one-step policy; on pen N = 1 is the lowest cell (3.6 points, p 0.085), so the preset keeps 128.")
 PEN_NOISE_SCALES = ("0.75", "1.25")  # the sampler's width around 1 on the retrained preset, MuJoCo 4.0.1
@@ -1765,7 +1774,25 @@ def pen_push_findings() -> str:
             f"- **Batch 256 (twice the samples at the preset's 30k steps) gives** "
             f"{on_own_engine('sc025_b256_pen_30k', 'the retrained preset')}.\n"
             f"  {PEN_B256_VERDICT}")
+    lines += [pen_again_line(new, old) for new, old in PEN_AGAIN_401 if has_run(new)]
     return "\n".join(lines) + "\n"
+
+
+def pen_again_line(new: str, old: str) -> str:
+    """A 4.2.0 pen comparison trained again and run on 4.0.1, paired with the retrained preset there, beside its 4.2.0 change."""
+    again, before = bench_cells(new, "FM-DJ")["surv"], bench_cells(old, "FM-DJ")["surv"]
+    base_401, base_420 = (bench_cells(PEN_PRESET_ON[v], "FM-DJ")["surv"] for v in ("4.0.1", "4.2.0"))
+    what = WORST_WHAT[new].removeprefix("shortcut preset, ").removeprefix("the shortcut preset ")
+    line = (f"- **{what[0].upper()}{what[1:]}, trained again on 4.0.1:** {on_own_engine(new, 'the retrained preset')}.\n"
+            f"  On 4.2.0 it was {per_n_change(before, base_420)} points per N against the preset there.")
+    if new == "sc025_chunk4_pen_mujoco401" and all(has_run(f"sc025_chunk4_{v}_pen_mujoco401") for v in ("first", "open4")):
+        first, open4 = (bench_cells(f"sc025_chunk4_{v}_pen_mujoco401", "FM-DJ")["surv"] for v in ("first", "open4"))
+        line += (f" Without the ensembling the same models give {slash(first)}% (each chunk's first action) and\n"
+                 f"  {slash(open4)}% (4 actions open loop).")
+    if new in PEN_AGAIN_VERDICTS:
+        line += f"\n  {PEN_AGAIN_VERDICTS[new]}"
+    assert max(a - b for a, b in zip(again, base_401)) < 0 or new != "sc025_chunk4_pen_mujoco401", "reword the chunk finding"
+    return line
 
 
 def pen_push_section() -> str:
@@ -1789,7 +1816,7 @@ with noise_scale 1.5.
 These ran on MuJoCo 4.2.0 (the section "The physics engine"), and each is paired with the preset
 retrained and run on the same simulator. Observation noise, the one change that had looked higher there,
 was retrained and run again on 4.0.1, the simulator that recorded the data, beside the same retrained preset;
-batch 256 (later) was trained and run on 4.0.1 alone.
+so were chunks and 60k steps (2026-12-24), and batch 256 (later) was trained and run on 4.0.1 alone.
 {pen_retrain_note()}
 
 {rows_401}
@@ -1826,6 +1853,17 @@ djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--polic
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 --batch-size 256 \\
   --out runs/sc025_b256_pen_30k
 python benchmarks/archive_bench.py runs/sc025_b256_pen_30k docs/results/sc025_b256_pen_30k --no-models
+# chunks (and the same models without the ensembling) and 60k steps again on 4.0.1 (2026-12-24)
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --out runs/sc025_chunk4_pen_mujoco401
+for v in first open4; do mkdir -p runs/sc025_chunk4_${{v}}_pen_mujoco401/train; for s in 0 1 2 3 4; do
+  ln -sfn $(realpath runs/sc025_chunk4_pen_mujoco401/train/uniform_seed$s) runs/sc025_chunk4_${{v}}_pen_mujoco401/train/uniform_seed$s; done; done
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_mujoco401/data \\
+  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=1 --out runs/sc025_chunk4_first_pen_mujoco401
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_mujoco401/data \\
+  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=4 --out runs/sc025_chunk4_open4_pen_mujoco401
+djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k_mujoco401
+for r in sc025_chunk4_pen_mujoco401 sc025_chunk4_first_pen_mujoco401 sc025_chunk4_open4_pen_mujoco401 sc025_pen_60k_mujoco401; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -2084,6 +2122,9 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
     "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
     "sc025_pen_repro_mujoco401": "the shortcut preset, retrained", "sc025_pen_60k": "the shortcut preset at twice its steps",
+    "sc025_pen_60k_mujoco401": "the shortcut preset at twice its steps", "sc025_chunk4_pen_mujoco401": "shortcut preset, chunks of 4",
+    "sc025_chunk4_first_pen_mujoco401": "shortcut preset, chunks of 4, each chunk's first action",
+    "sc025_chunk4_open4_pen_mujoco401": "shortcut preset, chunks of 4, 4 actions open loop",
     "sc025_obsnoise_pen_30k": "shortcut preset, observation noise 0.05", "sc025_obsnoise_pen_mujoco401": "shortcut preset, observation noise 0.05",
     "sc025_deep_obsnoise_pen_30k": "shortcut preset, three hidden layers, observation noise 0.05",
     "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "sc025_b256_pen_30k": "shortcut preset, batch 256", "sc025_ema4_pen_30k": "shortcut preset, EMA 0.9999", "selfimit_pen": "shortcut preset, its own successes appended",
