@@ -1668,9 +1668,11 @@ PEN_PUSH_401_RUNS = (
     ("60k steps instead of 30k, retrained 2026-12-24", "sc025_pen_60k_mujoco401", False),
 )
 # the two 4.2.0 comparisons that were trained again and run on 4.0.1 (2026-12-24), with the 4.2.0 run each repeats
-PEN_AGAIN_401 = (("sc025_chunk4_pen_mujoco401", "sc025_chunk4_pen_30k"), ("sc025_pen_60k_mujoco401", "sc025_pen_60k"))
+PEN_AGAIN_401 = (("Chunks of 4", "sc025_chunk4_pen_mujoco401", "sc025_chunk4_pen_30k"),
+                 ("60k steps instead of 30k", "sc025_pen_60k_mujoco401", "sc025_pen_60k"))
 PEN_AGAIN_VERDICTS = {
     "sc025_chunk4_pen_mujoco401": "The cost holds on the simulator that recorded the data, at every N: chunks stay out.",
+    "sc025_pen_60k_mujoco401": "Level at every N on both simulators: the preset keeps 30k steps.",
 }
 PEN_B256_VERDICT = ("Level at every N; its seeds spread wider (73-92% a cell against the preset's 77-86%). On Walker2d batch\n"
                     "  256 lifted the one-step policy; on pen N = 1 is the lowest cell (3.6 points, p 0.085), so the preset keeps 128.")
@@ -1774,16 +1776,15 @@ def pen_push_findings() -> str:
             f"- **Batch 256 (twice the samples at the preset's 30k steps) gives** "
             f"{on_own_engine('sc025_b256_pen_30k', 'the retrained preset')}.\n"
             f"  {PEN_B256_VERDICT}")
-    lines += [pen_again_line(new, old) for new, old in PEN_AGAIN_401 if has_run(new)]
+    lines += [pen_again_line(what, new, old) for what, new, old in PEN_AGAIN_401 if has_run(new)]
     return "\n".join(lines) + "\n"
 
 
-def pen_again_line(new: str, old: str) -> str:
+def pen_again_line(what: str, new: str, old: str) -> str:
     """A 4.2.0 pen comparison trained again and run on 4.0.1, paired with the retrained preset there, beside its 4.2.0 change."""
     again, before = bench_cells(new, "FM-DJ")["surv"], bench_cells(old, "FM-DJ")["surv"]
     base_401, base_420 = (bench_cells(PEN_PRESET_ON[v], "FM-DJ")["surv"] for v in ("4.0.1", "4.2.0"))
-    what = WORST_WHAT[new].removeprefix("shortcut preset, ").removeprefix("the shortcut preset ")
-    line = (f"- **{what[0].upper()}{what[1:]}, trained again on 4.0.1:** {on_own_engine(new, 'the retrained preset')}.\n"
+    line = (f"- **{what}, trained again on 4.0.1:** {on_own_engine(new, 'the retrained preset')}.\n"
             f"  On 4.2.0 it was {per_n_change(before, base_420)} points per N against the preset there.")
     if new == "sc025_chunk4_pen_mujoco401" and all(has_run(f"sc025_chunk4_{v}_pen_mujoco401") for v in ("first", "open4")):
         first, open4 = (bench_cells(f"sc025_chunk4_{v}_pen_mujoco401", "FM-DJ")["surv"] for v in ("first", "open4"))
