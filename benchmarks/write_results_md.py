@@ -1788,8 +1788,8 @@ def pen_again_line(what: str, new: str, old: str) -> str:
             f"  On 4.2.0 it was {per_n_change(before, base_420)} points per N against the preset there.")
     if new == "sc025_chunk4_pen_mujoco401" and all(has_run(f"sc025_chunk4_{v}_pen_mujoco401") for v in ("first", "open4")):
         first, open4 = (bench_cells(f"sc025_chunk4_{v}_pen_mujoco401", "FM-DJ")["surv"] for v in ("first", "open4"))
-        line += (f" Without the ensembling the same models give {slash(first)}% (each chunk's first action) and\n"
-                 f"  {slash(open4)}% (4 actions open loop).")
+        line += (f"\n  Without the ensembling the same models give {slash(first)}% (each chunk's first action) and\n"
+                 f"  {slash(open4)}% (4 actions open loop): as on 4.2.0, what costs is predicting 4 actions at once.")
     if new in PEN_AGAIN_VERDICTS:
         line += f"\n  {PEN_AGAIN_VERDICTS[new]}"
     assert max(a - b for a, b in zip(again, base_401)) < 0 or new != "sc025_chunk4_pen_mujoco401", "reword the chunk finding"
