@@ -4445,8 +4445,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   (81.8-84.8% against 76.5-83.6%; +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
   `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset (each change paired with the
   preset retrained and run on its own simulator), action chunks of 4 cost 6.8-8.8 points at every N (4.6-11.2
-  without temporal ensembling, 5 seeds; on the recipe 7.2-13.0), 60k steps instead of 30k give 81.2-82.6% (flat
-  in N, not higher), observation noise 0.05 is level (on MuJoCo 4.0.1 82.6-84.8%; its lift at N = 1-2 on 4.2.0 did
+  without temporal ensembling, 5 seeds; on the recipe 7.2-13.0), and trained again on MuJoCo 4.0.1 5.8-8.6, all
+  beyond chance; 60k steps instead of 30k give 81.2-82.6% (flat in N, not higher; on 4.0.1 level at every N, -1.4
+  to +1.2 points), observation noise 0.05 is level (on MuJoCo 4.0.1 82.6-84.8%; its lift at N = 1-2 on 4.2.0 did
   not repeat), and sampling with noise_scale 1.5 is lower at every N. Retraining the preset alone, with other
   rounding, moves its cells by +0.2 to -2.2 points.
 {expert_short()}
