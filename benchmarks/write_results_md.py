@@ -1691,6 +1691,10 @@ PEN_RECIPE_CHUNK_RUNS = (
     ("the pen recipe (`configs/pen_recipe.json`, no shortcut), its archived models", PEN_RECIPE_ON["4.2.0"], True),
     ("+ chunks of 4, temporal ensembling (coeff 0.01)", "recipe_chunk4_pen_30k", False),
 )
+PEN_RECIPE_CHUNK_401_RUNS = (
+    ("the pen recipe (`configs/pen_recipe.json`, no shortcut), its archived models", PEN_RECIPE_ON["4.0.1"], True),
+    ("+ chunks of 4, temporal ensembling (coeff 0.01), trained 2026-12-24", "recipe_chunk4_pen_mujoco401", False),
+)
 
 
 def pen_retrain_note() -> str:
@@ -1739,6 +1743,10 @@ def pen_push_findings() -> str:
             f"{on_own_engine('recipe_chunk4_pen_30k', "the recipe's archived models", PEN_RECIPE_ON)}.\n"
             "  So chunks hurt pen with and without the shortcut. The screening's 84% was one seed and 20 episodes\n"
             "  against a paper-recipe seed at 74%, within the +/-20-point interval such a cell has.")
+    if has_run("recipe_chunk4_pen_mujoco401"):
+        lines.append(
+            f"- **On the recipe, trained again on 4.0.1, chunks of 4 give** "
+            f"{on_own_engine('recipe_chunk4_pen_mujoco401', "the recipe's archived models", PEN_RECIPE_ON)}.")
     if has_run("sc025_pen_60k"):
         long = bench_cells("sc025_pen_60k", "FM-DJ")
         lines.append(
@@ -1803,6 +1811,9 @@ def pen_push_section() -> str:
     rows_420 = method_rows(f"{first}; MuJoCo 4.2.0", PEN_PUSH_420_RUNS)
     recipe_rows_ = method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes; MuJoCo 4.2.0",
                                PEN_RECIPE_CHUNK_RUNS)
+    if has_run("recipe_chunk4_pen_mujoco401"):
+        recipe_rows_ += "\n" + method_rows("pen, dense-jump, noise_scale 1, seeds 0-4 x 100 episodes; MuJoCo 4.0.1",
+                                           PEN_RECIPE_CHUNK_401_RUNS)
     short = [87 - x for x in bench_cells("sc025_pen_30k", "FM-DJ")["surv"]]
     return f"""## Pen beyond the shortcut preset: action chunks, longer training, observation noise
 
@@ -1863,7 +1874,9 @@ djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root r
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_mujoco401/data \\
   --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=4 --out runs/sc025_chunk4_open4_pen_mujoco401
 djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k_mujoco401
-for r in sc025_chunk4_pen_mujoco401 sc025_chunk4_first_pen_mujoco401 sc025_chunk4_open4_pen_mujoco401 sc025_pen_60k_mujoco401; do
+djfm-bench run $P --steps 30000 --config-dir runs/pen_cfg $C --out runs/recipe_chunk4_pen_mujoco401
+for r in sc025_chunk4_pen_mujoco401 sc025_chunk4_first_pen_mujoco401 sc025_chunk4_open4_pen_mujoco401 sc025_pen_60k_mujoco401 \\
+  recipe_chunk4_pen_mujoco401; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -4445,10 +4458,10 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   (81.8-84.8% against 76.5-83.6%; +5.3 points at N = 1, higher for 9 of 10 seeds), and has its own preset,
   `configs/pen_recipe_shortcut.json`, still short of the expert's 87%. On that preset (each change paired with the
   preset retrained and run on its own simulator), action chunks of 4 cost 6.8-8.8 points at every N (4.6-11.2
-  without temporal ensembling, 5 seeds; on the recipe 7.2-13.0), and trained again on MuJoCo 4.0.1 5.8-8.6, all
-  beyond chance; 60k steps instead of 30k give 81.2-82.6% (flat in N, not higher; on 4.0.1 level at every N, -1.4
-  to +1.2 points), observation noise 0.05 is level (on MuJoCo 4.0.1 82.6-84.8%; its lift at N = 1-2 on 4.2.0 did
-  not repeat), and sampling with noise_scale 1.5 is lower at every N. Retraining the preset alone, with other
+  without temporal ensembling, 5 seeds; on the recipe 7.2-13.0), and trained again on MuJoCo 4.0.1 5.8-8.6 (on
+  the recipe 8.8-12.2), all beyond chance; 60k steps instead of 30k give 81.2-82.6% (flat in N, not higher; on
+  4.0.1 level at every N, -1.4 to +1.2 points), observation noise 0.05 is level (on MuJoCo 4.0.1 82.6-84.8%; its
+  lift at N = 1-2 on 4.2.0 did not repeat), and sampling with noise_scale 1.5 is lower at every N. Retraining the preset alone, with other
   rounding, moves its cells by +0.2 to -2.2 points.
 {expert_short()}
 - **The Walker2d ensemble preset at 240k steps** (twice its training, 4 seeds) trades N = 1 against the rest:
