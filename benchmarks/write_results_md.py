@@ -1804,6 +1804,20 @@ def pen_again_line(what: str, new: str, old: str) -> str:
     return line
 
 
+def chunk_commands(suffix: str) -> str:
+    """The pen preset trained with chunks of 4, then its models run without the ensembling (links to them, new cells
+    only): the runs sc025_chunk4{,_first,_open4}_pen_<suffix>."""
+    return f"""djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --out runs/sc025_chunk4_pen_{suffix}
+# ... its models without the ensembling: links to the models, new cells only
+for v in first open4; do mkdir -p runs/sc025_chunk4_${{v}}_pen_{suffix}/train; for s in 0 1 2 3 4; do
+  ln -sfn $(realpath runs/sc025_chunk4_pen_{suffix}/train/uniform_seed$s) runs/sc025_chunk4_${{v}}_pen_{suffix}/train/uniform_seed$s; done; done
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_{suffix}/data \\
+  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=1 --out runs/sc025_chunk4_first_pen_{suffix}
+djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_{suffix}/data \\
+  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=4 --out runs/sc025_chunk4_open4_pen_{suffix}
+"""
+
+
 def pen_push_section() -> str:
     """Pen beyond the shortcut preset: action chunks, longer training, observation noise (5 seeds x 100)."""
     first = "pen, dense-jump, seeds 0-4 x 100 episodes, noise_scale 1 unless the row says"
@@ -1842,15 +1856,7 @@ P="pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 1
 C="--train-arg=--policy.chunk_size=4 --train-arg=--policy.n_action_steps=1 --train-arg=--policy.temporal_ensemble_coeff=0.01"
 mkdir -p runs/pen_sc_cfg runs/pen_cfg && cp configs/pen_recipe_shortcut.json runs/pen_sc_cfg/pen_uniform.json
 cp configs/pen_recipe.json runs/pen_cfg/pen_uniform.json
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --out runs/sc025_chunk4_pen_30k
-# ... its models without the ensembling: links to the models, new cells only
-for v in first open4; do mkdir -p runs/sc025_chunk4_${{v}}_pen_30k/train; for s in 0 1 2 3 4; do
-  ln -sfn $(realpath runs/sc025_chunk4_pen_30k/train/uniform_seed$s) runs/sc025_chunk4_${{v}}_pen_30k/train/uniform_seed$s; done; done
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \\
-  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=1 --out runs/sc025_chunk4_first_pen_30k
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_30k/data \\
-  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=4 --out runs/sc025_chunk4_open4_pen_30k
-djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k
+{chunk_commands("30k")}djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.obs_noise_std=0.05 --out runs/sc025_obsnoise_pen_30k
 djfm-bench run $P --steps 30000 --config-dir runs/pen_cfg $C --out runs/recipe_chunk4_pen_30k
 # ... the 60k and observation-noise models sampled with noise_scale 1.5 (links to their models, as above):
@@ -1866,14 +1872,7 @@ djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--polic
   --out runs/sc025_b256_pen_30k
 python benchmarks/archive_bench.py runs/sc025_b256_pen_30k docs/results/sc025_b256_pen_30k --no-models
 # chunks (and the same models without the ensembling) and 60k steps again on 4.0.1 (2026-12-24)
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --out runs/sc025_chunk4_pen_mujoco401
-for v in first open4; do mkdir -p runs/sc025_chunk4_${{v}}_pen_mujoco401/train; for s in 0 1 2 3 4; do
-  ln -sfn $(realpath runs/sc025_chunk4_pen_mujoco401/train/uniform_seed$s) runs/sc025_chunk4_${{v}}_pen_mujoco401/train/uniform_seed$s; done; done
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_mujoco401/data \\
-  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=1 --out runs/sc025_chunk4_first_pen_mujoco401
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg $C --dataset-root runs/sc025_chunk4_pen_mujoco401/data \\
-  --eval-arg=--policy.temporal_ensemble_coeff=null --eval-arg=--policy.n_action_steps=4 --out runs/sc025_chunk4_open4_pen_mujoco401
-djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k_mujoco401
+{chunk_commands("mujoco401")}djfm-bench run $P --steps 60000 --config-dir runs/pen_sc_cfg --out runs/sc025_pen_60k_mujoco401
 djfm-bench run $P --steps 30000 --config-dir runs/pen_cfg $C --out runs/recipe_chunk4_pen_mujoco401
 for r in sc025_chunk4_pen_mujoco401 sc025_chunk4_first_pen_mujoco401 sc025_chunk4_open4_pen_mujoco401 sc025_pen_60k_mujoco401 \\
   recipe_chunk4_pen_mujoco401; do
@@ -2129,6 +2128,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "deep_b256_60k_walker2d": "three hidden layers, batch 256",
     "ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999",
     "ws02_ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999, warm_start_t 0.2",
+    "ws01_ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999, warm_start_t 0.1",
     "ws02_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.2",
     "ws01_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.1",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
@@ -4050,6 +4050,7 @@ for r in {DEEP_B256_RUN} {WS_DEEP_B256_RUN} {WS01_DEEP_B256_RUN}; do python benc
 # screening in session 30, seeds 2-4 pooled with them) from t = 0 and with its warm start, and the pen shortcut preset
 # (seeds 0-4), each against its own models
 EMA_RUN, WS_EMA_RUN, PEN_EMA_RUN = "ema4_deep60k_walker2d", "ws02_ema4_deep60k_walker2d", "sc025_ema4_pen_30k"
+WS01_EMA_RUN = "ws01_ema4_deep60k_walker2d"  # warm_start_t 0.1 on the same models, seeds 0-4 in one run
 EMA_VERDICT = (
     "**Over five seeds the screening's gain is gone.** From t = 0 the longer average is level with 0.999 at N = 1, 2,\n"
     "  4 and 64 and lower at N = 16 (-5.8 points, p 0.013). With the warm start it is level with the flat preset at every\n"
@@ -4071,14 +4072,19 @@ def ema_part() -> str:
                          [("EMA 0.999, from t = 0", cold, True, "FM"),
                           (f"EMA 0.999, warm_start_t {WARM_T:g} (the flat preset)", warm, True, "FM"),
                           ("EMA 0.9999, from t = 0", EMA_RUN, True, "FM"),
-                          (f"EMA 0.9999, warm_start_t {WARM_T:g}", WS_EMA_RUN, True, "FM")])
+                          (f"EMA 0.9999, warm_start_t {WARM_T:g}", WS_EMA_RUN, True, "FM"),
+                          (f"EMA 0.999, warm_start_t {WS01_T:g}", WS01_DEEP401_RUN, False, "FM"),
+                          (f"EMA 0.9999, warm_start_t {WS01_T:g}", WS01_EMA_RUN, False, "FM")])
+    ws01 = ((f"EMA 0.9999, warm_start_t {WS01_T:g}", WS01_EMA_RUN),) if has_run(WS01_EMA_RUN) else ()
     worst = worst_budgets_line((("EMA 0.999", cold), ("the flat preset", warm), ("EMA 0.9999", EMA_RUN),
-                                (f"EMA 0.9999, warm_start_t {WARM_T:g}", WS_EMA_RUN)))
+                                (f"EMA 0.9999, warm_start_t {WARM_T:g}", WS_EMA_RUN), *ws01))
     lines = [
         f"- **Walker2d, from t = 0:** {paired_line(EMA_RUN, cold, 'EMA 0.999', 'FM', 'euler')}.",
         f"- **Walker2d, with the warm start:** {paired_line(WS_EMA_RUN, warm, 'the flat preset', 'FM', 'euler')}.",
         f"- **Walker2d, each row's worst budget:** {worst}.",
         f"- **Walker2d, the warm start on EMA 0.9999:** {paired_line(WS_EMA_RUN, EMA_RUN, 'them from t = 0', 'FM', 'euler')}.",
+        *([(f"- **Walker2d, warm_start_t {WS01_T:g} on EMA 0.9999, against the flat preset:** "
+            f"{paired_line(WS01_EMA_RUN, warm, 'the flat preset', 'FM', 'euler')}.")] if ws01 else []),
         (f"- Walker2d, each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(EMA_RUN)}; with the warm "
          f"start: {each_seed(WS_EMA_RUN)}."),
         f"- {EMA_VERDICT}",
@@ -4121,7 +4127,10 @@ python benchmarks/pool_seeds.py runs/ema4_deep60k_s01 runs/ema4_deep60k_s24 --ou
 python benchmarks/pool_seeds.py runs/ws02_ema4_deep60k_s01 runs/ws02_ema4_deep60k_s24 --out runs/{WS_EMA_RUN}
 djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 "$E" \\
   --out runs/{PEN_EMA_RUN}
-for r in {EMA_RUN} {WS_EMA_RUN} {PEN_EMA_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+mkdir -p runs/{WS01_EMA_RUN}/train
+for d in runs/ema4_deep60k_s01/train/* runs/ema4_deep60k_s24/train/*; do ln -sfn $(realpath $d) runs/{WS01_EMA_RUN}/train/; done
+djfm-bench run $B --steps 60000 --seeds 0 1 2 3 4 --jobs 1 "$V" "$E" --eval-arg=--policy.warm_start_t=0.1 --out runs/{WS01_EMA_RUN}
+for r in {EMA_RUN} {WS_EMA_RUN} {WS01_EMA_RUN} {PEN_EMA_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
