@@ -4056,7 +4056,8 @@ EMA_VERDICT = (
     "  4 and 64 and lower at N = 16 (-5.8 points, p 0.013). With the warm start it is level with the flat preset at every\n"
     "  N (-3.8 to +1.8 points, none beyond chance): the seed-0-1 screening's +8.5 at N = 2 is +1.2 over five seeds, as\n"
     "  batch 256's +12.5 at N = 1 became +6.0. Its worst budget, 78.0% at N = 16, ranks first, 1.4 points above the flat\n"
-    "  preset's 76.6% at N = 1; no paired test separates the two, so the presets keep 0.999.")
+    "  preset's 76.6% at N = 1; no paired test separates the two, so the presets keep 0.999. warm_start_t 0.1 on the same\n"
+    "  models lifts N = 1 less (72.8%) and is lower than the flat preset at N = 4 (-4.6 points, p 0.049).")
 PEN_EMA_VERDICT = ("Level at every N (-1.4 to +2.0 points): on pen the longer average neither helps nor hurts, and the\n"
                    "  shortcut preset keeps 0.999.")
 
