@@ -3902,6 +3902,22 @@ for r in {DEEP401_RUN} {WS_DEEP401_RUN} {WS01_DEEP401_RUN}; do python benchmarks
 """
 
 
+def five_seed_commands(prefix: str, flags: str, cold: str, warm: str) -> str:
+    """A Walker2d run trained as seeds 0-1 and 2-4 (runs/<prefix>_s01, _s24), warm_start_t 0.2 on links to their models,
+    and both pooled into the 5-seed runs `cold` (from t = 0) and `warm`; B and the flags' variables as in the part."""
+    return f"""djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 {flags} --out runs/{prefix}_s01
+djfm-bench run $B --steps 60000 --seeds 2 3 4 --jobs 2 {flags} --out runs/{prefix}_s24
+for r in s01 s24; do
+  mkdir -p runs/ws02_{prefix}_$r/train
+  for d in runs/{prefix}_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_{prefix}_$r/train/; done
+  djfm-bench run $B --steps 60000 --seeds $([ $r = s01 ] && echo 0 1 || echo 2 3 4) --jobs 2 {flags} \\
+    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_{prefix}_$r
+done
+python benchmarks/pool_seeds.py runs/{prefix}_s01 runs/{prefix}_s24 --out runs/{cold}
+python benchmarks/pool_seeds.py runs/ws02_{prefix}_s01 runs/ws02_{prefix}_s24 --out runs/{warm}
+"""
+
+
 # four hidden layers at 60k steps on MuJoCo 4.0.1: the depth series one layer on (two to three lifted N = 1 by 26 points)
 DEEP4_RUN, WS_DEEP4_RUN = "deep4_60k_walker2d", "ws02_deep4_60k_walker2d"
 DEEP4_VERDICT = (
@@ -3955,17 +3971,7 @@ the warm start on links to their models):
 
 ```bash
 V='--train-arg=--policy.velocity_dims=[256,256,256,256]'
-djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" --out runs/deep4_60k_s01
-djfm-bench run $B --steps 60000 --seeds 2 3 4 --jobs 2 "$V" --out runs/deep4_60k_s24
-for r in s01 s24; do
-  mkdir -p runs/ws02_deep4_60k_$r/train
-  for d in runs/deep4_60k_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_deep4_60k_$r/train/; done
-  djfm-bench run $B --steps 60000 --seeds $([ $r = s01 ] && echo 0 1 || echo 2 3 4) --jobs 2 "$V" \\
-    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_deep4_60k_$r
-done
-python benchmarks/pool_seeds.py runs/deep4_60k_s01 runs/deep4_60k_s24 --out runs/{DEEP4_RUN}
-python benchmarks/pool_seeds.py runs/ws02_deep4_60k_s01 runs/ws02_deep4_60k_s24 --out runs/{WS_DEEP4_RUN}
-for r in {DEEP4_RUN} {WS_DEEP4_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+{five_seed_commands("deep4_60k", '"$V"', DEEP4_RUN, WS_DEEP4_RUN)}for r in {DEEP4_RUN} {WS_DEEP4_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
@@ -4027,20 +4033,10 @@ models):
 
 ```bash
 V='--train-arg=--policy.velocity_dims=[256,256,256]'
-djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" --batch-size 256 --out runs/deep_b256_60k_s01
-djfm-bench run $B --steps 60000 --seeds 2 3 4 --jobs 2 "$V" --batch-size 256 --out runs/deep_b256_60k_s24
-for r in s01 s24; do
-  mkdir -p runs/ws02_deep_b256_60k_$r/train
-  for d in runs/deep_b256_60k_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_deep_b256_60k_$r/train/; done
-  djfm-bench run $B --steps 60000 --seeds $([ $r = s01 ] && echo 0 1 || echo 2 3 4) --jobs 2 "$V" --batch-size 256 \\
-    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_deep_b256_60k_$r
-done
-mkdir -p runs/{WS01_DEEP_B256_RUN}/train
+{five_seed_commands("deep_b256_60k", '"$V" --batch-size 256', DEEP_B256_RUN, WS_DEEP_B256_RUN)}mkdir -p runs/{WS01_DEEP_B256_RUN}/train
 for d in runs/deep_b256_60k_s01/train/* runs/deep_b256_60k_s24/train/*; do ln -sfn $(realpath $d) runs/{WS01_DEEP_B256_RUN}/train/; done
 djfm-bench run $B --steps 60000 --seeds 0 1 2 3 4 --jobs 2 "$V" --batch-size 256 --eval-arg=--policy.warm_start_t=0.1 \\
   --out runs/{WS01_DEEP_B256_RUN}
-python benchmarks/pool_seeds.py runs/deep_b256_60k_s01 runs/deep_b256_60k_s24 --out runs/{DEEP_B256_RUN}
-python benchmarks/pool_seeds.py runs/ws02_deep_b256_60k_s01 runs/ws02_deep_b256_60k_s24 --out runs/{WS_DEEP_B256_RUN}
 for r in {DEEP_B256_RUN} {WS_DEEP_B256_RUN} {WS01_DEEP_B256_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -4116,17 +4112,7 @@ another, then pooled; the warm start on links to their models):
 ```bash
 V='--train-arg=--policy.velocity_dims=[256,256,256]'
 E='--train-arg=--policy.ema_decay=0.9999'
-djfm-bench run $B --steps 60000 --seeds 0 1 --jobs 2 "$V" "$E" --out runs/ema4_deep60k_s01
-djfm-bench run $B --steps 60000 --seeds 2 3 4 --jobs 2 "$V" "$E" --out runs/ema4_deep60k_s24
-for r in s01 s24; do
-  mkdir -p runs/ws02_ema4_deep60k_$r/train
-  for d in runs/ema4_deep60k_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_ema4_deep60k_$r/train/; done
-  djfm-bench run $B --steps 60000 --seeds $([ $r = s01 ] && echo 0 1 || echo 2 3 4) --jobs 2 "$V" "$E" \\
-    --eval-arg=--policy.warm_start_t=0.2 --out runs/ws02_ema4_deep60k_$r
-done
-python benchmarks/pool_seeds.py runs/ema4_deep60k_s01 runs/ema4_deep60k_s24 --out runs/{EMA_RUN}
-python benchmarks/pool_seeds.py runs/ws02_ema4_deep60k_s01 runs/ws02_ema4_deep60k_s24 --out runs/{WS_EMA_RUN}
-djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 "$E" \\
+{five_seed_commands("ema4_deep60k", '"$V" "$E"', EMA_RUN, WS_EMA_RUN)}djfm-bench run $P --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 "$E" \\
   --out runs/{PEN_EMA_RUN}
 mkdir -p runs/{WS01_EMA_RUN}/train
 for d in runs/ema4_deep60k_s01/train/* runs/ema4_deep60k_s24/train/*; do ln -sfn $(realpath $d) runs/{WS01_EMA_RUN}/train/; done
