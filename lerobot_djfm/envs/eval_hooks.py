@@ -164,45 +164,28 @@ def _wrap_run_one(orig):
     return run_one
 
 
-def _wrap_eval_policy_all(orig):
-    signature = inspect.signature(orig)
+def _checked(check, after=None):
+    """A wrapper factory: `check` sees the call's bound arguments before `orig` runs (a mismatch fails before any work),
+    `after`, if given, gets its result."""
 
-    @functools.wraps(orig)
-    def eval_policy_all(*args, **kwargs):
-        bound = signature.bind_partial(*args, **kwargs)
-        check_policy_matches_envs(bound.arguments.get("policy"), bound.arguments.get("envs"))
-        return add_aggregates(orig(*args, **kwargs))
+    def factory(orig):
+        signature = inspect.signature(orig)
 
-    setattr(eval_policy_all, _MARK, True)
-    return eval_policy_all
+        @functools.wraps(orig)
+        def wrapper(*args, **kwargs):
+            check(signature.bind_partial(*args, **kwargs).arguments)
+            result = orig(*args, **kwargs)
+            return result if after is None else after(result)
 
+        setattr(wrapper, _MARK, True)
+        return wrapper
 
-def _wrap_make_policy(orig):
-    signature = inspect.signature(orig)
-
-    @functools.wraps(orig)
-    def make_policy(*args, **kwargs):
-        bound = signature.bind_partial(*args, **kwargs)
-        check_policy_config_matches_env(
-            bound.arguments.get("cfg"), bound.arguments.get("env_cfg"), bound.arguments.get("rename_map")
-        )
-        return orig(*args, **kwargs)
-
-    setattr(make_policy, _MARK, True)
-    return make_policy
+    return factory
 
 
-def _wrap_make_env_processors(orig):
-    signature = inspect.signature(orig)
-
-    @functools.wraps(orig)
-    def make_env_pre_post_processors(*args, **kwargs):
-        bound = signature.bind_partial(*args, **kwargs)
-        check_policy_config_matches_env(bound.arguments.get("policy_cfg"), bound.arguments.get("env_cfg"))
-        return orig(*args, **kwargs)
-
-    setattr(make_env_pre_post_processors, _MARK, True)
-    return make_env_pre_post_processors
+_wrap_eval_policy_all = _checked(lambda a: check_policy_matches_envs(a.get("policy"), a.get("envs")), add_aggregates)
+_wrap_make_policy = _checked(lambda a: check_policy_config_matches_env(a.get("cfg"), a.get("env_cfg"), a.get("rename_map")))
+_wrap_make_env_processors = _checked(lambda a: check_policy_config_matches_env(a.get("policy_cfg"), a.get("env_cfg")))
 
 
 # module -> {attribute: wrapper factory}. Script modules bound these names at their own import.
