@@ -2129,6 +2129,8 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999",
     "ws02_ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999, warm_start_t 0.2",
     "ws01_ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999, warm_start_t 0.1",
+    "ema4_b256_60k_walker2d": "three hidden layers, EMA 0.9999, batch 256",
+    "ws02_ema4_b256_60k_walker2d": "three hidden layers, EMA 0.9999, batch 256, warm_start_t 0.2",
     "ws02_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.2",
     "ws01_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.1",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
@@ -2141,7 +2143,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "sc025_chunk4_open4_pen_mujoco401": "shortcut preset, chunks of 4, 4 actions open loop",
     "sc025_obsnoise_pen_30k": "shortcut preset, observation noise 0.05", "sc025_obsnoise_pen_mujoco401": "shortcut preset, observation noise 0.05",
     "sc025_deep_obsnoise_pen_30k": "shortcut preset, three hidden layers, observation noise 0.05",
-    "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "sc025_b256_pen_30k": "shortcut preset, batch 256", "sc025_ema4_pen_30k": "shortcut preset, EMA 0.9999", "selfimit_pen": "shortcut preset, its own successes appended",
+    "sc025_pen_noise0.75_mujoco401": "shortcut preset, noise_scale 0.75", "sc025_b256_pen_30k": "shortcut preset, batch 256", "sc025_ema4_pen_30k": "shortcut preset, EMA 0.9999", "sc025_ema4_b256_pen_30k": "shortcut preset, EMA 0.9999, batch 256", "selfimit_pen": "shortcut preset, its own successes appended",
     "selfimit2_pen": "shortcut preset, its own successes appended (round 2)", "selfimit3_pen": "shortcut preset, its own successes appended (round 3)",
 }
 WORST_PRESETS = {"walker2d": "ens5_120k_walker2d", "pen": "sc025_pen_30k_10seeds"}
@@ -3791,7 +3793,7 @@ for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws02_240k ws01_deep_120k ws0
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
 {subset_commands(DEEP_LONG_RUN, "deep120k_seeds01_walker2d", (0, 1))}{subset_commands("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", (0, 1))}```
-{deep401_part()}{deep4_part()}{deep_b256_part()}{ema_part()}
+{deep401_part()}{deep4_part()}{deep_b256_part()}{ema_part()}{ema_b256_part()}
 """
 
 
@@ -4118,6 +4120,77 @@ mkdir -p runs/{WS01_EMA_RUN}/train
 for d in runs/ema4_deep60k_s01/train/* runs/ema4_deep60k_s24/train/*; do ln -sfn $(realpath $d) runs/{WS01_EMA_RUN}/train/; done
 djfm-bench run $B --steps 60000 --seeds 0 1 2 3 4 --jobs 1 "$V" "$E" --eval-arg=--policy.warm_start_t=0.1 --out runs/{WS01_EMA_RUN}
 for r in {EMA_RUN} {WS_EMA_RUN} {WS01_EMA_RUN} {PEN_EMA_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
+
+
+# EMA 0.9999 and batch 256 together on the flat preset's training (three layers, 60k steps): each alone was level with
+# batch 128 / EMA 0.999 or traded N = 1 for N = 2-16; a 2 x 2 on the same seeds and test episodes
+EMA_B256_RUN, WS_EMA_B256_RUN = "ema4_b256_60k_walker2d", "ws02_ema4_b256_60k_walker2d"
+PEN_EMA_B256_RUN, PEN_B256_RUN = "sc025_ema4_b256_pen_30k", "sc025_b256_pen_30k"
+EMA_B256_VERDICT = "TODO"
+PEN_EMA_B256_VERDICT = "TODO"
+
+
+def ema_b256_part() -> str:
+    """EMA 0.9999 with batch 256 against each alone and the flat preset, from t = 0 and with the warm start."""
+    if not (has_run(EMA_B256_RUN) and has_run(WS_EMA_B256_RUN)):
+        return ""
+    seeds = bench_cells(EMA_B256_RUN)["seeds"]
+    pairs = (("batch 128, EMA 0.999", DEEP401_RUN, WS_DEEP401_RUN), ("batch 256, EMA 0.999", DEEP_B256_RUN, WS_DEEP_B256_RUN),
+             ("batch 128, EMA 0.9999", EMA_RUN, WS_EMA_RUN), ("batch 256, EMA 0.9999", EMA_B256_RUN, WS_EMA_B256_RUN))
+    rows = [row for what, cold, warm in pairs
+            for row in ((f"{what}, from t = 0", cold, True, "FM"),
+                        (f"{what}, warm_start_t {WARM_T:g}{' (the flat preset)' if warm == WS_DEEP401_RUN else ''}", warm,
+                         True, "FM"))]
+    table = method_rows(f"Walker2d ensemble (5 networks, three layers), 60k steps, Euler, noise_scale 0, MuJoCo 4.0.1, "
+                        f"{seeds_label(seeds)} x 100 episodes", rows)
+    worst = worst_budgets_line([(f"{what}{', warm' if i else ''}", run) for what, *runs in pairs for i, run in enumerate(runs)])
+    lines = [
+        (f"- **Both against the flat preset, with the warm start:** "
+         f"{paired_line(WS_EMA_B256_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
+        (f"- **Both against EMA 0.9999 alone, with the warm start:** "
+         f"{paired_line(WS_EMA_B256_RUN, WS_EMA_RUN, 'EMA 0.9999 at batch 128', 'FM', 'euler')}."),
+        (f"- **Both against batch 256 alone, with the warm start:** "
+         f"{paired_line(WS_EMA_B256_RUN, WS_DEEP_B256_RUN, 'batch 256 at EMA 0.999', 'FM', 'euler')}."),
+        (f"- **Both against the flat preset's models, from t = 0:** "
+         f"{paired_line(EMA_B256_RUN, DEEP401_RUN, 'batch 128 and EMA 0.999', 'FM', 'euler')}."),
+        f"- **The warm start on both:** {paired_line(WS_EMA_B256_RUN, EMA_B256_RUN, 'them from t = 0', 'FM', 'euler')}.",
+        (f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(EMA_B256_RUN)}; with the warm start: "
+         f"{each_seed(WS_EMA_B256_RUN)}."),
+        f"- **Each row's worst budget:** {worst}.",
+        f"- {EMA_B256_VERDICT}",
+    ]
+    pen = ""
+    if has_run(PEN_EMA_B256_RUN):
+        pen_base = PEN_PRESET_ON[engine(PEN_EMA_B256_RUN)]
+        pen = method_rows(f"pen, dense-jump, noise_scale 1, {seeds_label(bench_cells(PEN_EMA_B256_RUN, 'FM-DJ')['seeds'])} x "
+                          f"100 episodes, MuJoCo {engine(PEN_EMA_B256_RUN)}",
+                          [("the shortcut preset (batch 128, EMA 0.999), retrained", pen_base, True),
+                           ("batch 256, EMA 0.999", PEN_B256_RUN, True), ("batch 128, EMA 0.9999", PEN_EMA_RUN, True),
+                           ("batch 256, EMA 0.9999", PEN_EMA_B256_RUN, True)])
+        lines += [f"- **Pen, both against the retrained preset:** {on_own_engine(PEN_EMA_B256_RUN, 'the retrained preset')}.",
+                  (f"- **Pen, both against each alone:** "
+                   f"{paired_line(PEN_EMA_B256_RUN, PEN_B256_RUN, 'batch 256 alone', 'FM-DJ', 'dense_jump')}; and "
+                   f"{paired_line(PEN_EMA_B256_RUN, PEN_EMA_RUN, 'EMA 0.9999 alone', 'FM-DJ', 'dense_jump')}."),
+                  f"- {PEN_EMA_B256_VERDICT}"]
+    return f"""
+**The longer EMA and batch 256 together** ({seeds_label(seeds)}, MuJoCo 4.0.1). Each alone, on the flat preset's training, was
+level with it or traded N = 1 for N = 2-16 (the two parts above); here both at once (`--batch-size 256`
+`--policy.ema_decay=0.9999`), from t = 0 and with warm_start_t {WARM_T:g}, in a 2 x 2 with the three runs above on the same
+seeds and test episodes; on pen the same 2 x 2 on the shortcut preset (each alone was level with it).
+
+{table}
+{pen}
+{chr(10).join(lines)}
+
+Commands (B, V and E as in the parts above; P as in "Pen beyond the shortcut preset"; Walker2d seeds 0-1 in one run,
+2-4 in another, then pooled; the warm start on links to their models):
+
+```bash
+{five_seed_commands("ema4_b256_60k", '"$V" --batch-size 256 "$E"', EMA_B256_RUN, WS_EMA_B256_RUN)}djfm-bench run $P --jobs 1 --steps 30000 --config-dir runs/pen_sc_cfg --train-arg=--policy.shortcut_fraction=0.25 \\
+  --batch-size 256 "$E" --out runs/{PEN_EMA_B256_RUN}
+for r in {EMA_B256_RUN} {WS_EMA_B256_RUN} {PEN_EMA_B256_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
