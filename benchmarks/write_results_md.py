@@ -4128,8 +4128,14 @@ for r in {EMA_RUN} {WS_EMA_RUN} {WS01_EMA_RUN} {PEN_EMA_RUN}; do python benchmar
 # batch 128 / EMA 0.999 or traded N = 1 for N = 2-16; a 2 x 2 on the same seeds and test episodes
 EMA_B256_RUN, WS_EMA_B256_RUN = "ema4_b256_60k_walker2d", "ws02_ema4_b256_60k_walker2d"
 PEN_EMA_B256_RUN, PEN_B256_RUN = "sc025_ema4_b256_pen_30k", "sc025_b256_pen_30k"
-EMA_B256_VERDICT = "TODO"
-PEN_EMA_B256_VERDICT = "TODO"
+EMA_B256_VERDICT = (
+    "**The two levers do not add up.** From t = 0 the pair is level with each alone and with the flat preset's models at\n"
+    "  every N (-3.0 to +4.4 points, none beyond chance). With the warm start it lifts N = 1 to 78.4% and drops N = 2 to\n"
+    "  76.4%, 5.2 points below the flat preset (p 0.038) and 6.4 below EMA 0.9999 alone (p 0.0072); its worst budget,\n"
+    "  76.4% (N = 2), is level with the flat preset's 76.6% and below EMA 0.9999 alone's 78.0%. The presets keep\n"
+    "  batch 128 and EMA 0.999.")
+PEN_EMA_B256_VERDICT = ("On pen the pair is lower than the retrained preset at N = 1 (-4.4 points, p 0.035) and level at\n"
+                        "  N = 2-64, and lower than EMA 0.9999 alone at N = 1 and 4: no gain there either.")
 
 
 def ema_b256_part() -> str:
@@ -4145,7 +4151,8 @@ def ema_b256_part() -> str:
                          True, "FM"))]
     table = method_rows(f"Walker2d ensemble (5 networks, three layers), 60k steps, Euler, noise_scale 0, MuJoCo 4.0.1, "
                         f"{seeds_label(seeds)} x 100 episodes", rows)
-    worst = worst_budgets_line([(f"{what}{', warm' if i else ''}", run) for what, *runs in pairs for i, run in enumerate(runs)])
+    worst = worst_budgets_line([(f"{what}{f', warm_start_t {WARM_T:g}' if i else ''}", run)
+                                for what, *runs in pairs for i, run in enumerate(runs)])
     lines = [
         (f"- **Both against the flat preset, with the warm start:** "
          f"{paired_line(WS_EMA_B256_RUN, WS_DEEP401_RUN, 'the flat preset', 'FM', 'euler')}."),
@@ -4155,6 +4162,9 @@ def ema_b256_part() -> str:
          f"{paired_line(WS_EMA_B256_RUN, WS_DEEP_B256_RUN, 'batch 256 at EMA 0.999', 'FM', 'euler')}."),
         (f"- **Both against the flat preset's models, from t = 0:** "
          f"{paired_line(EMA_B256_RUN, DEEP401_RUN, 'batch 128 and EMA 0.999', 'FM', 'euler')}."),
+        (f"- **Both against each alone, from t = 0:** "
+         f"{paired_line(EMA_B256_RUN, EMA_RUN, 'EMA 0.9999 at batch 128', 'FM', 'euler')}; and "
+         f"{paired_line(EMA_B256_RUN, DEEP_B256_RUN, 'batch 256 at EMA 0.999', 'FM', 'euler')}."),
         f"- **The warm start on both:** {paired_line(WS_EMA_B256_RUN, EMA_B256_RUN, 'them from t = 0', 'FM', 'euler')}.",
         (f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(EMA_B256_RUN)}; with the warm start: "
          f"{each_seed(WS_EMA_B256_RUN)}."),
@@ -4577,7 +4587,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   and with the warm start level with the flat preset at every N (78.2 / 82.8 / 79.4 / 78.0 / 79.8%); its worst budget
   (78.0%) ranks first, 1.4 points above the flat preset's, a gap no paired test separates.
   On pen (5 seeds) it is level with the shortcut preset at every N (-1.4 to +2.0 points), and so is batch 256 (-3.6
-  to +0.4).
+  to +0.4). The two together (5 seeds, both tasks) do not add up: on Walker2d with the warm start 78.4 / 76.4 / 79.4 /
+  76.6 / 76.8% (N = 2 5.2 points below the flat preset, p 0.038; worst budget 76.4%), on pen 4.4 points below the
+  preset at N = 1 (p 0.035) and level elsewhere.
   A section ranks every run by its worst budget, the goal's own measure. A start at t = 0.5
   costs 8.5-21.5 points at every N >= 2 (2 seeds). On the pen recipe (5 seeds) it is level at every N against
   the same models from t = 0 on the same simulator (-1.0 to +1.6 points); the archived cells from t = 0, made
