@@ -4187,7 +4187,7 @@ def ema_b256_part() -> str:
     return f"""
 **The longer EMA and batch 256 together** ({seeds_label(seeds)}, MuJoCo 4.0.1). Each alone, on the flat preset's training, was
 level with it or traded N = 1 for N = 2-16 (the two parts above); here both at once (`--batch-size 256`
-`--policy.ema_decay=0.9999`), from t = 0 and with warm_start_t {WARM_T:g}, in a 2 x 2 with the three runs above on the same
+`--policy.ema_decay=0.9999`), from t = 0 and with warm_start_t {WARM_T:g}, in a 2 x 2 with the three trainings above on the same
 seeds and test episodes; on pen the same 2 x 2 on the shortcut preset (each alone was level with it).
 
 {table}
