@@ -1788,6 +1788,14 @@ def pen_push_findings() -> str:
     return "\n".join(lines) + "\n"
 
 
+def pen_own_engine_rows(run: str, preset: str, rows) -> str:
+    """A pen table (dense-jump, noise_scale 1) headed by `run`'s seeds and simulator: the retrained shortcut preset
+    that ran there first, labelled `preset`, then `rows` as in method_rows."""
+    seeds = seeds_label(bench_cells(run, "FM-DJ")["seeds"])
+    return method_rows(f"pen, dense-jump, noise_scale 1, {seeds} x 100 episodes, MuJoCo {engine(run)}",
+                       [(preset, base_on(run, PEN_PRESET_ON), True), *rows])
+
+
 def pen_again_line(what: str, new: str, old: str) -> str:
     """A 4.2.0 pen comparison trained again and run on 4.0.1, paired with the retrained preset there, beside its 4.2.0 change."""
     again, before = bench_cells(new, "FM-DJ")["surv"], bench_cells(old, "FM-DJ")["surv"]
@@ -4090,11 +4098,8 @@ def ema_part() -> str:
     ]
     pen = ""
     if has_run(PEN_EMA_RUN):
-        pen_base = PEN_PRESET_ON[engine(PEN_EMA_RUN)]
-        pen = method_rows(f"pen, dense-jump, noise_scale 1, {seeds_label(bench_cells(PEN_EMA_RUN, 'FM-DJ')['seeds'])} x 100 "
-                          f"episodes, MuJoCo {engine(PEN_EMA_RUN)}",
-                          [("the shortcut preset (EMA 0.999), retrained", pen_base, True),
-                           ("the shortcut preset with EMA 0.9999", PEN_EMA_RUN, True)])
+        pen = pen_own_engine_rows(PEN_EMA_RUN, "the shortcut preset (EMA 0.999), retrained",
+                                  [("the shortcut preset with EMA 0.9999", PEN_EMA_RUN, True)])
         lines.append(f"- **Pen:** {on_own_engine(PEN_EMA_RUN, 'the retrained preset')}.\n  {PEN_EMA_VERDICT}")
     return f"""
 **A longer EMA of the weights** (`--policy.ema_decay=0.9999`; the presets have 0.999). With the warm-up
@@ -4173,12 +4178,9 @@ def ema_b256_part() -> str:
     ]
     pen = ""
     if has_run(PEN_EMA_B256_RUN):
-        pen_base = PEN_PRESET_ON[engine(PEN_EMA_B256_RUN)]
-        pen = method_rows(f"pen, dense-jump, noise_scale 1, {seeds_label(bench_cells(PEN_EMA_B256_RUN, 'FM-DJ')['seeds'])} x "
-                          f"100 episodes, MuJoCo {engine(PEN_EMA_B256_RUN)}",
-                          [("the shortcut preset (batch 128, EMA 0.999), retrained", pen_base, True),
-                           ("batch 256, EMA 0.999", PEN_B256_RUN, True), ("batch 128, EMA 0.9999", PEN_EMA_RUN, True),
-                           ("batch 256, EMA 0.9999", PEN_EMA_B256_RUN, True)])
+        pen = pen_own_engine_rows(PEN_EMA_B256_RUN, "the shortcut preset (batch 128, EMA 0.999), retrained",
+                                  [("batch 256, EMA 0.999", PEN_B256_RUN, True), ("batch 128, EMA 0.9999", PEN_EMA_RUN, True),
+                                   ("batch 256, EMA 0.9999", PEN_EMA_B256_RUN, True)])
         lines += [f"- **Pen, both against the retrained preset:** {on_own_engine(PEN_EMA_B256_RUN, 'the retrained preset')}.",
                   (f"- **Pen, both against each alone:** "
                    f"{paired_line(PEN_EMA_B256_RUN, PEN_B256_RUN, 'batch 256 alone', 'FM-DJ', 'dense_jump')}; and "
