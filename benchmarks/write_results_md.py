@@ -2587,6 +2587,65 @@ def activation_findings() -> str:
 """
 
 
+# Mish and ReLU on the two-layer 60k ensemble, both trained by one code and run on MuJoCo 4.0.1 (seeds 0-1 and 2-4, pooled)
+MISH401_RUN, RELU401_RUN = "ens5_mish_60k_mujoco401", "ens5_relu_60k_mujoco401"
+MISH401_VERDICT = "PENDING"
+
+
+def mish401_part() -> str:
+    """Mish on Walker2d again on MuJoCo 4.0.1, beside ReLU retrained by the same code: one code, one simulator."""
+    if not (has_run(MISH401_RUN) and has_run(RELU401_RUN)):
+        return ""
+    seeds = bench_cells(MISH401_RUN)["seeds"]
+    rows = [("ReLU, as archived (MuJoCo 4.0.1)", "recipe_walker2d_ensemble5_60k", True, "FM"),
+            ("ReLU, retrained (MuJoCo 4.0.1)", RELU401_RUN, True, "FM"),
+            ("Mish, as archived (MuJoCo 4.2.0)", "ens5_mish_60k_walker2d", True, "FM"),
+            ("Mish, retrained (MuJoCo 4.0.1)", MISH401_RUN, True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps, Euler, noise_scale 0, {seeds_label(seeds)} x 100 "
+                        "episodes", rows)
+    same_mish = repeated_returns(MISH401_RUN, "ens5_mish_60k_walker2d", seeds)
+    same_relu = repeated_returns(RELU401_RUN, "recipe_walker2d_ensemble5_60k", seeds)
+    worst = worst_budgets_line([(what, run) for what, run, *_ in rows])
+    lines = [
+        (f"- **Which weights.** Of the retrained Mish models' episodes, {same_mish[0]} of {same_mish[1]} repeat the 4.2.0 "
+         f"run's return to 1e-6 (the same weights where the physics does not part); of the retrained ReLU models', "
+         f"{same_relu[0]} of {same_relu[1]} repeat the archived run's on the same 4.0.1 (other weights: the archived ReLU was "
+         "trained before the fused AdamW kernel)."),
+        f"- **Mish against ReLU, one code and one simulator:** {paired_line(MISH401_RUN, RELU401_RUN, 'ReLU retrained', 'FM', 'euler')}.",
+        (f"- **Against the archived ReLU (the pair of the table above, now on one simulator):** "
+         f"{paired_line(MISH401_RUN, 'recipe_walker2d_ensemble5_60k', 'ReLU as archived', 'FM', 'euler')}."),
+        (f"- **Retraining ReLU alone:** "
+         f"{paired_line(RELU401_RUN, 'recipe_walker2d_ensemble5_60k', 'its archived models', 'FM', 'euler')}."),
+        (f"- **The simulator alone, Mish:** "
+         f"{paired_line(MISH401_RUN, 'ens5_mish_60k_walker2d', 'the 4.2.0 run', 'FM', 'euler', across_note=False)}."),
+        f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), Mish: {each_seed(MISH401_RUN)}; ReLU retrained: {each_seed(RELU401_RUN)}.",
+        f"- **Each row's worst budget:** {worst}.",
+        f"- {MISH401_VERDICT}",
+    ]
+    return f"""
+**On MuJoCo 4.0.1: Mish and ReLU, both retrained** ({seeds_label(seeds)}). The Walker2d Mish row above ran on MuJoCo 4.2.0
+beside ReLU models made on 4.0.1 by older code. Its models are not kept, so Mish was trained again on the same flags and,
+beside it, ReLU, by the same code; both ran on the pinned 4.0.1, on the seeds and test episodes of the table above.
+
+{table}
+{chr(10).join(lines)}
+
+Commands (seeds 0-1 and 2-4 as two runs, pooled; Mish and ReLU ran side by side, one job each; each run converts the
+8 episodes itself):
+
+```bash
+B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 --config-dir runs/recipe_cfg \\
+  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0 --steps 60000"
+for a in mish relu; do
+  djfm-bench run $B --seeds 0 1 --jobs 1 --train-arg=--policy.activation=$a --out runs/ens5_${{a}}_60k_mujoco401_s01
+  djfm-bench run $B --seeds 2 3 4 --jobs 1 --train-arg=--policy.activation=$a --out runs/ens5_${{a}}_60k_mujoco401_s24
+  python benchmarks/pool_seeds.py runs/ens5_${{a}}_60k_mujoco401_s01 runs/ens5_${{a}}_60k_mujoco401_s24 --out runs/ens5_${{a}}_60k_mujoco401
+  python benchmarks/archive_bench.py runs/ens5_${{a}}_60k_mujoco401 docs/results/ens5_${{a}}_60k_mujoco401 --no-models
+done
+```
+"""
+
+
 def activation_section() -> str:
     """Mish instead of ReLU in the velocity networks (the only change), on both tasks' best policies."""
     if not (has_run("ens5_mish_60k_walker2d") and has_run("sc025_mish_pen_30k")):
@@ -2616,7 +2675,7 @@ djfm-bench run pen --out runs/sc025_mish_pen_30k --seeds 0 1 2 3 4 --models unif
   --eval-episodes 100 --steps 30000 --episodes 30 --config-dir runs/pen_sc_cfg --jobs 2 --train-arg=--policy.activation=mish
 for r in ens5_mish_60k_walker2d sc025_mish_pen_30k; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
-
+{mish401_part()}
 """
 
 
