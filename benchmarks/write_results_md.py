@@ -2142,7 +2142,8 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws02_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.2",
     "ws01_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.1",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
-    "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "selfimit_walker_60k": "its own rollouts appended",
+    "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "ens5_mish_60k_mujoco401": "Mish, retrained",
+    "ens5_relu_60k_mujoco401": "the preset at half its steps, retrained", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
     "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
     "sc025_pen_repro_mujoco401": "the shortcut preset, retrained", "sc025_pen_60k": "the shortcut preset at twice its steps",
@@ -2262,6 +2263,14 @@ training data. Walker2d parts only late (from step 656 on) and by less than 1e-3
 # the sections whose comparisons set runs made on 4.2.0 beside presets made on 4.0.1
 ENGINE_CROSSED = ("The Walker2d ensemble preset at twice its steps (240k)", "A smooth activation (its Walker2d part)",
                   "A deeper velocity MLP (its Walker2d parts)", "Starting each action from the last one (Walker2d)")
+
+
+def mish_engine_note() -> str:
+    """The physics-engine section's sentence on the Walker2d Mish pair, once it is repeated on 4.0.1."""
+    if not (has_run(MISH401_RUN) and has_run(RELU401_RUN)):
+        return ""
+    return ("The Walker2d Mish models were trained and run again on 4.0.1, beside ReLU retrained by the same code (2026-12-24;\n"
+            "section \"A smooth activation\").\n")
 
 
 def pooled_paired(new: str, old: str, solver: str) -> tuple[int, int, float]:
@@ -2480,7 +2489,7 @@ that had looked higher there, observation noise and three layers, were retrained
 The Walker2d three-layer 60k models, with and without the warm start, were retrained and run on 4.0.1 for seeds 0-4
 (2026-12-24): the training repeats the same weights, and the two simulators give them level cells (one of ten paired
 tests beyond chance, +1.8 points; section "Starting each action from the last one").
-
+{mish_engine_note()}
 Commands:
 
 ```bash
@@ -2589,7 +2598,11 @@ def activation_findings() -> str:
 
 # Mish and ReLU on the two-layer 60k ensemble, both trained by one code and run on MuJoCo 4.0.1 (seeds 0-1 and 2-4, pooled)
 MISH401_RUN, RELU401_RUN = "ens5_mish_60k_mujoco401", "ens5_relu_60k_mujoco401"
-MISH401_VERDICT = "PENDING"
+MISH401_VERDICT = (
+    "**Level, on one code and one simulator as across them.** Mish is within chance of ReLU at every N, lowest at N = 1\n"
+    "  (-5.2 points, p 0.078; three of its seeds at 16-21%), and its worst budget is the lower one (35.8% against 41.0%,\n"
+    "  both N = 1). Retraining ReLU alone moves its cells by -2.6 to +2.8 points. The 4.2.0 verdict stands: the presets\n"
+    "  keep ReLU.")
 
 
 def mish401_part() -> str:
@@ -2607,17 +2620,17 @@ def mish401_part() -> str:
     same_relu = repeated_returns(RELU401_RUN, "recipe_walker2d_ensemble5_60k", seeds)
     worst = worst_budgets_line([(what, run) for what, run, *_ in rows])
     lines = [
-        (f"- **Which weights.** Of the retrained Mish models' episodes, {same_mish[0]} of {same_mish[1]} repeat the 4.2.0 "
-         f"run's return to 1e-6 (the same weights where the physics does not part); of the retrained ReLU models', "
-         f"{same_relu[0]} of {same_relu[1]} repeat the archived run's on the same 4.0.1 (other weights: the archived ReLU was "
-         "trained before the fused AdamW kernel)."),
+        (f"- **Other weights.** Of the retrained models' episodes, {same_mish[0]} of {same_mish[1]} (Mish) repeat the 4.2.0 "
+         f"run's return to 1e-6 and {same_relu[0]} of {same_relu[1]} (ReLU) the archived run's on the same 4.0.1: both archived "
+         "runs were trained before the fused AdamW kernel (30a2dc7), so retraining gives other weights, and the pair below "
+         "is the first of one code on one simulator."),
         f"- **Mish against ReLU, one code and one simulator:** {paired_line(MISH401_RUN, RELU401_RUN, 'ReLU retrained', 'FM', 'euler')}.",
         (f"- **Against the archived ReLU (the pair of the table above, now on one simulator):** "
          f"{paired_line(MISH401_RUN, 'recipe_walker2d_ensemble5_60k', 'ReLU as archived', 'FM', 'euler')}."),
         (f"- **Retraining ReLU alone:** "
          f"{paired_line(RELU401_RUN, 'recipe_walker2d_ensemble5_60k', 'its archived models', 'FM', 'euler')}."),
-        (f"- **The simulator alone, Mish:** "
-         f"{paired_line(MISH401_RUN, 'ens5_mish_60k_walker2d', 'the 4.2.0 run', 'FM', 'euler', across_note=False)}."),
+        (f"- **Mish retrained against its archived run** (the simulator and retraining together): "
+         f"{paired_line(MISH401_RUN, 'ens5_mish_60k_walker2d', 'the 4.2.0 run', 'FM', 'euler')}."),
         f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), Mish: {each_seed(MISH401_RUN)}; ReLU retrained: {each_seed(RELU401_RUN)}.",
         f"- **Each row's worst budget:** {worst}.",
         f"- {MISH401_VERDICT}",
@@ -2644,6 +2657,20 @@ for a in mish relu; do
 done
 ```
 """
+
+
+def mish_short() -> str:
+    """The In short bullet on Mish: the 4.2.0 pair, and the 4.0.1 repeat beside ReLU retrained once it is archived."""
+    line = ("- **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble\n"
+            "  at 60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and level with it on\n"
+            "  the pen preset (-0.8 to +1.0 points, both on MuJoCo 4.2.0)")
+    if not (has_run(MISH401_RUN) and has_run(RELU401_RUN)):
+        return line + "; the presets keep ReLU.\n"
+    mish, relu = bench_cells(MISH401_RUN), bench_cells(RELU401_RUN)
+    _, sure = paired_per_n(MISH401_RUN, RELU401_RUN, mish, "euler")
+    return (f"{line}. Trained again on 4.0.1 beside ReLU retrained by the same code, Mish gives {slash(mish['surv'])}%\n"
+            f"  against {slash(relu['surv'])}% ({per_n_change(mish['surv'], relu['surv'])} points; beyond chance {at_n(sure)});"
+            " the presets keep ReLU.\n")
 
 
 def activation_section() -> str:
@@ -4608,10 +4635,7 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on
   the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1 alone
   had looked flat and level at N >= 4; the preset stays at 120k steps.
-- **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble
-  at 60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and level with it on
-  the pen preset (-0.8 to +1.0 points, both on MuJoCo 4.2.0); the presets keep ReLU.
-- **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5
+{mish_short()}- **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5
   seeds, 60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0
   / 84.2 / 80.8% survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two
   thirds of the 120k preset's training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance
