@@ -2267,7 +2267,7 @@ ENGINE_CROSSED = ("The Walker2d ensemble preset at twice its steps (240k)", "A s
 
 def mish_engine_note() -> str:
     """The physics-engine section's sentence on the Walker2d Mish pair, once it is repeated on 4.0.1."""
-    if not (has_run(MISH401_RUN) and has_run(RELU401_RUN)):
+    if not mish401_archived():
         return ""
     return ("The Walker2d Mish models were trained and run again on 4.0.1, beside ReLU retrained by the same code (2026-12-24;\n"
             "section \"A smooth activation\").\n")
@@ -2605,9 +2605,14 @@ MISH401_VERDICT = (
     "  keep ReLU.")
 
 
+def mish401_archived() -> bool:
+    """Whether both 4.0.1 runs of the Mish repeat are archived (the part, its In short bullet and the engine note need them)."""
+    return has_run(MISH401_RUN) and has_run(RELU401_RUN)
+
+
 def mish401_part() -> str:
     """Mish on Walker2d again on MuJoCo 4.0.1, beside ReLU retrained by the same code: one code, one simulator."""
-    if not (has_run(MISH401_RUN) and has_run(RELU401_RUN)):
+    if not mish401_archived():
         return ""
     seeds = bench_cells(MISH401_RUN)["seeds"]
     rows = [("ReLU, as archived (MuJoCo 4.0.1)", "recipe_walker2d_ensemble5_60k", True, "FM"),
@@ -2664,7 +2669,7 @@ def mish_short() -> str:
     line = ("- **Mish instead of ReLU** (`--policy.activation=mish`, 5 seeds) is level with ReLU on the Walker2d ensemble\n"
             "  at 60k steps (36.2 / 70.6 / 79.4 / 77.6 / 80.6% against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%) and level with it on\n"
             "  the pen preset (-0.8 to +1.0 points, both on MuJoCo 4.2.0)")
-    if not (has_run(MISH401_RUN) and has_run(RELU401_RUN)):
+    if not mish401_archived():
         return line + "; the presets keep ReLU.\n"
     mish, relu = bench_cells(MISH401_RUN), bench_cells(RELU401_RUN)
     _, sure = paired_per_n(MISH401_RUN, RELU401_RUN, mish, "euler")
