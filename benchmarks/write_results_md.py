@@ -2143,6 +2143,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws01_deep_b256_60k_walker2d": "three hidden layers, batch 256, warm_start_t 0.1",
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
     "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "ens5_mish_60k_mujoco401": "Mish, retrained",
+    "ens5_b256_60k_mujoco401": "batch 256, retrained", "ws02_ens5_b256_60k_mujoco401": "batch 256, retrained, warm_start_t 0.2",
     "ens5_relu_60k_mujoco401": "the preset at half its steps, retrained", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
     "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
@@ -2265,12 +2266,15 @@ ENGINE_CROSSED = ("The Walker2d ensemble preset at twice its steps (240k)", "A s
                   "A deeper velocity MLP (its Walker2d parts)", "Starting each action from the last one (Walker2d)")
 
 
-def mish_engine_note() -> str:
-    """The physics-engine section's sentence on the Walker2d Mish pair, once it is repeated on 4.0.1."""
-    if not mish401_archived():
+def engine_repeats_note() -> str:
+    """The physics-engine section's sentence on the Walker2d runs from 4.2.0 repeated on 4.0.1 beside retrained twins."""
+    repeats = [what for what, done in (
+        ("the Mish models, beside ReLU (section \"A smooth activation\")", mish401_archived()),
+        ("the two-layer batch-256 models, beside batch 128 (section \"A deeper velocity MLP\")", b256_401_archived())) if done]
+    if not repeats:
         return ""
-    return ("The Walker2d Mish models were trained and run again on 4.0.1, beside ReLU retrained by the same code (2026-12-24;\n"
-            "section \"A smooth activation\").\n")
+    return (f"Also trained and run again on 4.0.1, each beside its twin retrained by the same code (2026-12-24), on Walker2d:\n"
+            f"{'; '.join(repeats)}.\n")
 
 
 def pooled_paired(new: str, old: str, solver: str) -> tuple[int, int, float]:
@@ -2489,7 +2493,7 @@ that had looked higher there, observation noise and three layers, were retrained
 The Walker2d three-layer 60k models, with and without the warm start, were retrained and run on 4.0.1 for seeds 0-4
 (2026-12-24): the training repeats the same weights, and the two simulators give them level cells (one of ten paired
 tests beyond chance, +1.8 points; section "Starting each action from the last one").
-{mish_engine_note()}
+{engine_repeats_note()}
 Commands:
 
 ```bash
@@ -3023,7 +3027,82 @@ def batch_part() -> str:
 twice the samples, as the 120k preset does.
 
 {table}
-{batch_findings()}"""
+{batch_findings()}{b256_401_part()}"""
+
+
+# batch 256 on the two-layer 60k ensemble, retrained and run on MuJoCo 4.0.1 beside batch 128 retrained by the same code
+# (RELU401_RUN, the Mish repeat's twin), from t = 0 and with the warm start on links to the same models
+B256401_RUN, WS_B256401_RUN = "ens5_b256_60k_mujoco401", "ws02_ens5_b256_60k_mujoco401"
+B256401_VERDICT = "(written once both runs are archived)"
+
+
+def b256_401_archived() -> bool:
+    """Whether the 4.0.1 batch-256 runs and their batch-128 twin are archived (the part, its In short and engine notes)."""
+    return all(map(has_run, (B256401_RUN, WS_B256401_RUN, RELU401_RUN)))
+
+
+def batch_short() -> str:
+    """The In short bullet on batch 256 (two layers): the 4.2.0 run, and its 4.0.1 repeat beside batch 128 retrained."""
+    line = ("- **Batch 256** (5 seeds, 60k steps: 49.4 / 74.4 / 80.4 / 81.0 / 79.2%) is 10 points above batch 128 at the\n"
+            "  same steps at N = 1 (39.4%; beyond chance) and level at N >= 2, and, at the same samples seen, below the\n"
+            "  120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere, at 0.70x its training")
+    if not b256_401_archived():
+        return line + "; the preset keeps 128.\n"
+    big, small = bench_cells(B256401_RUN), bench_cells(RELU401_RUN)
+    _, sure = paired_per_n(B256401_RUN, RELU401_RUN, big, "euler")
+    return (f"{line} (on MuJoCo 4.2.0). Trained again on 4.0.1 beside batch 128 retrained by the same code, it gives\n"
+            f"  {slash(big['surv'])}% against {slash(small['surv'])}% ({per_n_change(big['surv'], small['surv'])} points; "
+            f"beyond chance {at_n(sure)}); the preset keeps 128.\n")
+
+
+def b256_401_part() -> str:
+    """Batch 256 on two layers again on MuJoCo 4.0.1, beside batch 128 retrained by the same code: one code, one simulator."""
+    if not b256_401_archived():
+        return ""
+    seeds = bench_cells(B256401_RUN)["seeds"]
+    rows = [("batch 128, retrained (MuJoCo 4.0.1)", RELU401_RUN, True, "FM"),
+            ("batch 128, 120k steps (the preset, MuJoCo 4.0.1)", "ens5_120k_walker2d", True, "FM"),
+            ("batch 256, as archived (MuJoCo 4.2.0)", BATCH_RUN, True, "FM"),
+            ("batch 256, retrained (MuJoCo 4.0.1)", B256401_RUN, True, "FM"),
+            (f"batch 256, retrained, warm_start_t {WARM_T:g} (MuJoCo 4.0.1)", WS_B256401_RUN, True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps unless named, Euler, noise_scale 0, "
+                        f"{seeds_label(seeds)} x 100 episodes", rows)
+    same = repeated_returns(B256401_RUN, BATCH_RUN, seeds)
+    lines = [
+        (f"- **Other weights.** {same[0]} of the retrained models' {same[1]} episodes repeat the 4.2.0 run's return to "
+         "1e-6: that run was trained before the fused AdamW kernel (30a2dc7)."),
+        (f"- **Batch 256 against 128, one code and one simulator:** "
+         f"{paired_line(B256401_RUN, RELU401_RUN, 'batch 128 retrained', 'FM', 'euler')}."),
+        (f"- **Against the archived batch 128 (the pair of the table above, now on one simulator):** "
+         f"{paired_line(B256401_RUN, 'recipe_walker2d_ensemble5_60k', 'batch 128 as archived', 'FM', 'euler')}."),
+        (f"- **Against the 120k preset (the same samples seen):** "
+         f"{paired_line(B256401_RUN, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}."),
+        (f"- **The warm start on these models:** "
+         f"{paired_line(WS_B256401_RUN, B256401_RUN, 'them from t = 0', 'FM', 'euler')}."),
+        (f"- **Batch 256 retrained against its archived run** (the simulator and retraining together): "
+         f"{paired_line(B256401_RUN, BATCH_RUN, 'the 4.2.0 run', 'FM', 'euler')}."),
+        f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), batch 256: {each_seed(B256401_RUN)}; batch 128: {each_seed(RELU401_RUN)}.",
+        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
+        f"- {B256401_VERDICT}",
+    ]
+    return f"""
+**On MuJoCo 4.0.1: batch 256 and 128, both retrained** ({seeds_label(seeds)}). The batch-256 row above ran on MuJoCo 4.2.0
+beside batch-128 models made on 4.0.1 by older code. Batch 256 was trained again on the same flags by today's code,
+beside the batch-128 models retrained for the Mish repeat (section "A smooth activation"), and both ran on the pinned
+4.0.1, on the seeds and test episodes of the table above; the warm start ran on links to the same models.
+
+{table}
+{chr(10).join(lines)}
+
+Commands (seeds 0-1 in one run, 2-4 in another, then pooled; the warm start on links to their models; the batch-128
+twin's commands are in "A smooth activation"):
+
+```bash
+B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 --config-dir runs/recipe_cfg \\
+  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0"
+{five_seed_commands(B256401_RUN, "--batch-size 256", B256401_RUN, WS_B256401_RUN)}for r in {B256401_RUN} {WS_B256401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+"""
 
 
 def depth_section() -> str:
@@ -4653,10 +4732,7 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   preset three layers are level with two at N >= 2 and lower at N = 1 (10 seeds on MuJoCo 4.0.1: 78.7 / 83.9 /
   83.6 / 84.1 / 83.2% against 81.8 / 83.2 / 82.2 / 84.8 / 84.2%; N = 1 beyond chance, p 0.045). Seeds 0-4 alone
   had looked 1.6-3.6 points higher at N >= 2 on both simulators; seeds 5-9 did not repeat it.
-- **Batch 256** (5 seeds, 60k steps: 49.4 / 74.4 / 80.4 / 81.0 / 79.2%) is 10 points above batch 128 at the
-  same steps at N = 1 (39.4%; beyond chance) and level at N >= 2, and, at the same samples seen, below the
-  120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere, at 0.70x its training; the preset keeps 128.
-- **A warm start from the last action** (`--policy.warm_start_t=0.2`, an inference choice: from an episode's
+{batch_short()}- **A warm start from the last action** (`--policy.warm_start_t=0.2`, an inference choice: from an episode's
   second step on, each action starts at t = 0.2 on the path toward the previous one; on archived models, 4-5
   seeds) trades like the other one-step fixes: N = 1 rises by 5.6-10.4 points on three sets of Walker2d
   ensembles (beyond chance on the two three-layer ones; level on a fourth, the 240k one, whose N = 1 was not
