@@ -2144,6 +2144,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ens5_sc025_deep_60k_walker2d": "three hidden layers, shortcut 0.25", "ens5_b256_60k_walker2d": "batch 256",
     "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "ens5_mish_60k_mujoco401": "Mish, retrained",
     "ens5_b256_60k_mujoco401": "batch 256, retrained", "ws02_ens5_b256_60k_mujoco401": "batch 256, retrained, warm_start_t 0.2",
+    "ws02_ens5_relu_60k_mujoco401": "the preset at half its steps, retrained, warm_start_t 0.2",
     "ens5_relu_60k_mujoco401": "the preset at half its steps, retrained", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
     "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
@@ -3033,12 +3034,13 @@ twice the samples, as the 120k preset does.
 # batch 256 on the two-layer 60k ensemble, retrained and run on MuJoCo 4.0.1 beside batch 128 retrained by the same code
 # (RELU401_RUN, the Mish repeat's twin), from t = 0 and with the warm start on links to the same models
 B256401_RUN, WS_B256401_RUN = "ens5_b256_60k_mujoco401", "ws02_ens5_b256_60k_mujoco401"
+WS_RELU401_RUN = "ws02_ens5_relu_60k_mujoco401"  # the warm start on the batch-128 twin's models (links), seeds 0-4
 B256401_VERDICT = "(written once both runs are archived)"
 
 
 def b256_401_archived() -> bool:
     """Whether the 4.0.1 batch-256 runs and their batch-128 twin are archived (the part, its In short and engine notes)."""
-    return all(map(has_run, (B256401_RUN, WS_B256401_RUN, RELU401_RUN)))
+    return all(map(has_run, (B256401_RUN, WS_B256401_RUN, RELU401_RUN, WS_RELU401_RUN)))
 
 
 def batch_short() -> str:
@@ -3061,6 +3063,7 @@ def b256_401_part() -> str:
         return ""
     seeds = bench_cells(B256401_RUN)["seeds"]
     rows = [("batch 128, retrained (MuJoCo 4.0.1)", RELU401_RUN, True, "FM"),
+            (f"batch 128, retrained, warm_start_t {WARM_T:g} (MuJoCo 4.0.1)", WS_RELU401_RUN, True, "FM"),
             ("batch 128, 120k steps (the preset, MuJoCo 4.0.1)", "ens5_120k_walker2d", True, "FM"),
             ("batch 256, as archived (MuJoCo 4.2.0)", BATCH_RUN, True, "FM"),
             ("batch 256, retrained (MuJoCo 4.0.1)", B256401_RUN, True, "FM"),
@@ -3077,8 +3080,12 @@ def b256_401_part() -> str:
          f"{paired_line(B256401_RUN, 'recipe_walker2d_ensemble5_60k', 'batch 128 as archived', 'FM', 'euler')}."),
         (f"- **Against the 120k preset (the same samples seen):** "
          f"{paired_line(B256401_RUN, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}."),
-        (f"- **The warm start on these models:** "
+        (f"- **The warm start on the batch-256 models:** "
          f"{paired_line(WS_B256401_RUN, B256401_RUN, 'them from t = 0', 'FM', 'euler')}."),
+        (f"- **The warm start on the batch-128 models:** "
+         f"{paired_line(WS_RELU401_RUN, RELU401_RUN, 'them from t = 0', 'FM', 'euler')}."),
+        (f"- **Batch 256 against 128, both with the warm start:** "
+         f"{paired_line(WS_B256401_RUN, WS_RELU401_RUN, 'batch 128', 'FM', 'euler')}."),
         (f"- **Batch 256 retrained against its archived run** (the simulator and retraining together): "
          f"{paired_line(B256401_RUN, BATCH_RUN, 'the 4.2.0 run', 'FM', 'euler')}."),
         f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), batch 256: {each_seed(B256401_RUN)}; batch 128: {each_seed(RELU401_RUN)}.",
@@ -3089,7 +3096,7 @@ def b256_401_part() -> str:
 **On MuJoCo 4.0.1: batch 256 and 128, both retrained** ({seeds_label(seeds)}). The batch-256 row above ran on MuJoCo 4.2.0
 beside batch-128 models made on 4.0.1 by older code. Batch 256 was trained again on the same flags by today's code,
 beside the batch-128 models retrained for the Mish repeat (section "A smooth activation"), and both ran on the pinned
-4.0.1, on the seeds and test episodes of the table above; the warm start ran on links to the same models.
+4.0.1, on the seeds and test episodes of the table above; the warm start ran on links to each set's models.
 
 {table}
 {chr(10).join(lines)}
@@ -3100,7 +3107,10 @@ twin's commands are in "A smooth activation"):
 ```bash
 B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 --config-dir runs/recipe_cfg \\
   --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0"
-{five_seed_commands(B256401_RUN, "--batch-size 256", B256401_RUN, WS_B256401_RUN)}for r in {B256401_RUN} {WS_B256401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+{five_seed_commands(B256401_RUN, "--batch-size 256", B256401_RUN, WS_B256401_RUN)}mkdir -p runs/{WS_RELU401_RUN}/train
+for d in runs/{RELU401_RUN}_s01/train/* runs/{RELU401_RUN}_s24/train/*; do ln -sfn $(realpath $d) runs/{WS_RELU401_RUN}/train/; done
+djfm-bench run $B --steps 60000 --seeds 0 1 2 3 4 --jobs 1 --eval-arg=--policy.warm_start_t={WARM_T:g} --out runs/{WS_RELU401_RUN}
+for r in {B256401_RUN} {WS_B256401_RUN} {WS_RELU401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
 
