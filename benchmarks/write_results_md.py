@@ -2274,8 +2274,8 @@ def engine_repeats_note() -> str:
         ("the two-layer batch-256 models, beside batch 128 (section \"A deeper velocity MLP\")", b256_401_archived())) if done]
     if not repeats:
         return ""
-    return (f"Also trained and run again on 4.0.1, each beside its twin retrained by the same code (2026-12-24), on Walker2d:\n"
-            f"{'; '.join(repeats)}.\n")
+    return ("Also trained and run again on 4.0.1, each beside its twin retrained by the same code (2026-12-24), on Walker2d:\n"
+            + ";\n".join(repeats) + ".\n")
 
 
 def pooled_paired(new: str, old: str, solver: str) -> tuple[int, int, float]:
@@ -3035,7 +3035,15 @@ twice the samples, as the 120k preset does.
 # (RELU401_RUN, the Mish repeat's twin), from t = 0 and with the warm start on links to the same models
 B256401_RUN, WS_B256401_RUN = "ens5_b256_60k_mujoco401", "ws02_ens5_b256_60k_mujoco401"
 WS_RELU401_RUN = "ws02_ens5_relu_60k_mujoco401"  # the warm start on the batch-128 twin's models (links), seeds 0-4
-B256401_VERDICT = "(written once both runs are archived)"
+B256401_VERDICT = (
+    "**Batch 256's one gain repeats on one code and one simulator; the warm start adds to batch 128 and not to 256.**\n"
+    "  Against batch 128 retrained it lifts N = 1 by 9.4 points (p 0.0016) and is level at N >= 2, as on 4.2.0 (+10);\n"
+    "  at the same samples seen it stays below the 120k preset at N = 1, 4 and 64. The warm start lifts batch 128 at\n"
+    "  N = 1-2 (+13.4 and +9.6 points) and leaves N = 4-64 level: the one Walker2d set where N = 16-64 do not fall\n"
+    "  with it (on the nine others the larger fall there is 3.0-12.2 points). On batch 256 it lifts N = 2 alone (+5.0)\n"
+    "  and costs 8.8 and 12.2 points at N = 16 and 64, so with it batch 256 is below batch 128 at N = 2-64. The four\n"
+    "  new rows' best worst budget, 54.8% (N = 1), is below the 120k preset's 58.4% and 21.8 points below the flat\n"
+    "  preset's 76.6%. The presets keep batch 128.")
 
 
 def b256_401_archived() -> bool:
@@ -3052,9 +3060,11 @@ def batch_short() -> str:
         return line + "; the preset keeps 128.\n"
     big, small = bench_cells(B256401_RUN), bench_cells(RELU401_RUN)
     _, sure = paired_per_n(B256401_RUN, RELU401_RUN, big, "euler")
-    return (f"{line} (on MuJoCo 4.2.0). Trained again on 4.0.1 beside batch 128 retrained by the same code, it gives\n"
-            f"  {slash(big['surv'])}% against {slash(small['surv'])}% ({per_n_change(big['surv'], small['surv'])} points; "
-            f"beyond chance {at_n(sure)}); the preset keeps 128.\n")
+    return (f"{line}\n  (on MuJoCo 4.2.0). Trained again on 4.0.1 beside batch 128 retrained by the same code, it gives\n"
+            f"  {slash(big['surv'])}% against {slash(small['surv'])}%\n  ({per_n_change(big['surv'], small['surv'])} points; "
+            f"beyond chance {at_n(sure)}). With warm_start_t {WARM_T:g} batch 128's\n  models rise at N = 1-2 and stay level at "
+            f"N = 4-64 ({slash(bench_cells(WS_RELU401_RUN)['surv'])}%),\n  batch 256's lose N = 16-64 "
+            f"({slash(bench_cells(WS_B256401_RUN)['surv'])}%); the preset keeps 128.\n")
 
 
 def b256_401_part() -> str:
@@ -3070,10 +3080,18 @@ def b256_401_part() -> str:
             (f"batch 256, retrained, warm_start_t {WARM_T:g} (MuJoCo 4.0.1)", WS_B256401_RUN, True, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps unless named, Euler, noise_scale 0, "
                         f"{seeds_label(seeds)} x 100 episodes", rows)
-    same = repeated_returns(B256401_RUN, BATCH_RUN, seeds)
+    before, after = (0, 1), (2, 3, 4)  # the 4.2.0 run's seeds trained before and after the fused AdamW kernel (30a2dc7)
+    same_before, same_after = repeated_returns(B256401_RUN, BATCH_RUN, before), repeated_returns(B256401_RUN, BATCH_RUN, after)
+    fell_same = sum(fell for seed in after for n in N_VALUES
+                    for fell, x, y in zip(run_cells(B256401_RUN)[(seed, f"euler_N{n}")].fell,
+                                          episode_returns(B256401_RUN, seed, f"euler_N{n}"),
+                                          episode_returns(BATCH_RUN, seed, f"euler_N{n}"), strict=True) if abs(x - y) < 1e-6)
+    assert fell_same == same_after[0], "reword the repeated-returns line: some repeated episodes survive"
     lines = [
-        (f"- **Other weights.** {same[0]} of the retrained models' {same[1]} episodes repeat the 4.2.0 run's return to "
-         "1e-6: that run was trained before the fused AdamW kernel (30a2dc7)."),
+        (f"- **Other weights for seeds 0-1, the same for 2-4.** The 4.2.0 run's seeds 0-1 were trained before the fused AdamW "
+         f"kernel (30a2dc7), and {same_before[0]} of their {same_before[1]} episodes repeat its return to 1e-6; seeds 2-4 were "
+         f"trained after it, and {same_after[0]} of their {same_after[1]} repeat, all of them falls: walks that end "
+         "before the two simulators part them. On seeds 2-4 the two runs differ by the simulator alone."),
         (f"- **Batch 256 against 128, one code and one simulator:** "
          f"{paired_line(B256401_RUN, RELU401_RUN, 'batch 128 retrained', 'FM', 'euler')}."),
         (f"- **Against the archived batch 128 (the pair of the table above, now on one simulator):** "
@@ -3195,7 +3213,13 @@ def warm_findings() -> str:
     for steps, (_, warm, _) in zip(("120k", "60k"), WARM_PAIRS[:2], strict=True):
         lines.append(f"- **Against the 120k preset (two layers, from t = 0), the {steps} three-layer models with it give**\n"
                      f"  {paired_line(warm, preset120k_on(bench_cells(warm)['seeds']), 'the preset', 'FM', 'euler')}.")
-    return "\n".join(lines) + f"\n- {WARM_VERDICT}\n"
+    lines.append(f"- {WARM_VERDICT}")
+    if b256_401_archived():
+        lines.append(f"- **Later, on MuJoCo 4.0.1** (the batch part of \"A deeper velocity MLP\"): on the two-layer 60k models at "
+                     f"batch 128, retrained,\n  {paired_line(WS_RELU401_RUN, RELU401_RUN, 'the same models from t = 0', 'FM', 'euler')}:"
+                     " the one set where it costs\n  no large budget. On their batch-256 twins it costs them as on the sets above:\n  "
+                     f"{paired_line(WS_B256401_RUN, B256401_RUN, 'the same models from t = 0', 'FM', 'euler')}.")
+    return "\n".join(lines) + "\n"
 
 
 def warm_mechanism() -> str:
