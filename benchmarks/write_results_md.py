@@ -2676,11 +2676,17 @@ def mish_short() -> str:
             "  the pen preset (-0.8 to +1.0 points, both on MuJoCo 4.2.0)")
     if not mish401_archived():
         return line + "; the presets keep ReLU.\n"
-    mish, relu = bench_cells(MISH401_RUN), bench_cells(RELU401_RUN)
-    _, sure = paired_per_n(MISH401_RUN, RELU401_RUN, mish, "euler")
-    return (f"{line}. Trained again on 4.0.1 beside ReLU retrained by the same code, Mish gives {slash(mish['surv'])}%\n"
-            f"  against {slash(relu['surv'])}% ({per_n_change(mish['surv'], relu['surv'])} points; beyond chance {at_n(sure)});"
-            " the presets keep ReLU.\n")
+    return (f"{line}. Trained again on 4.0.1 beside ReLU retrained by the same code, Mish gives\n"
+            f"  {repeat_pair(MISH401_RUN, RELU401_RUN)}; the presets keep ReLU.\n")
+
+
+def repeat_pair(new_run: str, old_run: str) -> str:
+    """A 4.0.1 repeat against its twin retrained by the same code, as the In short bullets quote it: both runs' survival
+    per N, the change and where it is beyond chance."""
+    new, old = bench_cells(new_run), bench_cells(old_run)
+    _, sure = paired_per_n(new_run, old_run, new, "euler")
+    return (f"{slash(new['surv'])}% against {slash(old['surv'])}%\n"
+            f"  ({per_n_change(new['surv'], old['surv'])} points; beyond chance {at_n(sure)})")
 
 
 def activation_section() -> str:
@@ -3058,11 +3064,8 @@ def batch_short() -> str:
             "  120k preset at N = 1 (-9 points) and N = 4 (-6), level elsewhere, at 0.70x its training")
     if not b256_401_archived():
         return line + "; the preset keeps 128.\n"
-    big, small = bench_cells(B256401_RUN), bench_cells(RELU401_RUN)
-    _, sure = paired_per_n(B256401_RUN, RELU401_RUN, big, "euler")
     return (f"{line}\n  (on MuJoCo 4.2.0). Trained again on 4.0.1 beside batch 128 retrained by the same code, it gives\n"
-            f"  {slash(big['surv'])}% against {slash(small['surv'])}%\n  ({per_n_change(big['surv'], small['surv'])} points; "
-            f"beyond chance {at_n(sure)}). With warm_start_t {WARM_T:g} batch 128's\n  models rise at N = 1-2 and stay level at "
+            f"  {repeat_pair(B256401_RUN, RELU401_RUN)}. With warm_start_t {WARM_T:g} batch 128's\n  models rise at N = 1-2 and stay level at "
             f"N = 4-64 ({slash(bench_cells(WS_RELU401_RUN)['surv'])}%),\n  batch 256's lose N = 16-64 "
             f"({slash(bench_cells(WS_B256401_RUN)['surv'])}%); the preset keeps 128.\n")
 
