@@ -3046,7 +3046,7 @@ B256401_VERDICT = (
     "  Against batch 128 retrained it lifts N = 1 by 9.4 points (p 0.0016) and is level at N >= 2, as on 4.2.0 (+10);\n"
     "  at the same samples seen it stays below the 120k preset at N = 1, 4 and 64. The warm start lifts batch 128 at\n"
     "  N = 1-2 (+13.4 and +9.6 points) and leaves N = 4-64 level: the one Walker2d set where N = 16-64 do not fall\n"
-    "  with it (on the nine others the larger fall there is 3.0-12.2 points). On batch 256 it lifts N = 2 alone (+5.0)\n"
+    "  with it (on the ten others the larger fall there is 3.0-12.2 points). On batch 256 it lifts N = 2 alone (+5.0)\n"
     "  and costs 8.8 and 12.2 points at N = 16 and 64, so with it batch 256 is below batch 128 at N = 2-64. The four\n"
     "  new rows' best worst budget, 54.8% (N = 1), is below the 120k preset's 58.4% and 21.8 points below the flat\n"
     "  preset's 76.6%. The presets keep batch 128.")
