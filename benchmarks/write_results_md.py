@@ -3084,12 +3084,11 @@ def b256_401_part() -> str:
     table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps unless named, Euler, noise_scale 0, "
                         f"{seeds_label(seeds)} x 100 episodes", rows)
     before, after = (0, 1), (2, 3, 4)  # the 4.2.0 run's seeds trained before and after the fused AdamW kernel (30a2dc7)
-    same_before, same_after = repeated_returns(B256401_RUN, BATCH_RUN, before), repeated_returns(B256401_RUN, BATCH_RUN, after)
-    fell_same = sum(fell for seed in after for n in N_VALUES
-                    for fell, x, y in zip(run_cells(B256401_RUN)[(seed, f"euler_N{n}")].fell,
-                                          episode_returns(B256401_RUN, seed, f"euler_N{n}"),
-                                          episode_returns(BATCH_RUN, seed, f"euler_N{n}"), strict=True) if abs(x - y) < 1e-6)
-    assert fell_same == same_after[0], "reword the repeated-returns line: some repeated episodes survive"
+    same_before = repeated_returns(B256401_RUN, BATCH_RUN, before)
+    repeated, total_after = repeated_episodes(B256401_RUN, BATCH_RUN, after)
+    same_after = len(repeated), total_after
+    assert all(run_cells(B256401_RUN)[(seed, cell)].fell[i] for seed, cell, i in repeated), \
+        "reword the repeated-returns line: some repeated episodes survive"
     lines = [
         (f"- **Other weights for seeds 0-1, the same for 2-4.** The 4.2.0 run's seeds 0-1 were trained before the fused AdamW "
          f"kernel (30a2dc7), and {same_before[0]} of their {same_before[1]} episodes repeat its return to 1e-6; seeds 2-4 were "
@@ -4032,16 +4031,24 @@ DEEP401_VERDICT = (
     "  chance, and the preset keeps 0.2. All are 21-40 points short of the goal's 98% at their worst N.")
 
 
-def repeated_returns(new: str, old: str, seeds, solver: str = "euler", n_values=N_VALUES) -> tuple[int, int]:
-    """Episodes of two archived runs whose returns agree to 1e-6 over these seeds and every N, and all episodes: the
-    same weights on one simulator repeat all of them, on two they repeat those the physics does not part."""
-    same = total = 0
+def repeated_episodes(new: str, old: str, seeds, solver: str = "euler", n_values=N_VALUES) -> tuple[list[tuple], int]:
+    """(seed, cell, episode index) of each episode whose return two archived runs agree on to 1e-6, over these seeds and
+    every N, and the number of all episodes: the same weights on one simulator repeat all of them, on two they repeat
+    those the physics does not part."""
+    same, total = [], 0
     for seed in seeds:
         for n in n_values:
-            a, b = (episode_returns(run, seed, f"{solver}_N{n}") for run in (new, old))
-            same += sum(abs(x - y) < 1e-6 for x, y in zip(a, b, strict=True))
+            cell = f"{solver}_N{n}"
+            a, b = (episode_returns(run, seed, cell) for run in (new, old))
+            same += [(seed, cell, i) for i, (x, y) in enumerate(zip(a, b, strict=True)) if abs(x - y) < 1e-6]
             total += len(a)
     return same, total
+
+
+def repeated_returns(new: str, old: str, seeds, solver: str = "euler", n_values=N_VALUES) -> tuple[int, int]:
+    """How many episodes two archived runs repeat (repeated_episodes), and of how many."""
+    same, total = repeated_episodes(new, old, seeds, solver, n_values)
+    return len(same), total
 
 
 def deep401_part() -> str:
