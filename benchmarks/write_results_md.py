@@ -4007,7 +4007,7 @@ for r in ws02_deep_120k ws02_deep_60k ws02_b256_60k ws02_240k ws01_deep_120k ws0
 done
 python benchmarks/archive_bench.py runs/{WARM_PEN_RUN} docs/results/{WARM_PEN_RUN} --no-models
 {subset_commands(DEEP_LONG_RUN, "deep120k_seeds01_walker2d", (0, 1))}{subset_commands("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", (0, 1))}```
-{deep401_part()}{deep4_part()}{deep_b256_part()}{ema_part()}{ema_b256_part()}
+{deep401_part()}{deep120k401_part()}{deep4_part()}{deep_b256_part()}{ema_part()}{ema_b256_part()}
 """
 
 
@@ -4124,6 +4124,107 @@ python benchmarks/pool_seeds.py {' '.join(f'runs/ws01_deep60k401_s{s}' for s in 
 for r in {DEEP401_RUN} {WS_DEEP401_RUN} {WS01_DEEP401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
+
+
+# three layers at the 120k preset's steps retrained and run on MuJoCo 4.0.1 (DEEP_LONG_RUN and its warm start ran on
+# 4.2.0, beside a preset made on 4.0.1), from t = 0 and with warm_start_t 0.2, seed pair by seed pair then pooled
+DEEP120K401_RUN, WS_DEEP120K401_RUN = "deep120k401_walker2d", "ws02_deep120k401_walker2d"
+DEEP120K401_PARTS = {"s01": (0, 1), "s23": (2, 3), "s4": (4,)}  # runs/deep120k401_<part>: the seeds each trained
+# each comparator and its archived seed subsets (run_on picks the one with the new run's seeds)
+DEEP120K401_OLD = ((DEEP_LONG_RUN, "deep120k_seeds01_walker2d", "deep120k_seeds0123_walker2d"),
+                   ("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", "ws02_deep120k_seeds0123_walker2d"))
+DEEP120K401_SHORT = ((DEEP401_RUN, "deep60k401_seeds01_walker2d", "deep60k401_seeds0123_walker2d"),
+                     (WS_DEEP401_RUN, "ws02_deep60k401_seeds01_walker2d", "ws02_deep60k401_seeds0123_walker2d"))
+DEEP120K401_VERDICT = ""
+
+
+def deep120k401_comparators(seeds) -> tuple[str, str, str, str, str]:
+    """The 120k preset, three layers at 120k on 4.2.0 (from t = 0, warm) and at 60k on 4.0.1 (from t = 0, warm), on these seeds."""
+    (old_cold, old_warm), (short, short_warm) = ((run_on(runs, seeds, runs[0]) for runs in pair)
+                                                 for pair in (DEEP120K401_OLD, DEEP120K401_SHORT))
+    return preset120k_on(seeds), old_cold, old_warm, short, short_warm
+
+
+def deep120k401_part() -> str:
+    """Three layers at 120k steps on MuJoCo 4.0.1, from t = 0 and with the warm start, against their 4.2.0 runs, three
+    layers at 60k (the flat preset's models) and the 120k preset, on the seeds archived so far and their test episodes."""
+    if not (has_run(DEEP120K401_RUN) and has_run(WS_DEEP120K401_RUN)):
+        return ""
+    seeds = bench_cells(DEEP120K401_RUN)["seeds"]
+    assert bench_cells(WS_DEEP120K401_RUN)["seeds"] == seeds, "archive the warm start on the same seeds"
+    preset, old_cold, old_warm, short, short_warm = deep120k401_comparators(seeds)
+    rows = [("two layers, 120k steps (the preset), from t = 0", preset, True, "FM"),
+            ("three layers, 60k steps, MuJoCo 4.0.1, from t = 0", short, True, "FM"),
+            (f"three layers, 60k steps, MuJoCo 4.0.1, warm_start_t {WARM_T:g} (the flat preset)", short_warm, True, "FM"),
+            ("three layers, 120k steps, MuJoCo 4.2.0 (archived), from t = 0", old_cold, True, "FM"),
+            (f"three layers, 120k steps, MuJoCo 4.2.0 (archived), warm_start_t {WARM_T:g}", old_warm, True, "FM"),
+            ("three layers, 120k steps, retrained, MuJoCo 4.0.1, from t = 0", DEEP120K401_RUN, True, "FM"),
+            (f"three layers, 120k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP120K401_RUN, True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
+    same = [repeated_returns(new, old, seeds) for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm))]
+    for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm)):
+        assert all(run_cells(new)[(seed, cell)].fell[i] for seed, cell, i in repeated_episodes(new, old, seeds)[0]), \
+            "reword the repeated-episodes line: some repeated episodes survive"
+    lines = [
+        (f"- **The same weights, on two simulators.** The 4.2.0 run was trained after the fused AdamW kernel (30a2dc7), "
+         f"and {same[0][0]} of {same[0][1]} episodes from t = 0 and {same[1][0]} of {same[1][1]} with the warm start repeat "
+         "its return to 1e-6, all of them falls: walks that end before the two simulators part them. So each pair below "
+         "with the 4.2.0 run is the simulator alone."),
+        (f"- **The simulator alone, from t = 0:** "
+         f"{paired_line(DEEP120K401_RUN, old_cold, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}."),
+        (f"- **With the warm start:** "
+         f"{paired_line(WS_DEEP120K401_RUN, old_warm, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}."),
+        (f"- **The warm start on the retrained models:** "
+         f"{paired_line(WS_DEEP120K401_RUN, DEEP120K401_RUN, 'the same models from t = 0', 'FM', 'euler')}."),
+        f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP120K401_RUN, preset, 'the preset', 'FM', 'euler')}.",
+        f"- **Against the 120k preset, with the warm start:** {paired_line(WS_DEEP120K401_RUN, preset, 'the preset', 'FM', 'euler')}.",
+        (f"- **Against three layers at 60k steps, from t = 0:** "
+         f"{paired_line(DEEP120K401_RUN, short, '60k', 'FM', 'euler')}."),
+        (f"- **Against the flat preset (three layers at 60k, both with the warm start):** "
+         f"{paired_line(WS_DEEP120K401_RUN, short_warm, 'the flat preset', 'FM', 'euler')}."),
+        (f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(DEEP120K401_RUN)}; with the warm start: "
+         f"{each_seed(WS_DEEP120K401_RUN)}."),
+        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
+        *([f"- {DEEP120K401_VERDICT}"] if DEEP120K401_VERDICT else []),
+    ]
+    return f"""
+**On MuJoCo 4.0.1: three layers at 120k steps, retrained** ({seeds_label(seeds)}). The 120k three-layer rows of the
+sections above ran on MuJoCo 4.2.0 and are set beside a preset made on 4.0.1. Their models are not kept, so the recipe
+was trained again (`--policy.velocity_dims=[256,256,256]`, 120k steps) and run on the pinned 4.0.1, from t = 0 and
+with warm_start_t {WARM_T:g}, on the seeds and test episodes of the archived runs and the presets.
+
+{table}
+{chr(10).join(lines)}
+
+Commands (the variable B of the section "More steps or wider members" above, without its --dataset-root; one run per
+seed pair, the warm start on links to its models, then pooled):
+
+```bash
+{deep120k401_commands(seeds)}```
+"""
+
+
+def deep120k401_commands(seeds) -> str:
+    """The runs the 4.0.1 120k three-layer part pools, and the comparators' seed subsets it reads."""
+    parts = [part for part, part_seeds in DEEP120K401_PARTS.items() if set(part_seeds) <= set(seeds)]
+    assert sorted(s for p in parts for s in DEEP120K401_PARTS[p]) == list(seeds), (parts, seeds)
+    flags = "'--train-arg=--policy.velocity_dims=[256,256,256]'"
+    runs = " ".join(parts)
+    one = f" --seeds {' '.join(map(str, seeds))}" if len(parts) == 1 else ""  # pool_seeds.py pools one run with --seeds
+    subsets = "".join(subset_commands(full[0], run_on(full, seeds, full[0]), seeds)
+                      for full in (*DEEP120K401_OLD, *DEEP120K401_SHORT))
+    return f"""for r in {runs}; do
+  seeds=$(case $r in {" ".join(f"{p}) echo {' '.join(map(str, DEEP120K401_PARTS[p]))};;" for p in parts)} esac)
+  djfm-bench run $B --steps 120000 --seeds $seeds --jobs 2 {flags} --out runs/deep120k401_$r
+  mkdir -p runs/ws02_deep120k401_$r/train
+  for d in runs/deep120k401_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_deep120k401_$r/train/; done
+  djfm-bench run $B --steps 120000 --seeds $seeds --jobs 2 {flags} \\
+    --eval-arg=--policy.warm_start_t={WARM_T:g} --out runs/ws02_deep120k401_$r
+done
+python benchmarks/pool_seeds.py {' '.join(f'runs/deep120k401_{p}' for p in parts)}{one} --out runs/{DEEP120K401_RUN}
+python benchmarks/pool_seeds.py {' '.join(f'runs/ws02_deep120k401_{p}' for p in parts)}{one} --out runs/{WS_DEEP120K401_RUN}
+for r in {DEEP120K401_RUN} {WS_DEEP120K401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+{subsets}"""
 
 
 def five_seed_commands(prefix: str, flags: str, cold: str, warm: str) -> str:
