@@ -2494,7 +2494,7 @@ that had looked higher there, observation noise and three layers, were retrained
 The Walker2d three-layer 60k models, with and without the warm start, were retrained and run on 4.0.1 for seeds 0-4
 (2026-12-24): the training repeats the same weights, and the two simulators give them level cells (one of ten paired
 tests beyond chance, +1.8 points; section "Starting each action from the last one").
-{engine_repeats_note()}
+{deep120k401_engine_note()}{engine_repeats_note()}
 Commands:
 
 ```bash
@@ -4143,6 +4143,23 @@ def deep120k401_comparators(seeds) -> tuple[str, str, str, str, str]:
     (old_cold, old_warm), (short, short_warm) = ((run_on(runs, seeds, runs[0]) for runs in pair)
                                                  for pair in (DEEP120K401_OLD, DEEP120K401_SHORT))
     return preset120k_on(seeds), old_cold, old_warm, short, short_warm
+
+
+def deep120k401_engine_note() -> str:
+    """The physics-engine section's sentence on the 120k three-layer models retrained on 4.0.1 (none before they are)."""
+    if not (has_run(DEEP120K401_RUN) and has_run(WS_DEEP120K401_RUN)):
+        return ""
+    seeds = bench_cells(DEEP120K401_RUN)["seeds"]
+    _, old_cold, old_warm, _, _ = deep120k401_comparators(seeds)
+    pairs = [(new, old, bench_cells(new)["surv"], bench_cells(old)["surv"])
+             for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm))]
+    sure = [(a[N_VALUES.index(n)] - b[N_VALUES.index(n)], n) for new, old, a, b in pairs
+            for n in paired_per_n(new, old, bench_cells(new), "euler")[1]]
+    spread = max(abs(x - y) for *_, a, b in pairs for x, y in zip(a, b))
+    beyond = "; ".join(f"{d:+.1f} points at N = {n}" for d, n in sure)
+    return (f"The 120k three-layer models, with and without the warm start, were too ({seeds_label(seeds)}, 2026-12-25):\n"
+            f"the same weights again, cells within {spread:.1f} points, {len(sure)} of {2 * len(N_VALUES)} paired tests beyond "
+            f"chance{f' ({beyond})' if sure else ''} (section \"Starting each action from the last one\").\n")
 
 
 def deep120k401_part() -> str:
