@@ -2132,6 +2132,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws02_deep_60k_walker2d": "three hidden layers, warm_start_t 0.2", "ws02_deep_120k_walker2d": "three hidden layers, warm_start_t 0.2",
     "deep60k401_walker2d": "three hidden layers, retrained", "ws02_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.2",
     "ws01_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.1",
+    "deep120k401_walker2d": "three hidden layers, retrained", "ws02_deep120k401_walker2d": "three hidden layers, retrained, warm_start_t 0.2",
     "deep4_60k_walker2d": "four hidden layers", "ws02_deep4_60k_walker2d": "four hidden layers, warm_start_t 0.2",
     "deep_b256_60k_walker2d": "three hidden layers, batch 256",
     "ema4_deep60k_walker2d": "three hidden layers, EMA 0.9999",
@@ -4135,7 +4136,16 @@ DEEP120K401_OLD = ((DEEP_LONG_RUN, "deep120k_seeds01_walker2d", "deep120k_seeds0
                    ("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", "ws02_deep120k_seeds0123_walker2d"))
 DEEP120K401_SHORT = ((DEEP401_RUN, "deep60k401_seeds01_walker2d", "deep60k401_seeds0123_walker2d"),
                      (WS_DEEP401_RUN, "ws02_deep60k401_seeds01_walker2d", "ws02_deep60k401_seeds0123_walker2d"))
-DEEP120K401_VERDICT = ""
+DEEP120K401_VERDICTS = {  # keyed by the seeds archived: a verdict read off one seed set is not reused for another
+    (0, 1, 2, 3): (
+        "**On seeds 0-3 the 4.2.0 verdict holds on 4.0.1.** The same weights give level cells on the two simulators\n"
+        "  (within 1.0 point, no paired test beyond chance). From t = 0 three layers at 120k are above the 120k preset at\n"
+        "  N = 1 and 2 (+6.8 and +7.5 points, beyond chance) and level at N = 4-64, and level with three layers at 60k at\n"
+        "  every N. With the warm start they are level with the flat preset (three layers at 60k, warm_start_t 0.2) at every\n"
+        "  N (-3.0 to +1.2 points), and their worst budget is 75.8% (N = 1) against its 76.0% (N = 64): twice the flat\n"
+        "  preset's training buys nothing, and the presets are unchanged. Seed 4, the 4.2.0 run's weakest (44% at N = 1),\n"
+        "  is still to run."),
+}
 
 
 def deep120k401_comparators(seeds) -> tuple[str, str, str, str, str]:
@@ -4202,7 +4212,7 @@ def deep120k401_part() -> str:
         (f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(DEEP120K401_RUN)}; with the warm start: "
          f"{each_seed(WS_DEEP120K401_RUN)}."),
         f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
-        *([f"- {DEEP120K401_VERDICT}"] if DEEP120K401_VERDICT else []),
+        f"- {DEEP120K401_VERDICTS[tuple(seeds)]}",
     ]
     return f"""
 **On MuJoCo 4.0.1: three layers at 120k steps, retrained** ({seeds_label(seeds)}). The 120k three-layer rows of the
