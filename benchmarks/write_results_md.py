@@ -3086,10 +3086,7 @@ def b256_401_part() -> str:
                         f"{seeds_label(seeds)} x 100 episodes", rows)
     before, after = (0, 1), (2, 3, 4)  # the 4.2.0 run's seeds trained before and after the fused AdamW kernel (30a2dc7)
     same_before = repeated_returns(B256401_RUN, BATCH_RUN, before)
-    repeated, total_after = repeated_episodes(B256401_RUN, BATCH_RUN, after)
-    same_after = len(repeated), total_after
-    assert all(run_cells(B256401_RUN)[(seed, cell)].fell[i] for seed, cell, i in repeated), \
-        "reword the repeated-returns line: some repeated episodes survive"
+    same_after = repeated_falls(B256401_RUN, BATCH_RUN, after)
     lines = [
         (f"- **Other weights for seeds 0-1, the same for 2-4.** The 4.2.0 run's seeds 0-1 were trained before the fused AdamW "
          f"kernel (30a2dc7), and {same_before[0]} of their {same_before[1]} episodes repeat its return to 1e-6; seeds 2-4 were "
@@ -4127,6 +4124,14 @@ for r in {DEEP401_RUN} {WS_DEEP401_RUN} {WS01_DEEP401_RUN}; do python benchmarks
 """
 
 
+def repeated_falls(new: str, old: str, seeds) -> tuple[int, int]:
+    """repeated_returns for the same weights on two simulators, whose text says every repeated episode is a fall."""
+    same, total = repeated_episodes(new, old, seeds)
+    assert all(run_cells(new)[(seed, cell)].fell[i] for seed, cell, i in same), \
+        f"reword the repeated-episodes line of {new}: some repeated episodes survive"
+    return len(same), total
+
+
 # three layers at the 120k preset's steps retrained and run on MuJoCo 4.0.1 (DEEP_LONG_RUN and its warm start ran on
 # 4.2.0, beside a preset made on 4.0.1), from t = 0 and with warm_start_t 0.2, seed pair by seed pair then pooled
 DEEP120K401_RUN, WS_DEEP120K401_RUN = "deep120k401_walker2d", "ws02_deep120k401_walker2d"
@@ -4188,10 +4193,7 @@ def deep120k401_part() -> str:
             ("three layers, 120k steps, retrained, MuJoCo 4.0.1, from t = 0", DEEP120K401_RUN, True, "FM"),
             (f"three layers, 120k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP120K401_RUN, True, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
-    same = [repeated_returns(new, old, seeds) for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm))]
-    for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm)):
-        assert all(run_cells(new)[(seed, cell)].fell[i] for seed, cell, i in repeated_episodes(new, old, seeds)[0]), \
-            "reword the repeated-episodes line: some repeated episodes survive"
+    same = [repeated_falls(new, old, seeds) for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm))]
     lines = [
         (f"- **The same weights, on two simulators.** The 4.2.0 run was trained after the fused AdamW kernel (30a2dc7), "
          f"and {same[0][0]} of {same[0][1]} episodes from t = 0 and {same[1][0]} of {same[1][1]} with the warm start repeat "
