@@ -4136,20 +4136,18 @@ def repeated_falls(new: str, old: str, seeds) -> tuple[int, int]:
 # 4.2.0, beside a preset made on 4.0.1), from t = 0 and with warm_start_t 0.2, seed pair by seed pair then pooled
 DEEP120K401_RUN, WS_DEEP120K401_RUN = "deep120k401_walker2d", "ws02_deep120k401_walker2d"
 DEEP120K401_PARTS = {"s01": (0, 1), "s23": (2, 3), "s4": (4,)}  # runs/deep120k401_<part>: the seeds each trained
-# each comparator and its archived seed subsets (run_on picks the one with the new run's seeds)
-DEEP120K401_OLD = ((DEEP_LONG_RUN, "deep120k_seeds01_walker2d", "deep120k_seeds0123_walker2d"),
-                   ("ws02_deep_120k_walker2d", "ws02_deep120k_seeds01_walker2d", "ws02_deep120k_seeds0123_walker2d"))
-DEEP120K401_SHORT = ((DEEP401_RUN, "deep60k401_seeds01_walker2d", "deep60k401_seeds0123_walker2d"),
-                     (WS_DEEP401_RUN, "ws02_deep60k401_seeds01_walker2d", "ws02_deep60k401_seeds0123_walker2d"))
+# the runs set beside it, each as (run, its archived seed subsets...) for run_on; all five seeds ran, so no subsets
+DEEP120K401_OLD = ((DEEP_LONG_RUN,), ("ws02_deep_120k_walker2d",))
+DEEP120K401_SHORT = ((DEEP401_RUN,), (WS_DEEP401_RUN,))
 DEEP120K401_VERDICTS = {  # keyed by the seeds archived: a verdict read off one seed set is not reused for another
-    (0, 1, 2, 3): (
-        "**On seeds 0-3 the 4.2.0 verdict holds on 4.0.1.** The same weights give level cells on the two simulators\n"
-        "  (within 1.0 point, no paired test beyond chance). From t = 0 three layers at 120k are above the 120k preset at\n"
-        "  N = 1 and 2 (+6.8 and +7.5 points, beyond chance) and level at N = 4-64, and level with three layers at 60k at\n"
-        "  every N. With the warm start they are level with the flat preset (three layers at 60k, warm_start_t 0.2) at every\n"
-        "  N (-3.0 to +1.2 points), and their worst budget is 75.8% (N = 1) against its 76.0% (N = 64): twice the flat\n"
-        "  preset's training buys nothing, and the presets are unchanged. Seed 4, the 4.2.0 run's weakest (44% at N = 1),\n"
-        "  is still to run."),
+    (0, 1, 2, 3, 4): (
+        "**Over five seeds the 4.2.0 verdict holds on 4.0.1.** The same weights give level cells on the two simulators\n"
+        "  (within 0.8 points, no paired test beyond chance). From t = 0 three layers at 120k are above the 120k preset at\n"
+        "  N = 2 only (+10.0 points, beyond chance; seeds 0-3 alone had N = 1 too, +6.8 points, which seed 4's 43% takes\n"
+        "  back) and level with three layers at 60k at every N. With the warm start they are level with the flat preset\n"
+        "  (three layers at 60k, warm_start_t 0.2) at every N (-4.8 to +0.8 points), and their worst budget is 71.8% (N = 1)\n"
+        "  against its 76.6% (N = 1): twice the flat preset's training buys nothing, and the presets are unchanged. The\n"
+        "  120k three-layer verdicts above no longer cross simulators."),
 }
 
 
@@ -4899,7 +4897,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   thirds of the 120k preset's training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance
   at N = 1, 2 and 4). At the preset's 120k steps (5 seeds) they lift N = 2 alone beyond chance (62.0 / 86.0 /
   83.0 / 79.6 / 81.2% against 58.4 / 75.2 / 86.4 / 81.8 / 83.4%; +10.8 points at N = 2, 2-3 points lower at N
-  = 4-64) and are level with three layers at 60k; the preset is unchanged. With the shortcut on top
+  = 4-64) and are level with three layers at 60k; the preset is unchanged. These ran on MuJoCo 4.2.0; retrained
+  and run on the pinned 4.0.1 the same weights give cells within 0.8 points of them (no paired test beyond
+  chance), and the verdict holds (+10.0 points at N = 2 over the preset). With the shortcut on top
   (`shortcut_fraction` 0.25, 60k steps, 5 seeds) they are lower at every N (57.4 / 72.6 / 71.8 / 74.0 / 78.0%
   against 65.4 / 82.0 / 80.0 / 84.2 / 80.8%; beyond chance at N = 1-16, where seeds 0-1 alone had looked level):
   the two one-step fixes do not add up, and together they lose N = 1's gain. On the pen shortcut
