@@ -1971,6 +1971,70 @@ def long_findings() -> str:
 """
 
 
+# the 240k preset retrained and run on MuJoCo 4.0.1 (LONG_RUN and WARM_LONG_RUN ran on 4.2.0, beside a preset made on
+# 4.0.1), from t = 0 and with warm_start_t 0.2; one seed per run, two chains of seeds side by side (0 then 2, 1 then 3)
+LONG401_RUN, WS_LONG401_RUN = "ens5_240k401_walker2d", "ws02_ens5_240k401_walker2d"
+LONG401_PARTS = {f"s{s}": (s,) for s in range(4)}  # runs/ens5_240k401_<part>: the seed each trained
+LONG401_DAY = "2026-12-25"  # when the first of its seeds ran
+LONG401_VERDICTS = {}  # keyed by the seeds archived, as DEEP120K401_VERDICTS
+
+
+def long401_comparators(seeds) -> tuple[str, str, str]:
+    """The 120k preset and the 240k runs on 4.2.0 (from t = 0, warm) on these seeds."""
+    return (preset120k_on(seeds), run_on((LONG_RUN,), seeds, "240k (4.2.0)"),
+            run_on((WARM_LONG_RUN,), seeds, "240k warm (4.2.0)"))
+
+
+def long401_engine_note() -> str:
+    """The physics-engine section's sentence on the 240k models retrained on 4.0.1 (none before they are)."""
+    if not (has_run(LONG401_RUN) and has_run(WS_LONG401_RUN)):
+        return ""
+    _, old_cold, old_warm = long401_comparators(bench_cells(LONG401_RUN)["seeds"])
+    return same_weights_note("The 240k two-layer models (the ensemble preset at twice its steps)", LONG401_RUN,
+                             WS_LONG401_RUN, old_cold, old_warm, "The Walker2d ensemble preset at twice its steps (240k)",
+                             LONG401_DAY)
+
+
+def long401_part() -> str:
+    """The 240k preset on MuJoCo 4.0.1, from t = 0 and with the warm start, against its 4.2.0 runs and the 120k preset."""
+    if not (has_run(LONG401_RUN) and has_run(WS_LONG401_RUN)):
+        return ""
+    seeds = bench_cells(LONG401_RUN)["seeds"]
+    assert bench_cells(WS_LONG401_RUN)["seeds"] == seeds, "archive the warm start on the same seeds"
+    preset, old_cold, old_warm = long401_comparators(seeds)
+    rows = [("120k steps (the preset), from t = 0", preset, True, "FM"),
+            ("240k steps, MuJoCo 4.2.0 (archived), from t = 0", old_cold, True, "FM"),
+            (f"240k steps, MuJoCo 4.2.0 (archived), warm_start_t {WARM_T:g}", old_warm, True, "FM"),
+            ("240k steps, retrained, MuJoCo 4.0.1, from t = 0", LONG401_RUN, True, "FM"),
+            (f"240k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_LONG401_RUN, True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
+    lines = [
+        *same_weights_lines(LONG401_RUN, WS_LONG401_RUN, old_cold, old_warm),
+        f"- **Against the 120k preset, from t = 0:** {paired_line(LONG401_RUN, preset, 'the preset', 'FM', 'euler')}.",
+        f"- **Against the 120k preset, with the warm start:** {paired_line(WS_LONG401_RUN, preset, 'the preset', 'FM', 'euler')}.",
+        (f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(LONG401_RUN)}; with the warm start: "
+         f"{each_seed(WS_LONG401_RUN)}."),
+        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
+        f"- {LONG401_VERDICTS[tuple(seeds)]}",
+    ]
+    return f"""
+**On MuJoCo 4.0.1: 240k steps, retrained** ({seeds_label(seeds)}). The 240k rows above and their warm start (section
+"Starting each action from the last one") ran on MuJoCo 4.2.0, beside a preset made on 4.0.1. Their models are not
+kept, so the preset's flags were trained again for 240k steps and run on the pinned 4.0.1, from t = 0 and with
+warm_start_t {WARM_T:g}, on the same seeds and test episodes. One seed per process, two processes side by side.
+
+{table}
+{chr(10).join(lines)}
+
+Commands (the variable B of the section "More steps or wider members" above, without its --dataset-root; the two
+chains of seeds, 0 then 2 and 1 then 3, ran side by side):
+
+```bash
+{retrained_commands("ens5_240k401", LONG401_PARTS, seeds, "", 240000, 1, LONG401_RUN, WS_LONG401_RUN)}{"".join(
+    subset_commands(full, run, seeds) for full, run in (("ens5_120k_walker2d", preset), (LONG_RUN, old_cold), (WARM_LONG_RUN, old_warm)))}```
+"""
+
+
 def long_section() -> str:
     """The Walker2d ensemble preset at twice its steps (240k), against the 120k preset on its seeds."""
     if not has_run(LONG_RUN):
@@ -1997,7 +2061,7 @@ djfm-bench run $B --out runs/ens5_240k_walker2d --steps 240000 --seeds {" ".join
 python benchmarks/archive_bench.py runs/ens5_240k_walker2d docs/results/ens5_240k_walker2d --no-models
 # the 120k preset on the same seeds, from its 5-seed archive:
 {subset_commands("ens5_120k_walker2d", preset120k_on(seed_list), seed_list)}```
-
+{long401_part()}
 """
 
 
@@ -2495,7 +2559,7 @@ that had looked higher there, observation noise and three layers, were retrained
 The Walker2d three-layer 60k models, with and without the warm start, were retrained and run on 4.0.1 for seeds 0-4
 (2026-12-24): the training repeats the same weights, and the two simulators give them level cells (one of ten paired
 tests beyond chance, +1.8 points; section "Starting each action from the last one").
-{deep120k401_engine_note()}{engine_repeats_note()}
+{deep120k401_engine_note()}{long401_engine_note()}{engine_repeats_note()}
 Commands:
 
 ```bash
@@ -4158,21 +4222,59 @@ def deep120k401_comparators(seeds) -> tuple[str, str, str, str, str]:
     return preset120k_on(seeds), old_cold, old_warm, short, short_warm
 
 
-def deep120k401_engine_note() -> str:
-    """The physics-engine section's sentence on the 120k three-layer models retrained on 4.0.1 (none before they are)."""
-    if not (has_run(DEEP120K401_RUN) and has_run(WS_DEEP120K401_RUN)):
-        return ""
-    seeds = bench_cells(DEEP120K401_RUN)["seeds"]
-    _, old_cold, old_warm, _, _ = deep120k401_comparators(seeds)
-    pairs = [(new, old, bench_cells(new)["surv"], bench_cells(old)["surv"])
-             for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm))]
+def same_weights_note(subject: str, cold: str, warm: str, old_cold: str, old_warm: str, section: str, day: str) -> str:
+    """The physics-engine section's sentence on runs from 4.2.0 retrained and run on 4.0.1, from t = 0 and warm."""
+    seeds = bench_cells(cold)["seeds"]
+    pairs = [(new, old, bench_cells(new)["surv"], bench_cells(old)["surv"]) for new, old in ((cold, old_cold), (warm, old_warm))]
     sure = [(a[N_VALUES.index(n)] - b[N_VALUES.index(n)], n) for new, old, a, b in pairs
             for n in paired_per_n(new, old, bench_cells(new), "euler")[1]]
     spread = max(abs(x - y) for *_, a, b in pairs for x, y in zip(a, b))
     beyond = "; ".join(f"{d:+.1f} points at N = {n}" for d, n in sure)
-    return (f"The 120k three-layer models, with and without the warm start, were too ({seeds_label(seeds)}, 2026-12-25):\n"
+    return (f"{subject}, with and without the warm start, were too ({seeds_label(seeds)}, {day}):\n"
             f"the same weights again, cells within {spread:.1f} points, {len(sure)} of {2 * len(N_VALUES)} paired tests beyond "
-            f"chance{f' ({beyond})' if sure else ''} (section \"Starting each action from the last one\").\n")
+            f"chance{f' ({beyond})' if sure else ''} (section \"{section}\").\n")
+
+
+def deep120k401_engine_note() -> str:
+    """The physics-engine section's sentence on the 120k three-layer models retrained on 4.0.1 (none before they are)."""
+    if not (has_run(DEEP120K401_RUN) and has_run(WS_DEEP120K401_RUN)):
+        return ""
+    _, old_cold, old_warm, _, _ = deep120k401_comparators(bench_cells(DEEP120K401_RUN)["seeds"])
+    return same_weights_note("The 120k three-layer models", DEEP120K401_RUN, WS_DEEP120K401_RUN, old_cold, old_warm,
+                             "Starting each action from the last one", "2026-12-25")
+
+
+def same_weights_lines(cold: str, warm: str, old_cold: str, old_warm: str) -> list[str]:
+    """A retrained run's first lines: its repeated falls, the simulator alone (from t = 0 and warm), the warm start."""
+    seeds = bench_cells(cold)["seeds"]
+    same = [repeated_falls(new, old, seeds) for new, old in ((cold, old_cold), (warm, old_warm))]
+    return [
+        (f"- **The same weights, on two simulators.** The 4.2.0 run was trained after the fused AdamW kernel (30a2dc7), "
+         f"and {same[0][0]} of {same[0][1]} episodes from t = 0 and {same[1][0]} of {same[1][1]} with the warm start repeat "
+         "its return to 1e-6, all of them falls: walks that end before the two simulators part them. So each pair below "
+         "with the 4.2.0 run is the simulator alone."),
+        f"- **The simulator alone, from t = 0:** {paired_line(cold, old_cold, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}.",
+        f"- **With the warm start:** {paired_line(warm, old_warm, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}.",
+        f"- **The warm start on the retrained models:** {paired_line(warm, cold, 'the same models from t = 0', 'FM', 'euler')}."]
+
+
+def retrained_commands(prefix: str, parts: dict, seeds, flags: str, steps: int, jobs: int, cold: str, warm: str) -> str:
+    """The runs runs/<prefix>_<part> (and ws02_ on links to their models) that a retrained part pools into cold and warm."""
+    used = [part for part, part_seeds in parts.items() if set(part_seeds) <= set(seeds)]
+    assert sorted(s for p in used for s in parts[p]) == list(seeds), (used, seeds)
+    one = f" --seeds {' '.join(map(str, seeds))}" if len(used) == 1 else ""  # pool_seeds.py pools one run with --seeds
+    return f"""for r in {" ".join(used)}; do
+  seeds=$(case $r in {" ".join(f"{p}) echo {' '.join(map(str, parts[p]))};;" for p in used)} esac)
+  djfm-bench run $B --steps {steps} --seeds $seeds --jobs {jobs}{flags} --out runs/{prefix}_$r
+  mkdir -p runs/ws02_{prefix}_$r/train
+  for d in runs/{prefix}_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_{prefix}_$r/train/; done
+  djfm-bench run $B --steps {steps} --seeds $seeds --jobs {jobs}{flags} \\
+    --eval-arg=--policy.warm_start_t={WARM_T:g} --out runs/ws02_{prefix}_$r
+done
+python benchmarks/pool_seeds.py {' '.join(f'runs/{prefix}_{p}' for p in used)}{one} --out runs/{cold}
+python benchmarks/pool_seeds.py {' '.join(f'runs/ws02_{prefix}_{p}' for p in used)}{one} --out runs/{warm}
+for r in {cold} {warm}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+"""
 
 
 def deep120k401_part() -> str:
@@ -4191,18 +4293,8 @@ def deep120k401_part() -> str:
             ("three layers, 120k steps, retrained, MuJoCo 4.0.1, from t = 0", DEEP120K401_RUN, True, "FM"),
             (f"three layers, 120k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP120K401_RUN, True, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
-    same = [repeated_falls(new, old, seeds) for new, old in ((DEEP120K401_RUN, old_cold), (WS_DEEP120K401_RUN, old_warm))]
     lines = [
-        (f"- **The same weights, on two simulators.** The 4.2.0 run was trained after the fused AdamW kernel (30a2dc7), "
-         f"and {same[0][0]} of {same[0][1]} episodes from t = 0 and {same[1][0]} of {same[1][1]} with the warm start repeat "
-         "its return to 1e-6, all of them falls: walks that end before the two simulators part them. So each pair below "
-         "with the 4.2.0 run is the simulator alone."),
-        (f"- **The simulator alone, from t = 0:** "
-         f"{paired_line(DEEP120K401_RUN, old_cold, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}."),
-        (f"- **With the warm start:** "
-         f"{paired_line(WS_DEEP120K401_RUN, old_warm, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}."),
-        (f"- **The warm start on the retrained models:** "
-         f"{paired_line(WS_DEEP120K401_RUN, DEEP120K401_RUN, 'the same models from t = 0', 'FM', 'euler')}."),
+        *same_weights_lines(DEEP120K401_RUN, WS_DEEP120K401_RUN, old_cold, old_warm),
         f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP120K401_RUN, preset, 'the preset', 'FM', 'euler')}.",
         f"- **Against the 120k preset, with the warm start:** {paired_line(WS_DEEP120K401_RUN, preset, 'the preset', 'FM', 'euler')}.",
         (f"- **Against three layers at 60k steps, from t = 0:** "
@@ -4233,25 +4325,10 @@ seed pair, the warm start on links to its models, then pooled):
 
 def deep120k401_commands(seeds) -> str:
     """The runs the 4.0.1 120k three-layer part pools, and the comparators' seed subsets it reads."""
-    parts = [part for part, part_seeds in DEEP120K401_PARTS.items() if set(part_seeds) <= set(seeds)]
-    assert sorted(s for p in parts for s in DEEP120K401_PARTS[p]) == list(seeds), (parts, seeds)
-    flags = "'--train-arg=--policy.velocity_dims=[256,256,256]'"
-    runs = " ".join(parts)
-    one = f" --seeds {' '.join(map(str, seeds))}" if len(parts) == 1 else ""  # pool_seeds.py pools one run with --seeds
     subsets = "".join(subset_commands(full[0], run_on(full, seeds, full[0]), seeds)
                       for full in (*DEEP120K401_OLD, *DEEP120K401_SHORT))
-    return f"""for r in {runs}; do
-  seeds=$(case $r in {" ".join(f"{p}) echo {' '.join(map(str, DEEP120K401_PARTS[p]))};;" for p in parts)} esac)
-  djfm-bench run $B --steps 120000 --seeds $seeds --jobs 2 {flags} --out runs/deep120k401_$r
-  mkdir -p runs/ws02_deep120k401_$r/train
-  for d in runs/deep120k401_$r/train/*; do ln -sfn $(realpath $d) runs/ws02_deep120k401_$r/train/; done
-  djfm-bench run $B --steps 120000 --seeds $seeds --jobs 2 {flags} \\
-    --eval-arg=--policy.warm_start_t={WARM_T:g} --out runs/ws02_deep120k401_$r
-done
-python benchmarks/pool_seeds.py {' '.join(f'runs/deep120k401_{p}' for p in parts)}{one} --out runs/{DEEP120K401_RUN}
-python benchmarks/pool_seeds.py {' '.join(f'runs/ws02_deep120k401_{p}' for p in parts)}{one} --out runs/{WS_DEEP120K401_RUN}
-for r in {DEEP120K401_RUN} {WS_DEEP120K401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
-{subsets}"""
+    return retrained_commands("deep120k401", DEEP120K401_PARTS, seeds, " '--train-arg=--policy.velocity_dims=[256,256,256]'",
+                              120000, 2, DEEP120K401_RUN, WS_DEEP120K401_RUN) + subsets
 
 
 def five_seed_commands(prefix: str, flags: str, cold: str, warm: str) -> str:
