@@ -2002,29 +2002,15 @@ def long401_part() -> str:
     seeds = bench_cells(LONG401_RUN)["seeds"]
     assert bench_cells(WS_LONG401_RUN)["seeds"] == seeds, "archive the warm start on the same seeds"
     preset, old_cold, old_warm = long401_comparators(seeds)
-    rows = [("120k steps (the preset), from t = 0", preset, True, "FM"),
-            ("240k steps, MuJoCo 4.2.0 (archived), from t = 0", old_cold, True, "FM"),
-            (f"240k steps, MuJoCo 4.2.0 (archived), warm_start_t {WARM_T:g}", old_warm, True, "FM"),
-            ("240k steps, retrained, MuJoCo 4.0.1, from t = 0", LONG401_RUN, True, "FM"),
-            (f"240k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_LONG401_RUN, True, "FM")]
-    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
-    lines = [
-        *same_weights_lines(LONG401_RUN, WS_LONG401_RUN, old_cold, old_warm),
-        f"- **Against the 120k preset, from t = 0:** {paired_line(LONG401_RUN, preset, 'the preset', 'FM', 'euler')}.",
-        f"- **Against the 120k preset, with the warm start:** {paired_line(WS_LONG401_RUN, preset, 'the preset', 'FM', 'euler')}.",
-        (f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(LONG401_RUN)}; with the warm start: "
-         f"{each_seed(WS_LONG401_RUN)}."),
-        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
-        f"- {LONG401_VERDICTS[tuple(seeds)]}",
-    ]
+    body = retrained_body("240k steps", LONG401_RUN, WS_LONG401_RUN, old_cold, old_warm,
+                          ("120k steps (the preset), from t = 0", preset), verdict=LONG401_VERDICTS[tuple(seeds)])
     return f"""
 **On MuJoCo 4.0.1: 240k steps, retrained** ({seeds_label(seeds)}). The 240k rows above and their warm start (section
 "Starting each action from the last one") ran on MuJoCo 4.2.0, beside a preset made on 4.0.1. Their models are not
 kept, so the preset's flags were trained again for 240k steps and run on the pinned 4.0.1, from t = 0 and with
 warm_start_t {WARM_T:g}, on the same seeds and test episodes. One seed per process, two processes side by side.
 
-{table}
-{chr(10).join(lines)}
+{body}
 
 Commands (the variable B of the section "More steps or wider members" above, without its --dataset-root; the two
 chains of seeds, 0 then 2 and 1 then 3, ran side by side):
@@ -4258,6 +4244,27 @@ def same_weights_lines(cold: str, warm: str, old_cold: str, old_warm: str) -> li
         f"- **The warm start on the retrained models:** {paired_line(warm, cold, 'the same models from t = 0', 'FM', 'euler')}."]
 
 
+def retrained_body(what: str, cold: str, warm: str, old_cold: str, old_warm: str, preset: tuple[str, str],
+                   beside: tuple = (), beside_lines: tuple = (), verdict: str = "") -> str:
+    """A retrained part's table and lines: `what` on 4.2.0 and on 4.0.1, from t = 0 and warm, beside `preset` (its name,
+    its run) and the further rows `beside` ((name, run) pairs), with `beside_lines` after the preset's paired lines."""
+    seeds = bench_cells(cold)["seeds"]
+    named = [preset, *beside, (f"{what}, MuJoCo 4.2.0 (archived), from t = 0", old_cold),
+             (f"{what}, MuJoCo 4.2.0 (archived), warm_start_t {WARM_T:g}", old_warm),
+             (f"{what}, retrained, MuJoCo 4.0.1, from t = 0", cold), (f"{what}, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", warm)]
+    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes",
+                        [(name, run, True, "FM") for name, run in named])
+    lines = [
+        *same_weights_lines(cold, warm, old_cold, old_warm),
+        f"- **Against the 120k preset, from t = 0:** {paired_line(cold, preset[1], 'the preset', 'FM', 'euler')}.",
+        f"- **Against the 120k preset, with the warm start:** {paired_line(warm, preset[1], 'the preset', 'FM', 'euler')}.",
+        *beside_lines,
+        f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(cold)}; with the warm start: {each_seed(warm)}.",
+        f"- **Each row's worst budget:** {worst_budgets_line(named)}.",
+        f"- {verdict}"]
+    return table + "\n" + "\n".join(lines)
+
+
 def retrained_commands(prefix: str, parts: dict, seeds, flags: str, steps: int, jobs: int, cold: str, warm: str) -> str:
     """The runs runs/<prefix>_<part> (and ws02_ on links to their models) that a retrained part pools into cold and warm."""
     used = [part for part, part_seeds in parts.items() if set(part_seeds) <= set(seeds)]
@@ -4285,35 +4292,22 @@ def deep120k401_part() -> str:
     seeds = bench_cells(DEEP120K401_RUN)["seeds"]
     assert bench_cells(WS_DEEP120K401_RUN)["seeds"] == seeds, "archive the warm start on the same seeds"
     preset, old_cold, old_warm, short, short_warm = deep120k401_comparators(seeds)
-    rows = [("two layers, 120k steps (the preset), from t = 0", preset, True, "FM"),
-            ("three layers, 60k steps, MuJoCo 4.0.1, from t = 0", short, True, "FM"),
-            (f"three layers, 60k steps, MuJoCo 4.0.1, warm_start_t {WARM_T:g} (the flat preset)", short_warm, True, "FM"),
-            ("three layers, 120k steps, MuJoCo 4.2.0 (archived), from t = 0", old_cold, True, "FM"),
-            (f"three layers, 120k steps, MuJoCo 4.2.0 (archived), warm_start_t {WARM_T:g}", old_warm, True, "FM"),
-            ("three layers, 120k steps, retrained, MuJoCo 4.0.1, from t = 0", DEEP120K401_RUN, True, "FM"),
-            (f"three layers, 120k steps, retrained, MuJoCo 4.0.1, warm_start_t {WARM_T:g}", WS_DEEP120K401_RUN, True, "FM")]
-    table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes", rows)
-    lines = [
-        *same_weights_lines(DEEP120K401_RUN, WS_DEEP120K401_RUN, old_cold, old_warm),
-        f"- **Against the 120k preset, from t = 0:** {paired_line(DEEP120K401_RUN, preset, 'the preset', 'FM', 'euler')}.",
-        f"- **Against the 120k preset, with the warm start:** {paired_line(WS_DEEP120K401_RUN, preset, 'the preset', 'FM', 'euler')}.",
-        (f"- **Against three layers at 60k steps, from t = 0:** "
-         f"{paired_line(DEEP120K401_RUN, short, '60k', 'FM', 'euler')}."),
-        (f"- **Against the flat preset (three layers at 60k, both with the warm start):** "
-         f"{paired_line(WS_DEEP120K401_RUN, short_warm, 'the flat preset', 'FM', 'euler')}."),
-        (f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), from t = 0: {each_seed(DEEP120K401_RUN)}; with the warm start: "
-         f"{each_seed(WS_DEEP120K401_RUN)}."),
-        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
-        f"- {DEEP120K401_VERDICTS[tuple(seeds)]}",
-    ]
+    body = retrained_body(
+        "three layers, 120k steps", DEEP120K401_RUN, WS_DEEP120K401_RUN, old_cold, old_warm,
+        ("two layers, 120k steps (the preset), from t = 0", preset),
+        (("three layers, 60k steps, MuJoCo 4.0.1, from t = 0", short),
+         (f"three layers, 60k steps, MuJoCo 4.0.1, warm_start_t {WARM_T:g} (the flat preset)", short_warm)),
+        (f"- **Against three layers at 60k steps, from t = 0:** {paired_line(DEEP120K401_RUN, short, '60k', 'FM', 'euler')}.",
+         (f"- **Against the flat preset (three layers at 60k, both with the warm start):** "
+          f"{paired_line(WS_DEEP120K401_RUN, short_warm, 'the flat preset', 'FM', 'euler')}.")),
+        DEEP120K401_VERDICTS[tuple(seeds)])
     return f"""
 **On MuJoCo 4.0.1: three layers at 120k steps, retrained** ({seeds_label(seeds)}). The 120k three-layer rows of the
 sections above ran on MuJoCo 4.2.0 and are set beside a preset made on 4.0.1. Their models are not kept, so the recipe
 was trained again (`--policy.velocity_dims=[256,256,256]`, 120k steps) and run on the pinned 4.0.1, from t = 0 and
 with warm_start_t {WARM_T:g}, on the seeds and test episodes of the archived runs and the presets.
 
-{table}
-{chr(10).join(lines)}
+{body}
 
 Commands (the variable B of the section "More steps or wider members" above, without its --dataset-root; one run per
 seed pair, the warm start on links to its models, then pooled):
