@@ -1975,14 +1975,15 @@ def long_findings() -> str:
 # 4.0.1), from t = 0 and with warm_start_t 0.2; one seed per run, two chains of seeds side by side (0 then 2, 1 then 3)
 LONG401_RUN, WS_LONG401_RUN = "ens5_240k401_walker2d", "ws02_ens5_240k401_walker2d"
 LONG401_PARTS = {f"s{s}": (s,) for s in range(4)}  # runs/ens5_240k401_<part>: the seed each trained
+# the 240k runs on 4.2.0 (from t = 0, warm), each with its archived seed subsets (run_on picks the one with these seeds)
+LONG401_OLD = ((LONG_RUN, "ens5_240k_seeds01_walker2d"), ("ws02_240k_walker2d", "ws02_240k_seeds01_walker2d"))
 LONG401_DAY = "2026-12-25"  # when the first of its seeds ran
 LONG401_VERDICTS = {}  # keyed by the seeds archived, as DEEP120K401_VERDICTS
 
 
 def long401_comparators(seeds) -> tuple[str, str, str]:
     """The 120k preset and the 240k runs on 4.2.0 (from t = 0, warm) on these seeds."""
-    return (preset120k_on(seeds), run_on((LONG_RUN,), seeds, "240k (4.2.0)"),
-            run_on((WARM_LONG_RUN,), seeds, "240k warm (4.2.0)"))
+    return (preset120k_on(seeds), run_on(LONG401_OLD[0], seeds, "240k (4.2.0)"), run_on(LONG401_OLD[1], seeds, "240k warm (4.2.0)"))
 
 
 def long401_engine_note() -> str:
@@ -2017,7 +2018,7 @@ chains of seeds, 0 then 2 and 1 then 3, ran side by side):
 
 ```bash
 {retrained_commands("ens5_240k401", LONG401_PARTS, seeds, "", 240000, 1, LONG401_RUN, WS_LONG401_RUN)}{"".join(
-    subset_commands(full, run, seeds) for full, run in (("ens5_120k_walker2d", preset), (LONG_RUN, old_cold), (WARM_LONG_RUN, old_warm)))}```
+    subset_commands(full, run, seeds) for full, run in (("ens5_120k_walker2d", preset), (LONG_RUN, old_cold), (LONG401_OLD[1][0], old_warm)))}```
 """
 
 
@@ -2178,6 +2179,8 @@ WORST_SHOWN = 10
 WORST_WHAT = {  # what a ranked run changed, in the words of its section (unnamed runs show their flags)
     "ens5_120k_walker2d": "the ensemble preset (`configs/walker2d_recipe_ensemble.json`)",
     "ens5_240k_walker2d": "the preset at twice its steps", "ws02_240k_walker2d": "the preset at twice its steps, warm_start_t 0.2",
+    "ens5_240k401_walker2d": "the preset at twice its steps, retrained",
+    "ws02_ens5_240k401_walker2d": "the preset at twice its steps, retrained, warm_start_t 0.2",
     "ens5_deep_60k_walker2d": "three hidden layers", "ens5_deep_120k_walker2d": "three hidden layers",
     "ws02_deep_60k_walker2d": "three hidden layers, warm_start_t 0.2", "ws02_deep_120k_walker2d": "three hidden layers, warm_start_t 0.2",
     "deep60k401_walker2d": "three hidden layers, retrained", "ws02_deep60k401_walker2d": "three hidden layers, retrained, warm_start_t 0.2",
