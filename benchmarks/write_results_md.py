@@ -1978,7 +1978,15 @@ LONG401_PARTS = {f"s{s}": (s,) for s in range(4)}  # runs/ens5_240k401_<part>: t
 # the 240k runs on 4.2.0 (from t = 0, warm), each with its archived seed subsets (run_on picks the one with these seeds)
 LONG401_OLD = ((LONG_RUN, "ens5_240k_seeds01_walker2d"), ("ws02_240k_walker2d", "ws02_240k_seeds01_walker2d"))
 LONG401_DAY = "2026-12-25"  # when the first of its seeds ran
-LONG401_VERDICTS = {}  # keyed by the seeds archived, as DEEP120K401_VERDICTS
+LONG401_VERDICTS = {  # keyed by the seeds archived, as DEEP120K401_VERDICTS
+    (0, 1): (
+        "**On seeds 0-1 the 4.2.0 picture repeats, with other weights.** They are level with the 4.2.0 run at every N\n"
+        "  (-3.5 to +5.0 points, no paired test beyond chance): the simulator did not make its verdict. From t = 0, 240k\n"
+        "  steps lift N = 1 over the 120k preset (+22.5 points, beyond chance) and are level with it at N = 2-64 (-0.5 to\n"
+        "  -5.5), as the 4.2.0 run's seeds 0-1 were; over 4 seeds that run was lower at N = 4, 16 and 64, so seeds 2-3\n"
+        "  decide. The warm start lifts nothing on these models and lowers N = 16 (-9.0, beyond chance). The preset stays\n"
+        "  at 120k steps."),
+}
 
 
 def long401_comparators(seeds) -> tuple[str, str, str]:
@@ -1993,7 +2001,7 @@ def long401_engine_note() -> str:
     _, old_cold, old_warm = long401_comparators(bench_cells(LONG401_RUN)["seeds"])
     return same_weights_note("The 240k two-layer models (the ensemble preset at twice its steps)", LONG401_RUN,
                              WS_LONG401_RUN, old_cold, old_warm, "The Walker2d ensemble preset at twice its steps (240k)",
-                             LONG401_DAY)
+                             LONG401_DAY, fused=False)
 
 
 def long401_part() -> str:
@@ -2004,7 +2012,8 @@ def long401_part() -> str:
     assert bench_cells(WS_LONG401_RUN)["seeds"] == seeds, "archive the warm start on the same seeds"
     preset, old_cold, old_warm = long401_comparators(seeds)
     body = retrained_body("240k steps", LONG401_RUN, WS_LONG401_RUN, old_cold, old_warm,
-                          ("120k steps (the preset), from t = 0", preset), verdict=LONG401_VERDICTS[tuple(seeds)])
+                          ("120k steps (the preset), from t = 0", preset), verdict=LONG401_VERDICTS[tuple(seeds)],
+                          fused=False)
     return f"""
 **On MuJoCo 4.0.1: 240k steps, retrained** ({seeds_label(seeds)}). The 240k rows above and their warm start (section
 "Starting each action from the last one") ran on MuJoCo 4.2.0, beside a preset made on 4.0.1. Their models are not
@@ -4211,16 +4220,29 @@ def deep120k401_comparators(seeds) -> tuple[str, str, str, str, str]:
     return preset120k_on(seeds), old_cold, old_warm, short, short_warm
 
 
-def same_weights_note(subject: str, cold: str, warm: str, old_cold: str, old_warm: str, section: str, day: str) -> str:
+def repeated_weights(cold: str, warm: str, old_cold: str, old_warm: str, fused: bool) -> list[tuple[int, int]]:
+    """(repeated falls, episodes) from t = 0 and warm against the 4.2.0 runs. `fused`: whether those were trained after
+    the fused AdamW kernel (30a2dc7), as the retrained runs were; only then can the weights, and so episodes, repeat."""
+    seeds = bench_cells(cold)["seeds"]
+    same = [repeated_falls(new, old, seeds) for new, old in ((cold, old_cold), (warm, old_warm))]
+    assert all(n > 0 for n, _ in same) == fused and (fused or not any(n for n, _ in same)), \
+        f"{cold}: repeated episodes {same} do not fit training {'after' if fused else 'before'} the fused kernel"
+    return same
+
+
+def same_weights_note(subject: str, cold: str, warm: str, old_cold: str, old_warm: str, section: str, day: str,
+                      fused: bool = True) -> str:
     """The physics-engine section's sentence on runs from 4.2.0 retrained and run on 4.0.1, from t = 0 and warm."""
     seeds = bench_cells(cold)["seeds"]
+    repeated_weights(cold, warm, old_cold, old_warm, fused)
     pairs = [(new, old, bench_cells(new)["surv"], bench_cells(old)["surv"]) for new, old in ((cold, old_cold), (warm, old_warm))]
     sure = [(a[N_VALUES.index(n)] - b[N_VALUES.index(n)], n) for new, old, a, b in pairs
             for n in paired_per_n(new, old, bench_cells(new), "euler")[1]]
     spread = max(abs(x - y) for *_, a, b in pairs for x, y in zip(a, b))
     beyond = "; ".join(f"{d:+.1f} points at N = {n}" for d, n in sure)
+    weights = "the same weights again" if fused else "other weights (the 4.2.0 run was trained before the fused AdamW kernel)"
     return (f"{subject}, with and without the warm start, were too ({seeds_label(seeds)}, {day}):\n"
-            f"the same weights again, cells within {spread:.1f} points, {len(sure)} of {2 * len(N_VALUES)} paired tests beyond "
+            f"{weights}, cells within {spread:.1f} points, {len(sure)} of {2 * len(N_VALUES)} paired tests beyond "
             f"chance{f' ({beyond})' if sure else ''} (section \"{section}\").\n")
 
 
@@ -4233,22 +4255,30 @@ def deep120k401_engine_note() -> str:
                              "Starting each action from the last one", "2026-12-25")
 
 
-def same_weights_lines(cold: str, warm: str, old_cold: str, old_warm: str) -> list[str]:
-    """A retrained run's first lines: its repeated falls, the simulator alone (from t = 0 and warm), the warm start."""
-    seeds = bench_cells(cold)["seeds"]
-    same = [repeated_falls(new, old, seeds) for new, old in ((cold, old_cold), (warm, old_warm))]
+def same_weights_lines(cold: str, warm: str, old_cold: str, old_warm: str, fused: bool = True) -> list[str]:
+    """A retrained run's first lines: its repeated falls, against the 4.2.0 runs (from t = 0 and warm), the warm start."""
+    same = repeated_weights(cold, warm, old_cold, old_warm, fused)
+    if fused:
+        lead = (f"- **The same weights, on two simulators.** The 4.2.0 run was trained after the fused AdamW kernel (30a2dc7), "
+                f"and {same[0][0]} of {same[0][1]} episodes from t = 0 and {same[1][0]} of {same[1][1]} with the warm start "
+                "repeat its return to 1e-6, all of them falls: walks that end before the two simulators part them. So each "
+                "pair below with the 4.2.0 run is the simulator alone.")
+        old, what = "the same weights on 4.2.0", "The simulator alone"
+    else:
+        lead = ("- **Other weights from the same flags and seeds.** The 4.2.0 run was trained before the fused AdamW kernel "
+                f"(30a2dc7), which rounds the optimizer's steps otherwise, and none of the {same[0][1]} episodes from t = 0 "
+                f"or the {same[1][1]} with the warm start repeats its return. So each pair below with the 4.2.0 run is the "
+                "simulator and the training's rounding together, on the same test episodes.")
+        old, what = "the 4.2.0 run", "Against the 4.2.0 run"
     return [
-        (f"- **The same weights, on two simulators.** The 4.2.0 run was trained after the fused AdamW kernel (30a2dc7), "
-         f"and {same[0][0]} of {same[0][1]} episodes from t = 0 and {same[1][0]} of {same[1][1]} with the warm start repeat "
-         "its return to 1e-6, all of them falls: walks that end before the two simulators part them. So each pair below "
-         "with the 4.2.0 run is the simulator alone."),
-        f"- **The simulator alone, from t = 0:** {paired_line(cold, old_cold, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}.",
-        f"- **With the warm start:** {paired_line(warm, old_warm, 'the same weights on 4.2.0', 'FM', 'euler', across_note=False)}.",
+        lead,
+        f"- **{what}, from t = 0:** {paired_line(cold, old_cold, old, 'FM', 'euler', across_note=False)}.",
+        f"- **With the warm start:** {paired_line(warm, old_warm, old, 'FM', 'euler', across_note=False)}.",
         f"- **The warm start on the retrained models:** {paired_line(warm, cold, 'the same models from t = 0', 'FM', 'euler')}."]
 
 
 def retrained_body(what: str, cold: str, warm: str, old_cold: str, old_warm: str, preset: tuple[str, str],
-                   beside: tuple = (), beside_lines: tuple = (), verdict: str = "") -> str:
+                   beside: tuple = (), beside_lines: tuple = (), verdict: str = "", fused: bool = True) -> str:
     """A retrained part's table and lines: `what` on 4.2.0 and on 4.0.1, from t = 0 and warm, beside `preset` (its name,
     its run) and the further rows `beside` ((name, run) pairs), with `beside_lines` after the preset's paired lines."""
     seeds = bench_cells(cold)["seeds"]
@@ -4258,7 +4288,7 @@ def retrained_body(what: str, cold: str, warm: str, old_cold: str, old_warm: str
     table = method_rows(f"Walker2d ensemble (5 networks), Euler, noise_scale 0, {seeds_label(seeds)} x 100 episodes",
                         [(name, run, True, "FM") for name, run in named])
     lines = [
-        *same_weights_lines(cold, warm, old_cold, old_warm),
+        *same_weights_lines(cold, warm, old_cold, old_warm, fused),
         f"- **Against the 120k preset, from t = 0:** {paired_line(cold, preset[1], 'the preset', 'FM', 'euler')}.",
         f"- **Against the 120k preset, with the warm start:** {paired_line(warm, preset[1], 'the preset', 'FM', 'euler')}.",
         *beside_lines,
@@ -4964,7 +4994,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
 - **The Walker2d ensemble preset at 240k steps** (twice its training, 4 seeds) trades N = 1 against the rest:
   73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on
   the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1 alone
-  had looked flat and level at N >= 4; the preset stays at 120k steps.
+  had looked flat and level at N >= 4; the preset stays at 120k steps. That run was on MuJoCo 4.2.0; retrained and
+  run on the pinned 4.0.1, seeds 0-1 give other weights (it predates the fused AdamW kernel) and cells level with
+  it (no paired test beyond chance), flat again (75.0-84.0%); seeds 2-3 are to come.
 {mish_short()}- **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5
   seeds, 60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0
   / 84.2 / 80.8% survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two
