@@ -4225,7 +4225,7 @@ def repeated_weights(cold: str, warm: str, old_cold: str, old_warm: str, fused: 
     the fused AdamW kernel (30a2dc7), as the retrained runs were; only then can the weights, and so episodes, repeat."""
     seeds = bench_cells(cold)["seeds"]
     same = [repeated_falls(new, old, seeds) for new, old in ((cold, old_cold), (warm, old_warm))]
-    assert all(n > 0 for n, _ in same) == fused and (fused or not any(n for n, _ in same)), \
+    assert all(n > 0 for n, _ in same) if fused else not any(n for n, _ in same), \
         f"{cold}: repeated episodes {same} do not fit training {'after' if fused else 'before'} the fused kernel"
     return same
 
