@@ -1919,6 +1919,7 @@ def paired_per_n(new_run: str, old_run: str, new: dict, solver: str) -> tuple[li
 
 
 LONG_RUN = "ens5_240k_walker2d"
+WARM_LONG_RUN = "ws02_240k_walker2d"  # the 240k two-layer models (seeds 0-3), whose N = 1 is level with their other budgets
 # the 120k preset's 5 seeds and the subsets of them the 240k run was set beside (benchmarks/pool_seeds.py --seeds)
 PRESET120K_RUNS = ("preset120k_seeds01_walker2d", "preset120k_seeds0123_walker2d", "ens5_120k_walker2d")
 
@@ -1976,7 +1977,7 @@ def long_findings() -> str:
 LONG401_RUN, WS_LONG401_RUN = "ens5_240k401_walker2d", "ws02_ens5_240k401_walker2d"
 LONG401_PARTS = {f"s{s}": (s,) for s in range(4)}  # runs/ens5_240k401_<part>: the seed each trained
 # the 240k runs on 4.2.0 (from t = 0, warm), each with its archived seed subsets (run_on picks the one with these seeds)
-LONG401_OLD = ((LONG_RUN, "ens5_240k_seeds01_walker2d"), ("ws02_240k_walker2d", "ws02_240k_seeds01_walker2d"))
+LONG401_OLD = ((LONG_RUN, "ens5_240k_seeds01_walker2d"), (WARM_LONG_RUN, "ws02_240k_seeds01_walker2d"))
 LONG401_DAY = "2026-12-25"  # when the first of its seeds ran
 LONG401_VERDICTS = {  # keyed by the seeds archived, as DEEP120K401_VERDICTS
     (0, 1): (
@@ -2012,8 +2013,7 @@ def long401_part() -> str:
     assert bench_cells(WS_LONG401_RUN)["seeds"] == seeds, "archive the warm start on the same seeds"
     preset, old_cold, old_warm = long401_comparators(seeds)
     body = retrained_body("240k steps", LONG401_RUN, WS_LONG401_RUN, old_cold, old_warm,
-                          ("120k steps (the preset), from t = 0", preset), verdict=LONG401_VERDICTS[tuple(seeds)],
-                          fused=False)
+                          ("120k steps (the preset), from t = 0", preset), LONG401_VERDICTS[tuple(seeds)], fused=False)
     return f"""
 **On MuJoCo 4.0.1: 240k steps, retrained** ({seeds_label(seeds)}). The 240k rows above and their warm start (section
 "Starting each action from the last one") ran on MuJoCo 4.2.0, beside a preset made on 4.0.1. Their models are not
@@ -2027,7 +2027,7 @@ chains of seeds, 0 then 2 and 1 then 3, ran side by side):
 
 ```bash
 {retrained_commands("ens5_240k401", LONG401_PARTS, seeds, "", 240000, 1, LONG401_RUN, WS_LONG401_RUN)}{"".join(
-    subset_commands(full, run, seeds) for full, run in (("ens5_120k_walker2d", preset), (LONG_RUN, old_cold), (LONG401_OLD[1][0], old_warm)))}```
+    subset_commands(full, run, seeds) for full, run in (("ens5_120k_walker2d", preset), (LONG_RUN, old_cold), (WARM_LONG_RUN, old_warm)))}```
 """
 
 
@@ -3237,7 +3237,6 @@ WARM_DOSE_RUNS = (  # warm_start_t on the 120k three-layer models, seeds 0-1
     ("0.2 (seeds 0-1 of the run above)", "ws02_deep120k_seeds01_walker2d", True, "FM"),
     ("0.5", "ws05_deep_120k_walker2d", True, "FM"),
 )
-WARM_LONG_RUN = "ws02_240k_walker2d"  # the 240k two-layer models (seeds 0-3), whose N = 1 is level with their other budgets
 WARM_ZERO_RUN = "ws02zero_deep_120k_walker2d"  # warm_start_t 0.2 with the guess patched to 0 (a late start alone)
 WARM_PEN_RUN = "ws02_recipe_pen"
 WARM_VERDICT = ("**A trade on every set of models, as the other one-step fixes here.** Where N = 1 is the weak budget (the\n"
@@ -4198,9 +4197,9 @@ def repeated_falls(new: str, old: str, seeds) -> tuple[int, int]:
 # 4.2.0, beside a preset made on 4.0.1), from t = 0 and with warm_start_t 0.2, seed pair by seed pair then pooled
 DEEP120K401_RUN, WS_DEEP120K401_RUN = "deep120k401_walker2d", "ws02_deep120k401_walker2d"
 DEEP120K401_PARTS = {"s01": (0, 1), "s23": (2, 3), "s4": (4,)}  # runs/deep120k401_<part>: the seeds each trained
-# the runs set beside it, each as (run, its archived seed subsets...) for run_on; all five seeds ran, so no subsets
-DEEP120K401_OLD = ((DEEP_LONG_RUN,), ("ws02_deep_120k_walker2d",))
-DEEP120K401_SHORT = ((DEEP401_RUN,), (WS_DEEP401_RUN,))
+# the runs set beside it (from t = 0, warm), all with the same five seeds
+DEEP120K401_OLD = (DEEP_LONG_RUN, "ws02_deep_120k_walker2d")
+DEEP120K401_SHORT = (DEEP401_RUN, WS_DEEP401_RUN)
 DEEP120K401_VERDICTS = {  # keyed by the seeds archived: a verdict read off one seed set is not reused for another
     (0, 1, 2, 3, 4): (
         "**Over five seeds the 4.2.0 verdict holds on 4.0.1.** The same weights give level cells on the two simulators\n"
@@ -4215,7 +4214,7 @@ DEEP120K401_VERDICTS = {  # keyed by the seeds archived: a verdict read off one 
 
 def deep120k401_comparators(seeds) -> tuple[str, str, str, str, str]:
     """The 120k preset, three layers at 120k on 4.2.0 (from t = 0, warm) and at 60k on 4.0.1 (from t = 0, warm), on these seeds."""
-    (old_cold, old_warm), (short, short_warm) = ((run_on(runs, seeds, runs[0]) for runs in pair)
+    (old_cold, old_warm), (short, short_warm) = ((run_on((run,), seeds, run) for run in pair)
                                                  for pair in (DEEP120K401_OLD, DEEP120K401_SHORT))
     return preset120k_on(seeds), old_cold, old_warm, short, short_warm
 
@@ -4277,8 +4276,8 @@ def same_weights_lines(cold: str, warm: str, old_cold: str, old_warm: str, fused
         f"- **The warm start on the retrained models:** {paired_line(warm, cold, 'the same models from t = 0', 'FM', 'euler')}."]
 
 
-def retrained_body(what: str, cold: str, warm: str, old_cold: str, old_warm: str, preset: tuple[str, str],
-                   beside: tuple = (), beside_lines: tuple = (), verdict: str = "", fused: bool = True) -> str:
+def retrained_body(what: str, cold: str, warm: str, old_cold: str, old_warm: str, preset: tuple[str, str], verdict: str,
+                   beside: tuple = (), beside_lines: tuple = (), fused: bool = True) -> str:
     """A retrained part's table and lines: `what` on 4.2.0 and on 4.0.1, from t = 0 and warm, beside `preset` (its name,
     its run) and the further rows `beside` ((name, run) pairs), with `beside_lines` after the preset's paired lines."""
     seeds = bench_cells(cold)["seeds"]
@@ -4327,13 +4326,12 @@ def deep120k401_part() -> str:
     preset, old_cold, old_warm, short, short_warm = deep120k401_comparators(seeds)
     body = retrained_body(
         "three layers, 120k steps", DEEP120K401_RUN, WS_DEEP120K401_RUN, old_cold, old_warm,
-        ("two layers, 120k steps (the preset), from t = 0", preset),
+        ("two layers, 120k steps (the preset), from t = 0", preset), DEEP120K401_VERDICTS[tuple(seeds)],
         (("three layers, 60k steps, MuJoCo 4.0.1, from t = 0", short),
          (f"three layers, 60k steps, MuJoCo 4.0.1, warm_start_t {WARM_T:g} (the flat preset)", short_warm)),
         (f"- **Against three layers at 60k steps, from t = 0:** {paired_line(DEEP120K401_RUN, short, '60k', 'FM', 'euler')}.",
          (f"- **Against the flat preset (three layers at 60k, both with the warm start):** "
-          f"{paired_line(WS_DEEP120K401_RUN, short_warm, 'the flat preset', 'FM', 'euler')}.")),
-        DEEP120K401_VERDICTS[tuple(seeds)])
+          f"{paired_line(WS_DEEP120K401_RUN, short_warm, 'the flat preset', 'FM', 'euler')}.")))
     return f"""
 **On MuJoCo 4.0.1: three layers at 120k steps, retrained** ({seeds_label(seeds)}). The 120k three-layer rows of the
 sections above ran on MuJoCo 4.2.0 and are set beside a preset made on 4.0.1. Their models are not kept, so the recipe
@@ -4351,11 +4349,9 @@ seed pair, the warm start on links to its models, then pooled):
 
 
 def deep120k401_commands(seeds) -> str:
-    """The runs the 4.0.1 120k three-layer part pools, and the comparators' seed subsets it reads."""
-    subsets = "".join(subset_commands(full[0], run_on(full, seeds, full[0]), seeds)
-                      for full in (*DEEP120K401_OLD, *DEEP120K401_SHORT))
+    """The runs the 4.0.1 120k three-layer part pools."""
     return retrained_commands("deep120k401", DEEP120K401_PARTS, seeds, " '--train-arg=--policy.velocity_dims=[256,256,256]'",
-                              120000, 2, DEEP120K401_RUN, WS_DEEP120K401_RUN) + subsets
+                              120000, 2, DEEP120K401_RUN, WS_DEEP120K401_RUN)
 
 
 def five_seed_commands(prefix: str, flags: str, cold: str, warm: str) -> str:
