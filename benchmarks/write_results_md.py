@@ -54,6 +54,11 @@ def ablation_block(task: str, title: str) -> str:
 """
 
 
+# the flags every 5-seed Walker2d ensemble part's commands start from, as the shell variable B (parts append theirs)
+ENSEMBLE_B = ('B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 '
+              '--config-dir runs/recipe_cfg \\\n  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0')
+
+
 def method_rows(first: str, runs, method: str = "FM-DJ", n_values=N_VALUES) -> str:
     """One table of several archived djfm-bench runs' `method` rows, each relabelled: runs are
     (label, run folder, required[, method]); a missing required run is a "(not run)" row, a missing
@@ -1976,23 +1981,28 @@ def long_findings() -> str:
 # 4.0.1), from t = 0 and with warm_start_t 0.2; one seed per run, two chains of seeds side by side (0 then 2, 1 then 3)
 LONG401_RUN, WS_LONG401_RUN = "ens5_240k401_walker2d", "ws02_ens5_240k401_walker2d"
 LONG401_PARTS = {f"s{s}": (s,) for s in range(4)}  # runs/ens5_240k401_<part>: the seed each trained
-# the 240k runs on 4.2.0 (from t = 0, warm), each with its archived seed subsets (run_on picks the one with these seeds)
-LONG401_OLD = ((LONG_RUN, "ens5_240k_seeds01_walker2d"), (WARM_LONG_RUN, "ws02_240k_seeds01_walker2d"))
+# the 240k runs on 4.2.0 (from t = 0, warm), on the same four seeds
+LONG401_OLD = (LONG_RUN, WARM_LONG_RUN)
 LONG401_DAY = "2026-12-25"  # when the first of its seeds ran
 LONG401_VERDICTS = {  # keyed by the seeds archived, as DEEP120K401_VERDICTS
-    (0, 1): (
-        "**On seeds 0-1 the 4.2.0 picture repeats, with other weights.** They are level with the 4.2.0 run at every N\n"
-        "  (-3.5 to +5.0 points, no paired test beyond chance): the simulator did not make its verdict. From t = 0, 240k\n"
-        "  steps lift N = 1 over the 120k preset (+22.5 points, beyond chance) and are level with it at N = 2-64 (-0.5 to\n"
-        "  -5.5), as the 4.2.0 run's seeds 0-1 were; over 4 seeds that run was lower at N = 4, 16 and 64, so seeds 2-3\n"
-        "  decide. The warm start lifts nothing on these models and lowers N = 16 (-9.0, beyond chance). The preset stays\n"
-        "  at 120k steps."),
+    (0, 1, 2, 3): (
+        "**Over four seeds the 4.2.0 verdict holds on 4.0.1: a trade, not a gain.** From t = 0 the retrained models are\n"
+        "  level with the 4.2.0 run at every N (-0.8 to +0.5 points, no paired test beyond chance) although their weights\n"
+        "  differ, so neither the simulator nor the optimizer's rounding made that verdict. Against the 120k preset they\n"
+        "  lift N = 1 (+12.0 points) and are lower at N = 2, 4 and 64 (-5.8, -8.8, -9.2), all beyond chance, with N = 16\n"
+        "  at -5.2 (p 0.055); the 4.2.0 run was beyond chance at N = 1, 4, 16 and 64. Seeds 2-3 take back the flat\n"
+        "  seeds 0-1 picture, as they did on 4.2.0. The warm start is lower here at N = 1 and 16 (-8.8 and -7.2 points,\n"
+        "  beyond chance; on 4.2.0 -1.5 and -8.2, N = 16 alone beyond chance): seeds 2-3 have a weak N = 1 on these\n"
+        "  models (71% and 55% from t = 0) and the warm start takes it lower (61% and 40%), which is also the one paired\n"
+        "  test of ten against the 4.2.0 runs beyond chance (-8.0 at N = 1, warm). The preset stays at 120k steps, and\n"
+        "  the 240k verdicts above no longer cross simulators."),
 }
 
 
 def long401_comparators(seeds) -> tuple[str, str, str]:
     """The 120k preset and the 240k runs on 4.2.0 (from t = 0, warm) on these seeds."""
-    return (preset120k_on(seeds), run_on(LONG401_OLD[0], seeds, "240k (4.2.0)"), run_on(LONG401_OLD[1], seeds, "240k warm (4.2.0)"))
+    old_cold, old_warm = (run_on((run,), seeds, run) for run in LONG401_OLD)
+    return preset120k_on(seeds), old_cold, old_warm
 
 
 def long401_engine_note() -> str:
@@ -2026,8 +2036,8 @@ Commands (the variable B of the section "More steps or wider members" above, wit
 chains of seeds, 0 then 2 and 1 then 3, ran side by side):
 
 ```bash
-{retrained_commands("ens5_240k401", LONG401_PARTS, seeds, "", 240000, 1, LONG401_RUN, WS_LONG401_RUN)}{"".join(
-    subset_commands(full, run, seeds) for full, run in (("ens5_120k_walker2d", preset), (LONG_RUN, old_cold), (WARM_LONG_RUN, old_warm)))}```
+{retrained_commands("ens5_240k401", LONG401_PARTS, seeds, "", 240000, 1, LONG401_RUN, WS_LONG401_RUN)}{
+    subset_commands("ens5_120k_walker2d", preset, seeds)}```
 """
 
 
@@ -2208,6 +2218,10 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws02_b256_60k_walker2d": "batch 256, warm_start_t 0.2", "ens5_mish_60k_walker2d": "Mish", "ens5_mish_60k_mujoco401": "Mish, retrained",
     "ens5_b256_60k_mujoco401": "batch 256, retrained", "ws02_ens5_b256_60k_mujoco401": "batch 256, retrained, warm_start_t 0.2",
     "ws02_ens5_relu_60k_mujoco401": "the preset at half its steps, retrained, warm_start_t 0.2",
+    "ws02_ens5_mish_60k_mujoco401": "Mish, retrained, warm_start_t 0.2",
+    "ws01_ens5_relu_60k_mujoco401": "the preset at half its steps, retrained, warm_start_t 0.1",
+    "ws01_ens5_mish_60k_mujoco401": "Mish, retrained, warm_start_t 0.1",
+    "ens5_beta02_60k_mujoco401": "the preset at half its steps, Beta(0.2, 0.2) times",
     "ens5_relu_60k_mujoco401": "the preset at half its steps, retrained", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
     "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
@@ -2547,7 +2561,7 @@ The experts (10 seeds x 100 test episodes, `benchmarks/expert_bar.py`):
 **What it changes on this page.** The expert bar below is now the 4.0.1 one. Its 4.2.0 rollouts are kept in
 `docs/results/expert_bar_mujoco420`. Every run it is set beside ran on 4.0.1. Results within one version are
 unaffected: the paper's tables, the recipe, the ensemble, shortcut and data sections (4.0.1), and the jump_t
-sweep (4.2.0 on both sides). These sections set runs made on 4.2.0 beside presets made on 4.0.1:
+sweep (4.2.0 on both sides, and again on 4.0.1 on both sides). These sections set runs made on 4.2.0 beside presets made on 4.0.1:
 {crossed}
 
 Their paired lines say **across simulators**. They compare the physics as well as the change, so their verdicts
@@ -2666,11 +2680,26 @@ def activation_findings() -> str:
 
 # Mish and ReLU on the two-layer 60k ensemble, both trained by one code and run on MuJoCo 4.0.1 (seeds 0-1 and 2-4, pooled)
 MISH401_RUN, RELU401_RUN = "ens5_mish_60k_mujoco401", "ens5_relu_60k_mujoco401"
+WS_MISH401_RUN = "ws02_ens5_mish_60k_mujoco401"  # the warm start on the Mish models (links), seeds 0-4, as WS_RELU401_RUN
+WS01_MISH401_RUN = "ws01_ens5_mish_60k_mujoco401"  # warm_start_t 0.1 on the same links, as WS01_RELU401_RUN
 MISH401_VERDICT = (
     "**Level, on one code and one simulator as across them.** Mish is within chance of ReLU at every N, lowest at N = 1\n"
     "  (-5.2 points, p 0.078; three of its seeds at 16-21%), and its worst budget is the lower one (35.8% against 41.0%,\n"
     "  both N = 1). Retraining ReLU alone moves its cells by -2.6 to +2.8 points. The 4.2.0 verdict stands: the presets\n"
     "  keep ReLU.")
+
+MISH401_WARM_VERDICT = (
+    "**With the warm start Mish trades, and is below ReLU beyond N = 1.** On the Mish models it lifts N = 1 by 25.4\n"
+    "  points (35.8% to 61.2%) and costs N = 4-64 (-5.8 to -9.0 points, beyond chance at each); on ReLU it lifts N = 1-2\n"
+    "  and leaves N = 4-64 level. With it Mish is above ReLU at N = 1 (+6.8 points) and below it at N = 2-64 (-6.4 to\n"
+    "  -11.0), all beyond chance. Its worst budget, 61.2% (N = 1), is the best of these rows and 15.4 points below\n"
+    "  the flat preset's 76.6% (three layers, warm_start_t 0.2). The presets keep ReLU.")
+
+WS01_MISH401_VERDICT = (
+    "**warm_start_t 0.1 on Mish is a smaller trade than 0.2, not a better one.** It lifts N = 1 by 7.0 points (to\n"
+    "  42.8%), where 0.2 lifts it by 25.4, and still costs N = 16 (-6.4, beyond chance); against 0.2 it is 18.4 points\n"
+    "  lower at N = 1 and 7.0 higher at N = 4 (both beyond chance). Its worst budget, 42.8% (N = 1), is below 0.2's\n"
+    "  61.2%. On Mish the warm path's length matters; on ReLU (section \"A deeper velocity MLP\") 0.1 and 0.2 are level.")
 
 
 def mish401_archived() -> bool:
@@ -2687,6 +2716,9 @@ def mish401_part() -> str:
             ("ReLU, retrained (MuJoCo 4.0.1)", RELU401_RUN, True, "FM"),
             ("Mish, as archived (MuJoCo 4.2.0)", "ens5_mish_60k_walker2d", True, "FM"),
             ("Mish, retrained (MuJoCo 4.0.1)", MISH401_RUN, True, "FM")]
+    rows += [(f"ReLU, retrained, warm_start_t {WARM_T:g} (MuJoCo 4.0.1)", WS_RELU401_RUN, True, "FM"),
+             (f"Mish, retrained, warm_start_t {WARM_T:g} (MuJoCo 4.0.1)", WS_MISH401_RUN, True, "FM"),
+             ("Mish, retrained, warm_start_t 0.1 (MuJoCo 4.0.1)", WS01_MISH401_RUN, False, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps, Euler, noise_scale 0, {seeds_label(seeds)} x 100 "
                         "episodes", rows)
     same_mish = repeated_returns(MISH401_RUN, "ens5_mish_60k_walker2d", seeds)
@@ -2705,8 +2737,20 @@ def mish401_part() -> str:
         (f"- **Mish retrained against its archived run** (the simulator and retraining together): "
          f"{paired_line(MISH401_RUN, 'ens5_mish_60k_walker2d', 'the 4.2.0 run', 'FM', 'euler')}."),
         f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), Mish: {each_seed(MISH401_RUN)}; ReLU retrained: {each_seed(RELU401_RUN)}.",
+        (f"- **The warm start (warm_start_t {WARM_T:g}, on links to the same models) on Mish:** "
+         f"{paired_line(WS_MISH401_RUN, MISH401_RUN, 'the same models from t = 0', 'FM', 'euler')}."),
+        (f"- **On ReLU** (section \"A deeper velocity MLP\", its batch-128 rows): "
+         f"{paired_line(WS_RELU401_RUN, RELU401_RUN, 'the same models from t = 0', 'FM', 'euler')}."),
+        (f"- **Mish against ReLU, both with the warm start:** "
+         f"{paired_line(WS_MISH401_RUN, WS_RELU401_RUN, 'ReLU', 'FM', 'euler')}."),
+        f"- Each seed's survival with the warm start, Mish: {each_seed(WS_MISH401_RUN)}.",
+        (f"- **warm_start_t 0.1 on the Mish models:** "
+         f"{paired_line(WS01_MISH401_RUN, MISH401_RUN, 'them from t = 0', 'FM', 'euler')}; against warm_start_t "
+         f"{WARM_T:g}: {paired_line(WS01_MISH401_RUN, WS_MISH401_RUN, f'warm_start_t {WARM_T:g}', 'FM', 'euler')}."),
         f"- **Each row's worst budget:** {worst}.",
         f"- {MISH401_VERDICT}",
+        f"- {MISH401_WARM_VERDICT}",
+        f"- {WS01_MISH401_VERDICT}",
     ]
     return f"""
 **On MuJoCo 4.0.1: Mish and ReLU, both retrained** ({seeds_label(seeds)}). The Walker2d Mish row above ran on MuJoCo 4.2.0
@@ -2720,16 +2764,23 @@ Commands (seeds 0-1 and 2-4 as two runs, pooled; Mish and ReLU ran side by side,
 8 episodes itself):
 
 ```bash
-B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 --config-dir runs/recipe_cfg \\
-  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0 --steps 60000"
+{ENSEMBLE_B} --steps 60000"
 for a in mish relu; do
   djfm-bench run $B --seeds 0 1 --jobs 1 --train-arg=--policy.activation=$a --out runs/ens5_${{a}}_60k_mujoco401_s01
   djfm-bench run $B --seeds 2 3 4 --jobs 1 --train-arg=--policy.activation=$a --out runs/ens5_${{a}}_60k_mujoco401_s24
   python benchmarks/pool_seeds.py runs/ens5_${{a}}_60k_mujoco401_s01 runs/ens5_${{a}}_60k_mujoco401_s24 --out runs/ens5_${{a}}_60k_mujoco401
   python benchmarks/archive_bench.py runs/ens5_${{a}}_60k_mujoco401 docs/results/ens5_${{a}}_60k_mujoco401 --no-models
 done
-```
+{mish401_warm_commands()}```
 """
+
+
+def mish401_warm_commands() -> str:
+    """The warm starts on the retrained Mish models: links to them, evaluation only (ReLU's are in the batch-256 part)."""
+    return "# the warm start on the Mish models, on links to them (evaluation only):\n" + "".join(
+        warm_link_commands(run, MISH401_RUN, warm_t, "--train-arg=--policy.activation=mish", jobs)
+        + f"python benchmarks/archive_bench.py runs/{run} docs/results/{run} --no-models\n"
+        for run, warm_t, jobs in ((WS_MISH401_RUN, WARM_T, 1), (WS01_MISH401_RUN, 0.1, 2)))
 
 
 def mish_short() -> str:
@@ -2739,8 +2790,10 @@ def mish_short() -> str:
             "  the pen preset (-0.8 to +1.0 points, both on MuJoCo 4.2.0)")
     if not mish401_archived():
         return line + "; the presets keep ReLU.\n"
+    warm = (f";\n  with warm_start_t {WARM_T:g} Mish rises to {bench_cells(WS_MISH401_RUN)['surv'][0]:.1f}% at N = 1 and falls "
+            "below ReLU with it at N = 2-64")
     return (f"{line}. Trained again on 4.0.1 beside ReLU retrained by the same code, Mish gives\n"
-            f"  {repeat_pair(MISH401_RUN, RELU401_RUN)}; the presets keep ReLU.\n")
+            f"  {repeat_pair(MISH401_RUN, RELU401_RUN)}{warm}; the presets keep ReLU.\n")
 
 
 def repeat_pair(new_run: str, old_run: str) -> str:
@@ -3104,15 +3157,20 @@ twice the samples, as the 120k preset does.
 # (RELU401_RUN, the Mish repeat's twin), from t = 0 and with the warm start on links to the same models
 B256401_RUN, WS_B256401_RUN = "ens5_b256_60k_mujoco401", "ws02_ens5_b256_60k_mujoco401"
 WS_RELU401_RUN = "ws02_ens5_relu_60k_mujoco401"  # the warm start on the batch-128 twin's models (links), seeds 0-4
+WS01_RELU401_RUN = "ws01_ens5_relu_60k_mujoco401"  # warm_start_t 0.1 on the same links, evaluation only
 B256401_VERDICT = (
     "**Batch 256's one gain repeats on one code and one simulator; the warm start adds to batch 128 and not to 256.**\n"
     "  Against batch 128 retrained it lifts N = 1 by 9.4 points (p 0.0016) and is level at N >= 2, as on 4.2.0 (+10);\n"
     "  at the same samples seen it stays below the 120k preset at N = 1, 4 and 64. The warm start lifts batch 128 at\n"
     "  N = 1-2 (+13.4 and +9.6 points) and leaves N = 4-64 level: the one Walker2d set where N = 16-64 do not fall\n"
     "  with it (on the ten others the larger fall there is 3.0-12.2 points). On batch 256 it lifts N = 2 alone (+5.0)\n"
-    "  and costs 8.8 and 12.2 points at N = 16 and 64, so with it batch 256 is below batch 128 at N = 2-64. The four\n"
-    "  new rows' best worst budget, 54.8% (N = 1), is below the 120k preset's 58.4% and 21.8 points below the flat\n"
+    "  and costs 8.8 and 12.2 points at N = 16 and 64, so with it batch 256 is below batch 128 at N = 2-64. The\n"
+    "  retrained rows' best worst budget, 54.8% (N = 1), is below the 120k preset's 58.4% and 21.8 points below the flat\n"
     "  preset's 76.6%. The presets keep batch 128.")
+
+WS01_RELU401_VERDICT = (
+    "**warm_start_t 0.1 is level with 0.2 on these models** (-3.6 to +0.2 points, no paired test beyond chance): it lifts\n"
+    "  N = 1-2 as 0.2 does (+12.2 and +6.0 points) and leaves N = 4-64 level, so a shorter warm path buys nothing here.")
 
 
 def b256_401_archived() -> bool:
@@ -3133,6 +3191,14 @@ def batch_short() -> str:
             f"({slash(bench_cells(WS_B256401_RUN)['surv'])}%); the preset keeps 128.\n")
 
 
+def warm_link_commands(run: str, models: str, warm_t: float, flags: str, jobs: int = 1) -> str:
+    """A warm start on links to the 60k models of runs/<models>_s01 and _s24, pooled in one run (evaluation only)."""
+    return f"""mkdir -p runs/{run}/train
+for d in runs/{models}_s01/train/* runs/{models}_s24/train/*; do ln -sfn $(realpath $d) runs/{run}/train/; done
+djfm-bench run $B {flags} --seeds 0 1 2 3 4 --jobs {jobs} --eval-arg=--policy.warm_start_t={warm_t:g} --out runs/{run}
+"""
+
+
 def b256_401_part() -> str:
     """Batch 256 on two layers again on MuJoCo 4.0.1, beside batch 128 retrained by the same code: one code, one simulator."""
     if not b256_401_archived():
@@ -3140,6 +3206,7 @@ def b256_401_part() -> str:
     seeds = bench_cells(B256401_RUN)["seeds"]
     rows = [("batch 128, retrained (MuJoCo 4.0.1)", RELU401_RUN, True, "FM"),
             (f"batch 128, retrained, warm_start_t {WARM_T:g} (MuJoCo 4.0.1)", WS_RELU401_RUN, True, "FM"),
+            ("batch 128, retrained, warm_start_t 0.1 (MuJoCo 4.0.1)", WS01_RELU401_RUN, False, "FM"),
             ("batch 128, 120k steps (the preset, MuJoCo 4.0.1)", "ens5_120k_walker2d", True, "FM"),
             ("batch 256, as archived (MuJoCo 4.2.0)", BATCH_RUN, True, "FM"),
             ("batch 256, retrained (MuJoCo 4.0.1)", B256401_RUN, True, "FM"),
@@ -3164,6 +3231,10 @@ def b256_401_part() -> str:
          f"{paired_line(WS_B256401_RUN, B256401_RUN, 'them from t = 0', 'FM', 'euler')}."),
         (f"- **The warm start on the batch-128 models:** "
          f"{paired_line(WS_RELU401_RUN, RELU401_RUN, 'them from t = 0', 'FM', 'euler')}."),
+        (f"- **warm_start_t 0.1 on the batch-128 models:** "
+         f"{paired_line(WS01_RELU401_RUN, RELU401_RUN, 'them from t = 0', 'FM', 'euler')}; against warm_start_t {WARM_T:g}: "
+         f"{paired_line(WS01_RELU401_RUN, WS_RELU401_RUN, f'warm_start_t {WARM_T:g}', 'FM', 'euler')}."),
+        f"- {WS01_RELU401_VERDICT}",
         (f"- **Batch 256 against 128, both with the warm start:** "
          f"{paired_line(WS_B256401_RUN, WS_RELU401_RUN, 'batch 128', 'FM', 'euler')}."),
         (f"- **Batch 256 retrained against its archived run** (the simulator and retraining together): "
@@ -3185,14 +3256,76 @@ Commands (seeds 0-1 in one run, 2-4 in another, then pooled; the warm start on l
 twin's commands are in "A smooth activation"):
 
 ```bash
-B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 --config-dir runs/recipe_cfg \\
-  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0"
-{five_seed_commands(B256401_RUN, "--batch-size 256", B256401_RUN, WS_B256401_RUN)}mkdir -p runs/{WS_RELU401_RUN}/train
-for d in runs/{RELU401_RUN}_s01/train/* runs/{RELU401_RUN}_s24/train/*; do ln -sfn $(realpath $d) runs/{WS_RELU401_RUN}/train/; done
-djfm-bench run $B --steps 60000 --seeds 0 1 2 3 4 --jobs 1 --eval-arg=--policy.warm_start_t={WARM_T:g} --out runs/{WS_RELU401_RUN}
-for r in {B256401_RUN} {WS_B256401_RUN} {WS_RELU401_RUN}; do python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+{ENSEMBLE_B}"
+{five_seed_commands(B256401_RUN, "--batch-size 256", B256401_RUN, WS_B256401_RUN)}{
+    warm_link_commands(WS_RELU401_RUN, RELU401_RUN, WARM_T, "--steps 60000")}{
+    warm_link_commands(WS01_RELU401_RUN, RELU401_RUN, 0.1, "--steps 60000")}for r in {B256401_RUN} {WS_B256401_RUN} {WS_RELU401_RUN} {WS01_RELU401_RUN}; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models
+done
 ```
 """
+
+
+# the paper's Beta(0.2, 0.2) training times on the Walker2d ensemble at 60k steps, beside its uniform twin retrained by
+# the same code (RELU401_RUN), both on MuJoCo 4.0.1 and the same seeds and test episodes
+BETA401_RUN = "ens5_beta02_60k_mujoco401"
+BETA401_VERDICT = (
+    "**The paper's own lever makes the same trade as the one-step fixes.** Beta(0.2, 0.2) lifts N = 1 by 18.4 points\n"
+    "  (41.0% to 59.4%, the 120k preset's level at half its steps) and costs N = 2 and 4 (-7.0 and -8.6 points, beyond\n"
+    "  chance), with N = 16-64 2.4-4.2 points lower within chance. Under Euler neither time law degrades with N here:\n"
+    "  Beta rises from 67.8% at N = 2 to 74.0% at 64. Its worst budget, 59.4% (N = 1), is 18.4 points above the uniform\n"
+    "  twin's and 17.2 below the flat preset's 76.6%; against the 120k preset it is level at N = 1 and lower at every\n"
+    "  N >= 2 (beyond chance). The presets keep uniform times.")
+
+
+def beta401_section() -> str:
+    """Beta(0.2, 0.2) training times, the paper's, on the Walker2d ensemble (the recipe's times are uniform)."""
+    if not (has_run(BETA401_RUN) and has_run(RELU401_RUN)):
+        return ""
+    seeds = bench_cells(BETA401_RUN)["seeds"]
+    assert bench_cells(RELU401_RUN)["seeds"] == seeds, "archive Beta times on the uniform twin's seeds"
+    rows = [("uniform times (the recipe's), retrained", RELU401_RUN, True, "FM"),
+            ("Beta(0.2, 0.2) times (the paper's)", BETA401_RUN, True, "FM"),
+            ("uniform times, 120k steps (the preset)", "ens5_120k_walker2d", True, "FM")]
+    table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps unless named, Euler, noise_scale 0, "
+                        f"{seeds_label(seeds)} x 100 episodes, MuJoCo 4.0.1", rows)
+    lines = [
+        f"- **Beta against uniform times:** {paired_line(BETA401_RUN, RELU401_RUN, 'uniform', 'FM', 'euler')}.",
+        f"- **Against the 120k preset:** {paired_line(BETA401_RUN, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}.",
+        f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), Beta: {each_seed(BETA401_RUN)}; uniform: {each_seed(RELU401_RUN)}.",
+        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
+        f"- {BETA401_VERDICT}",
+    ]
+    return f"""## The paper's training times on the Walker2d ensemble: Beta(0.2, 0.2)
+
+The recipe trains with uniform times: at the paper's budget they were level with or above Beta(0.2, 0.2) at N >= 2
+on both tasks, and on Walker2d Beta led only at N = 1 (17% against 13% survival). Those were single networks on the
+paper's recipe. The ensemble preset's weak budget is N = 1, one Euler step that asks the field at t = 0 alone, and
+Beta(0.2, 0.2) puts 29% of the training times below t = 0.05 (uniform times 5%). Here the ensemble at 60k steps (the
+preset's flags at half its steps) is trained with the paper's times, beside its uniform twin retrained by the same
+code for the Mish repeat ("A smooth activation"), both on MuJoCo 4.0.1 and the same seeds and test episodes.
+
+{table}
+{chr(10).join(lines)}
+
+Commands (the uniform twin's are in "A smooth activation"):
+
+```bash
+{ENSEMBLE_B} --steps 60000"
+djfm-bench run $B --seeds 0 1 2 3 4 --jobs 2 --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.2 \\
+  --out runs/{BETA401_RUN}
+python benchmarks/archive_bench.py runs/{BETA401_RUN} docs/results/{BETA401_RUN} --no-models
+```
+"""
+
+
+def beta401_short() -> str:
+    """The In short bullet on the paper's Beta times on the Walker2d ensemble, once archived."""
+    if not has_run(BETA401_RUN):
+        return ""
+    return ("- **The paper's Beta(0.2, 0.2) training times** on the Walker2d ensemble at 60k steps (5 seeds, MuJoCo 4.0.1,\n"
+            f"  beside its uniform twin) give {repeat_pair(BETA401_RUN, RELU401_RUN)}:\n"
+            "  the trade of the one-step fixes. The presets keep uniform times.\n")
 
 
 def depth_section() -> str:
@@ -3326,6 +3459,24 @@ JUMP_VERDICT = ("**0.5 stays.** On neither preset is another jump point beyond c
                 "  the last session had this as an untraced change in the evaluation; it is the simulator.")
 
 
+# the sweep again on MuJoCo 4.0.1, the presets' simulator, each against jump_t 0.5 on the same models there: the pen
+# recipe's archived models (their jump_t 0.5 cells of 2026-12-21, which an evaluation on 2026-12-25 repeated 2,500
+# of 2,500 returns for return, so that evaluation is not archived again), and the shortcut preset retrained again
+JUMP401_SETS = (
+    ("the pen recipe (`configs/pen_recipe.json`), its archived models, MuJoCo 4.0.1", "recipe_pen_mujoco401",
+     "recipe_jump{}_pen_mujoco401", "recipe_pen_5x100", "the same weights and resets, evaluated 2026-12-16"),
+    ("the pen shortcut preset (`configs/pen_recipe_shortcut.json`), retrained, MuJoCo 4.0.1", PEN_PRESET_ON["4.0.1"],
+     "sc025_jump{}_pen_mujoco401", "sc025_pen_30k", "as first trained, 2026-12-18: other weights, the same resets"),
+)
+JUMP401_VERDICT = (
+    "**On 4.0.1 0.5 stays, and on the recipe's models it leads by more than on 4.2.0.** On neither preset is another\n"
+    "  jump point above 0.5 beyond chance at any N (the largest gain: +2.2 points, 0.7 at N = 4 on the shortcut preset,\n"
+    "  p 0.24). On the recipe's models 0.9 is lower at N = 2, 16 and 64 (-4.6, -5.6, -7.6 points) and 0.7 at N = 64\n"
+    "  (-5.0), all beyond chance, and 0.3 is 3.0-3.2 points lower at N = 16-64 (p 0.052, 0.086); on 4.2.0 only 0.9 at\n"
+    "  N = 64 was beyond chance. On the shortcut preset every jump point is within chance of 0.5 (-3.2 to +2.2 points),\n"
+    "  0.9 again the lowest at N = 16-64 (-2.2, -2.8). The presets keep the paper's 0.5.")
+
+
 def episode_returns(run: str, seed: int, cell: str) -> list[float]:
     """One archived cell's per-episode returns, in lerobot-eval's order."""
     info = json.loads((Path("docs/results") / run / "eval" / f"uniform_seed{seed}" / cell / "eval_info.json").read_text())
@@ -3354,12 +3505,16 @@ def jump_part(label: str, base: str, pattern: str, archive: str, differs: str) -
 """
 
 
+def jump_parts(sets) -> str:
+    """The parts of the sets (JUMP_SETS' layout) whose jump_t 0.5 run and some sweep run are archived; "" if none."""
+    return "\n".join(jump_part(*one) for one in sets if has_run(one[1]) and jump_runs(one[2]))
+
+
 def jump_section() -> str:
     """jump_t, an inference choice, on the two pen presets' models (5 seeds x 100)."""
-    sets = [one for one in JUMP_SETS if has_run(one[1]) and jump_runs(one[2])]
-    if not sets:
+    parts = jump_parts(JUMP_SETS)
+    if not parts:
         return ""
-    parts = "\n".join(jump_part(*one) for one in sets)
     values = " ".join(JUMP_VALUES)
     return f"""## Where the dense-jump solver jumps (`--policy.jump_t`), on the pen presets
 
@@ -3394,6 +3549,46 @@ for j in {values}; do  # the retrained shortcut preset's models
   djfm-bench run $P --train-arg=--policy.shortcut_fraction=0.25 --out runs/sc025_jump${{j}}_pen_30k --eval-arg=--policy.jump_t=$j
 done
 for r in sc025_pen_repro recipe_jump0.5_pen_30k {" ".join(f"sc025_jump{j}_pen_30k recipe_jump{j}_pen_30k" for j in JUMP_VALUES)}; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
+```
+{jump401_part()}"""
+
+
+def jump401_part() -> str:
+    """The sweep again on MuJoCo 4.0.1: each set against jump_t 0.5 on its models, both on the presets' simulator."""
+    parts = jump_parts(JUMP401_SETS)
+    if not parts:
+        return ""
+    values, (first, *rest) = " ".join(JUMP_VALUES), JUMP_VALUES
+    return f"""
+**On MuJoCo 4.0.1, where the presets were made.** The sweep above and its jump_t 0.5 cells ran on 4.2.0. Here the
+same jump points run on the pinned 4.0.1, each against jump_t 0.5 on the same models and simulator: the recipe's
+archived models, whose jump_t 0.5 cells on 4.0.1 are those of 2026-12-21 (an evaluation on 2026-12-25 repeated
+all 2,500 of their returns, so it is not archived again), and the shortcut preset retrained once more by today's
+code (2026-12-25), whose jump_t 0.5 cells are those of its 2026-12-21 retraining on 4.0.1: the N = 1 check, which
+holds here too, has each new model repeat that retraining's episodes return for return, so the weights are the same.
+
+{parts}- {JUMP401_VERDICT}
+
+Commands (the variable P of the commands above):
+
+```bash
+for j in {values}; do  # the recipe's archived models
+  mkdir -p runs/recipe_jump${{j}}_pen_mujoco401/train
+  for s in 0 1 2 3 4; do
+    ln -sfn $(realpath docs/results/recipe_pen_5x100/train/uniform_seed$s) runs/recipe_jump${{j}}_pen_mujoco401/train/uniform_seed$s; done
+  djfm-bench run $P --out runs/recipe_jump${{j}}_pen_mujoco401 --eval-arg=--policy.jump_t=$j
+done
+# the shortcut preset retrained inside its jump_t {first} run, the others on links to its models
+S="$P --train-arg=--policy.shortcut_fraction=0.25"
+djfm-bench run $S --out runs/sc025_jump{first}_pen_mujoco401 --eval-arg=--policy.jump_t={first}
+for j in {" ".join(rest)}; do
+  mkdir -p runs/sc025_jump${{j}}_pen_mujoco401/train
+  for s in 0 1 2 3 4; do
+    ln -sfn $(realpath runs/sc025_jump{first}_pen_mujoco401/train/uniform_seed$s) runs/sc025_jump${{j}}_pen_mujoco401/train/uniform_seed$s; done
+  djfm-bench run $S --out runs/sc025_jump${{j}}_pen_mujoco401 --eval-arg=--policy.jump_t=$j
+done
+for r in {" ".join(f"sc025_jump{j}_pen_mujoco401 recipe_jump{j}_pen_mujoco401" for j in JUMP_VALUES)}; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models; done
 ```
 """
@@ -3743,8 +3938,7 @@ training time, outside the paper's setting and the goal's data: a diagnostic.
 Commands:
 
 ```bash
-B="walker2d --models uniform --solvers euler --eval-episodes 100 --eval-batch-size 25 --episodes 8 --config-dir runs/recipe_cfg \\
-  --train-arg=--policy.ensemble_size=5 --eval-arg=--policy.noise_scale=0.0 --steps 60000 --jobs 2"
+{ENSEMBLE_B} --steps 60000 --jobs 2"
 # the teacher: runs/selfimit_walker_teacher (section above); 42 and 100 of its rollouts relabelled
 python benchmarks/dagger_data.py djfm/walker2d/expert-v0 --episodes 8 --rollouts runs/selfimit_walker_teacher 42 \\
   --expert walker --output runs/dagger42_walker_data
@@ -4991,9 +5185,10 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   73.0 / 72.2 / 77.8 / 78.5 / 76.0% survival against the 120k preset's 60.2 / 77.5 / 86.8 / 84.2 / 84.8% on
   the same seeds (paired: higher at N = 1, p 4e-05; lower at N = 4, 16 and 64, p 0.001-0.03). Seeds 0-1 alone
   had looked flat and level at N >= 4; the preset stays at 120k steps. That run was on MuJoCo 4.2.0; retrained and
-  run on the pinned 4.0.1, seeds 0-1 give other weights (it predates the fused AdamW kernel) and cells level with
-  it (no paired test beyond chance), flat again (75.0-84.0%); seeds 2-3 are to come.
-{mish_short()}- **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5
+  run on the pinned 4.0.1 (4 seeds), it gives other weights (it predates the fused AdamW kernel) and cells level
+  with it at every N (72.2 / 71.8 / 78.0 / 79.0 / 75.5%, no paired test beyond chance): the same trade (against
+  the preset +12.0 points at N = 1, lower at N = 2, 4 and 64, all beyond chance).
+{mish_short()}{beta401_short()}- **A third hidden layer of 256** in every member's velocity MLP (`--policy.velocity_dims=[256,256,256]`, 5
   seeds, 60k steps, 1.28x the cost of a training step) is nowhere below two layers at 60k (65.4 / 82.0 / 80.0
   / 84.2 / 80.8% survival against 39.4 / 75.8 / 78.4 / 79.8 / 79.0%; +26 points at N = 1) and, at about two
   thirds of the 120k preset's training, trades with it (+7.0 / +6.8 / -6.4 / +2.4 / -2.6 points; beyond chance
@@ -5012,7 +5207,8 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   second step on, each action starts at t = 0.2 on the path toward the previous one; on archived models, 4-5
   seeds) trades like the other one-step fixes: N = 1 rises by 5.6-10.4 points on three sets of Walker2d
   ensembles (beyond chance on the two three-layer ones; level on a fourth, the 240k one, whose N = 1 was not
-  its weak budget) and N = 16-64 fall by 1.8-9.6 on all four. The 60k three-layer
+  its weak budget; retrained on MuJoCo 4.0.1, 4 seeds, it is lower there, -8.8 points) and N = 16-64 fall by 1.8-9.6
+  on all four. The 60k three-layer
   ensemble with it (75.8 / 80.2 / 82.8 / 76.2 / 79.0%) is the flattest 5-seed Walker2d policy here, its worst
   budget 17.4 points above the preset's, but 3.6-5.6 points below the preset at N = 4-64. Retrained and run on the
   pinned MuJoCo 4.0.1 (5 seeds) it is the same weights and level with its 4.2.0 cells (76.6 / 81.6 / 83.2 / 76.8 /
@@ -5038,7 +5234,9 @@ full-budget grids and the best-by-validation tables on 2026-12-16. The raw outpu
   on MuJoCo 4.0.1, had made it look 3.6-3.8 points lower at N = 16-64. The presets leave it off.
 - **The jump point** (`--policy.jump_t` 0.3, 0.7, 0.9 against 0.5; 5 seeds x 100, on both pen presets' models):
   no jump point is beyond chance above 0.5 at any N (the largest gain: +2.2 points, 0.3 at N = 16 on the shortcut
-  preset); 0.9 is 4.4 points lower at N = 64 on the recipe (p 0.028). The presets keep the paper's 0.5.
+  preset); 0.9 is 4.4 points lower at N = 64 on the recipe (p 0.028). Run again on MuJoCo 4.0.1, the presets'
+  simulator: still none above 0.5, and on the recipe's models 0.9 is lower at N = 2, 16 and 64 (up to -7.6 points)
+  and 0.7 at N = 64 (-5.0), beyond chance. The presets keep the paper's 0.5.
 - **The policy's own successful episodes** (`djfm-prep --rollouts`: roll a trained policy out, keep the episodes
   that succeed, append them to the expert's and train again; it uses the simulator, not more expert data) are
   level on both tasks over 5 seeds: on pen each seed's 231-249 successes of 300 give 82.4-84.8% against the
@@ -5247,7 +5445,7 @@ M=docs/results/pen_30k/train; djfm-analyze $M/{{uniform,beta}}_seed{{0,1,2}}/che
 {corrective_section()}
 {shortcut_section()}
 {pen_push_section()}
-{long_section()}{expert_bar_section()}{worst_budget_section()}{activation_section()}{depth_section()}{warm_section()}{jump_section()}{selfimit_section()}{dagger_section()}
+{long_section()}{expert_bar_section()}{worst_budget_section()}{activation_section()}{beta401_section()}{depth_section()}{warm_section()}{jump_section()}{selfimit_section()}{dagger_section()}
 ## Commands
 
 ```bash
