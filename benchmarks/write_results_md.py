@@ -2222,10 +2222,12 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws01_ens5_relu_60k_mujoco401": "the preset at half its steps, retrained, warm_start_t 0.1",
     "ws01_ens5_mish_60k_mujoco401": "Mish, retrained, warm_start_t 0.1",
     "ens5_beta02_60k_mujoco401": "the preset at half its steps, Beta(0.2, 0.2) times",
+    "ens5_beta05_60k_mujoco401": "the preset at half its steps, Beta(0.5, 0.5) times",
     "ens5_relu_60k_mujoco401": "the preset at half its steps, retrained", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
     "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
-    "sc025_pen_repro_mujoco401": "the shortcut preset, retrained", "sc025_pen_60k": "the shortcut preset at twice its steps",
+    "sc025_pen_repro_mujoco401": "the shortcut preset, retrained", "sc025_beta02_pen_mujoco401": "the shortcut preset, Beta(0.2, 0.2) times",
+    "sc025_beta05_pen_mujoco401": "the shortcut preset, Beta(0.5, 0.5) times", "sc025_pen_60k": "the shortcut preset at twice its steps",
     "sc025_pen_60k_mujoco401": "the shortcut preset at twice its steps", "sc025_chunk4_pen_mujoco401": "shortcut preset, chunks of 4",
     "sc025_chunk4_first_pen_mujoco401": "shortcut preset, chunks of 4, each chunk's first action",
     "sc025_chunk4_open4_pen_mujoco401": "shortcut preset, chunks of 4, 4 actions open loop",
@@ -2242,15 +2244,16 @@ def worst_budget(row: dict) -> tuple[float, int]:
     return min(zip(row["surv"], row["n"]))
 
 
-def each_seed(run: str) -> str:
+def each_seed(run: str, method: str = "FM") -> str:
     """'seed 0 a / b / c / d / e%; seed 1 ...': an archived run's survival per seed over N, for a part's per-seed line."""
-    cells = bench_cells(run)
+    cells = bench_cells(run, method)
     return "; ".join(f"seed {s} {slash(cells['per_seed'][s])}%" for s in cells["seeds"])
 
 
-def worst_budgets_line(named_runs) -> str:
+def worst_budgets_line(named_runs, method: str = "FM") -> str:
     """'name W% (N = n); ...' for (name, archived run) pairs: each run's worst budget, for a part's summary line."""
-    return "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in named_runs for w, n in [worst_budget(bench_cells(run))])
+    return "; ".join(f"{name} {w:.1f}% (N = {n})" for name, run in named_runs
+                     for w, n in [worst_budget(bench_cells(run, method))])
 
 
 @cache
@@ -3266,66 +3269,114 @@ done
 """
 
 
-# the paper's Beta(0.2, 0.2) training times on the Walker2d ensemble at 60k steps, beside its uniform twin retrained by
-# the same code (RELU401_RUN), both on MuJoCo 4.0.1 and the same seeds and test episodes
-BETA401_RUN = "ens5_beta02_60k_mujoco401"
+# Beta(alpha, alpha) training times on the Walker2d ensemble at 60k steps: the paper's alpha 0.2 and a milder 0.5, beside
+# their uniform twin retrained by the same code (RELU401_RUN), all on MuJoCo 4.0.1 and the same seeds and test episodes
+BETA401_RUNS = {0.2: "ens5_beta02_60k_mujoco401", 0.5: "ens5_beta05_60k_mujoco401"}
+# ... and on the pen shortcut preset (Beta times on its flow-matching rows; the consistency rows keep their own grid),
+# beside the preset retrained on 4.0.1
+PEN_BETA401_RUNS = {0.2: "sc025_beta02_pen_mujoco401", 0.5: "sc025_beta05_pen_mujoco401"}
 BETA401_VERDICT = (
-    "**The paper's own lever makes the same trade as the one-step fixes.** Beta(0.2, 0.2) lifts N = 1 by 18.4 points\n"
-    "  (41.0% to 59.4%, the 120k preset's level at half its steps) and costs N = 2 and 4 (-7.0 and -8.6 points, beyond\n"
-    "  chance), with N = 16-64 2.4-4.2 points lower within chance. Under Euler neither time law degrades with N here:\n"
-    "  Beta rises from 67.8% at N = 2 to 74.0% at 64. Its worst budget, 59.4% (N = 1), is 18.4 points above the uniform\n"
-    "  twin's and 17.2 below the flat preset's 76.6%; against the 120k preset it is level at N = 1 and lower at every\n"
-    "  N >= 2 (beyond chance). The presets keep uniform times.")
+    "**The paper's alpha makes the trade of the one-step fixes; alpha 0.5 a smaller one.** Beta(0.2, 0.2) lifts N = 1\n"
+    "  by 18.4 points (41.0% to 59.4%, the 120k preset's level at half its steps) and costs N = 2 and 4 (-7.0 and -8.6,\n"
+    "  beyond chance). Beta(0.5, 0.5) lifts N = 1 by 10.6 points (to 51.6%, beyond chance) and is level with uniform\n"
+    "  times at N = 2-64 (-4.8 to +2.2; N = 4 at p 0.055); against Beta(0.2, 0.2) it gives back 7.8 points at N = 1 and\n"
+    "  gains 7.8 at N = 2 (both beyond chance). Under Euler no time law degrades with N here. Against the 120k preset\n"
+    "  both are lower beyond chance at N = 4 (-13.8 and -10.0) and 64 (-9.4 and -4.8), and Beta(0.5, 0.5)'s worst\n"
+    "  budget, 51.6% (N = 1), is below the preset's 58.4%: the presets keep uniform times. Beta(0.5, 0.5) at the\n"
+    "  preset's 120k steps is not run.")
+PEN_BETA401_VERDICT = (
+    "**On pen neither alpha moves the shortcut preset.** Beta(0.2, 0.2) and Beta(0.5, 0.5) are within chance of uniform\n"
+    "  times at every N (-3.2 to +1.8 and -0.4 to +1.4 points) and of each other (-0.8 to +3.2); Beta(0.2, 0.2) has the\n"
+    "  lowest worst budget, 80.0% at N = 64, against 82.2% and 82.0%. None reaches the pen expert's 85.9% on these\n"
+    "  episodes at every N, and none reaches the paper's FM-DJbeta (86.4-89.2%). The preset keeps uniform times.")
+
+
+def beta_label(alpha: float) -> str:
+    return f"Beta({alpha}, {alpha}) times" + (" (the paper's)" if alpha == 0.2 else "")
+
+
+def beta_lines(runs: dict, twin: str, method: str, solver: str, rows) -> list[str]:
+    """One task's Beta part: each alpha against uniform times (`twin`), the milder alpha against the paper's, each
+    run's seeds and each table row's worst budget."""
+    metric = "survival" if method == "FM" else "success"
+    return [
+        *(f"- **Beta({a}, {a}) against uniform times:** {paired_line(run, twin, 'uniform', method, solver)}."
+          for a, run in runs.items()),
+        f"- **Beta(0.5, 0.5) against Beta(0.2, 0.2):** {paired_line(runs[0.5], runs[0.2], 'Beta(0.2, 0.2)', method, solver)}.",
+        f"- Each seed's {metric} (N = 1 / 2 / 4 / 16 / 64), "
+        + "; ".join(f"Beta({a}, {a}): {each_seed(run, method)}" for a, run in runs.items())
+        + f"; uniform: {each_seed(twin, method)}.",
+        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows], method)}.",
+    ]
 
 
 def beta401_section() -> str:
-    """Beta(0.2, 0.2) training times, the paper's, on the Walker2d ensemble (the recipe's times are uniform)."""
-    if not (has_run(BETA401_RUN) and has_run(RELU401_RUN)):
-        return ""
-    seeds = bench_cells(BETA401_RUN)["seeds"]
-    assert bench_cells(RELU401_RUN)["seeds"] == seeds, "archive Beta times on the uniform twin's seeds"
+    """Beta(alpha, alpha) training times, the paper's alpha and a milder one, on both tasks' presets (the recipe's
+    times are uniform)."""
+    seeds = bench_cells(RELU401_RUN)["seeds"]
+    assert all(bench_cells(run)["seeds"] == seeds for run in BETA401_RUNS.values()), "archive Beta times on the uniform twin's seeds"
     rows = [("uniform times (the recipe's), retrained", RELU401_RUN, True, "FM"),
-            ("Beta(0.2, 0.2) times (the paper's)", BETA401_RUN, True, "FM"),
+            *((beta_label(a), run, True, "FM") for a, run in BETA401_RUNS.items()),
             ("uniform times, 120k steps (the preset)", "ens5_120k_walker2d", True, "FM")]
     table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps unless named, Euler, noise_scale 0, "
                         f"{seeds_label(seeds)} x 100 episodes, MuJoCo 4.0.1", rows)
-    lines = [
-        f"- **Beta against uniform times:** {paired_line(BETA401_RUN, RELU401_RUN, 'uniform', 'FM', 'euler')}.",
-        f"- **Against the 120k preset:** {paired_line(BETA401_RUN, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}.",
-        f"- Each seed's survival (N = 1 / 2 / 4 / 16 / 64), Beta: {each_seed(BETA401_RUN)}; uniform: {each_seed(RELU401_RUN)}.",
-        f"- **Each row's worst budget:** {worst_budgets_line([(what, run) for what, run, *_ in rows])}.",
-        f"- {BETA401_VERDICT}",
-    ]
-    return f"""## The paper's training times on the Walker2d ensemble: Beta(0.2, 0.2)
+    lines = [*beta_lines(BETA401_RUNS, RELU401_RUN, "FM", "euler", rows),
+             *(f"- **Beta({a}, {a}) against the 120k preset:** "
+               f"{paired_line(run, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}." for a, run in BETA401_RUNS.items()),
+             f"- {BETA401_VERDICT}"]
+    pen_twin = PEN_PRESET_ON["4.0.1"]
+    pen_rows = [("the shortcut preset (uniform times), retrained", pen_twin, True, "FM-DJ"),
+                *((beta_label(a), run, True, "FM-DJ") for a, run in PEN_BETA401_RUNS.items())]
+    pen_table = method_rows(f"Pen shortcut preset, 30k steps, dense-jump, {seeds_label(bench_cells(pen_twin, 'FM-DJ')['seeds'])} "
+                            "x 100 episodes, MuJoCo 4.0.1", pen_rows)
+    pen_lines = [*beta_lines(PEN_BETA401_RUNS, pen_twin, "FM-DJ", "dense_jump", pen_rows), f"- {PEN_BETA401_VERDICT}"]
+    walker_loop, pen_loop = " ".join(BETA401_RUNS.values()), " ".join(PEN_BETA401_RUNS.values())
+    return f"""## Beta training times on both presets: the paper's Beta(0.2, 0.2) and Beta(0.5, 0.5)
 
 The recipe trains with uniform times: at the paper's budget they were level with or above Beta(0.2, 0.2) at N >= 2
 on both tasks, and on Walker2d Beta led only at N = 1 (17% against 13% survival). Those were single networks on the
 paper's recipe. The ensemble preset's weak budget is N = 1, one Euler step that asks the field at t = 0 alone, and
-Beta(0.2, 0.2) puts 29% of the training times below t = 0.05 (uniform times 5%). Here the ensemble at 60k steps (the
-preset's flags at half its steps) is trained with the paper's times, beside its uniform twin retrained by the same
-code for the Mish repeat ("A smooth activation"), both on MuJoCo 4.0.1 and the same seeds and test episodes.
+Beta(0.2, 0.2) puts 29% of the training times below t = 0.05 (Beta(0.5, 0.5) 14%, uniform times 5%; as many again
+above t = 0.95). Here the Walker2d ensemble at 60k steps (the preset's flags at half its steps) and the pen shortcut
+preset are trained with both alphas (the issue asks for a sweep of alpha; 1 is uniform), each beside its uniform
+twin retrained by the same code (the Walker2d one for the Mish repeat, "A smooth activation"), all on MuJoCo 4.0.1
+and the same seeds and test episodes. On pen the Beta times go to the flow-matching rows of each batch; the
+shortcut's consistency rows keep their own times on the step-size grid.
 
 {table}
 {chr(10).join(lines)}
 
-Commands (the uniform twin's are in "A smooth activation"):
+{pen_table}
+{chr(10).join(pen_lines)}
+
+Commands (the uniform twins' are in "A smooth activation" and "Pen beyond the shortcut preset"):
 
 ```bash
 {ENSEMBLE_B} --steps 60000"
-djfm-bench run $B --seeds 0 1 2 3 4 --jobs 2 --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.2 \\
-  --out runs/{BETA401_RUN}
-python benchmarks/archive_bench.py runs/{BETA401_RUN} docs/results/{BETA401_RUN} --no-models
+S="pen --seeds 0 1 2 3 4 --models uniform --solvers dense_jump --eval-episodes 100 --steps 30000 --episodes 30 \\
+  --config-dir runs/pen_cfg --train-arg=--policy.shortcut_fraction=0.25"
+for a in 0.2 0.5; do
+  B_a="--train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=$a"
+  djfm-bench run $B --seeds 0 1 2 3 4 --jobs 2 $B_a --out runs/ens5_beta${{a/./}}_60k_mujoco401
+  djfm-bench run $S --jobs 2 $B_a --out runs/sc025_beta${{a/./}}_pen_mujoco401
+done
+for r in {walker_loop} {pen_loop}; do
+  python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models
+done
 ```
 """
 
 
 def beta401_short() -> str:
-    """The In short bullet on the paper's Beta times on the Walker2d ensemble, once archived."""
-    if not has_run(BETA401_RUN):
-        return ""
-    return ("- **The paper's Beta(0.2, 0.2) training times** on the Walker2d ensemble at 60k steps (5 seeds, MuJoCo 4.0.1,\n"
-            f"  beside its uniform twin) give {repeat_pair(BETA401_RUN, RELU401_RUN)}:\n"
-            "  the trade of the one-step fixes. The presets keep uniform times.\n")
+    """The In short bullet on Beta times on both presets."""
+    return ("- **Beta training times** on the Walker2d ensemble at 60k steps (5 seeds, MuJoCo 4.0.1, beside its uniform\n"
+            f"  twin): the paper's Beta(0.2, 0.2) gives {repeat_pair(BETA401_RUNS[0.2], RELU401_RUN)},\n"
+            f"  Beta(0.5, 0.5) {repeat_pair(BETA401_RUNS[0.5], RELU401_RUN)}:\n"
+            "  alpha 0.5 keeps part of the N = 1 lift and is level at N >= 2; both are below the 120k preset at N = 4 and 64.\n"
+            "  On the pen shortcut preset neither is beyond chance of uniform times at any N (Beta(0.2, 0.2)\n"
+            f"  {slash(bench_cells(PEN_BETA401_RUNS[0.2], 'FM-DJ')['surv'])}%, Beta(0.5, 0.5) "
+            f"{slash(bench_cells(PEN_BETA401_RUNS[0.5], 'FM-DJ')['surv'])}%, uniform\n"
+            f"  {slash(bench_cells(PEN_PRESET_ON['4.0.1'], 'FM-DJ')['surv'])}%). The presets keep uniform times.\n")
 
 
 def depth_section() -> str:
