@@ -1901,11 +1901,12 @@ def run_cells(run: str) -> dict:
     return {(c.seed, f"{c.solver}_N{c.n}"): c for c in load_cells(Path("docs/results") / run)}
 
 
-def fail_pairs(new: str, old: str, keys) -> list[tuple[bool, bool]]:
-    """(new failed, old failed) per test episode of two archived runs over (seed, cell) keys, on the same resets."""
+def fail_pairs(new: str, old: str, keys, old_keys=None) -> list[tuple[bool, bool]]:
+    """(new failed, old failed) per test episode of two archived runs over (seed, cell) keys, on the same resets;
+    `old_keys`, where the old run's cells are others (another solver at the same N)."""
     pairs = []
-    for key in keys:
-        a, b = run_cells(new)[key], run_cells(old)[key]
+    for key, old_key in zip(keys, old_keys or keys):
+        a, b = run_cells(new)[key], run_cells(old)[old_key]
         assert a.reset_seeds == b.reset_seeds, (new, old, key)
         pairs += list(zip(a.fell, b.fell))
     return pairs
@@ -3280,15 +3281,36 @@ BETA401_VERDICT = (
     "  by 18.4 points (41.0% to 59.4%, the 120k preset's level at half its steps) and costs N = 2 and 4 (-7.0 and -8.6,\n"
     "  beyond chance). Beta(0.5, 0.5) lifts N = 1 by 10.6 points (to 51.6%, beyond chance) and is level with uniform\n"
     "  times at N = 2-64 (-4.8 to +2.2; N = 4 at p 0.055); against Beta(0.2, 0.2) it gives back 7.8 points at N = 1 and\n"
-    "  gains 7.8 at N = 2 (both beyond chance). Under Euler no time law degrades with N here. Against the 120k preset\n"
-    "  both are lower beyond chance at N = 4 (-13.8 and -10.0) and 64 (-9.4 and -4.8), and Beta(0.5, 0.5)'s worst\n"
-    "  budget, 51.6% (N = 1), is below the preset's 58.4%: the presets keep uniform times. Beta(0.5, 0.5) at the\n"
-    "  preset's 120k steps is not run.")
+    "  gains 7.8 at N = 2 (both beyond chance). Under Euler no time law degrades with N here, so the paper's jump has\n"
+    "  nothing to fix: on the Beta(0.5, 0.5) models dense-jump is below Euler at N = 16 (-5.2, beyond chance) and level\n"
+    "  at 4 and 64. Against the 120k preset both are lower beyond chance at N = 4 (-13.8 and -10.0) and 64 (-9.4 and\n"
+    "  -4.8), and Beta(0.5, 0.5)'s worst budget, 51.6% (N = 1), is below the preset's 58.4%: the presets keep uniform\n"
+    "  times. Beta(0.5, 0.5) at the preset's 120k steps is not run.")
 PEN_BETA401_VERDICT = (
     "**On pen neither alpha moves the shortcut preset.** Beta(0.2, 0.2) and Beta(0.5, 0.5) are within chance of uniform\n"
     "  times at every N (-3.2 to +1.8 and -0.4 to +1.4 points) and of each other (-0.8 to +3.2); Beta(0.2, 0.2) has the\n"
     "  lowest worst budget, 80.0% at N = 64, against 82.2% and 82.0%. None reaches the pen expert's 85.9% on these\n"
     "  episodes at every N, and none reaches the paper's FM-DJbeta (86.4-89.2%). The preset keeps uniform times.")
+
+
+# dense-jump on the Beta(0.5, 0.5) Walker2d models (links to them; evaluation only), the paper's FM-DJbeta with the milder
+# alpha. At N = 1 and 2 dense-jump's grid is Euler's (0 -> 1; 0 -> 0.5 -> 1), so it runs N = 4, 16 and 64 alone
+BETA05_DJ_RUN = "ens5_beta05_dj_60k_mujoco401"
+DJ_ONLY_N = (4, 16, 64)
+
+
+def dense_jump_line(dj_run: str, euler_run: str) -> str:
+    """Dense-jump against Euler on the same models and test episodes, at the budgets where their grids differ."""
+    dj, euler = bench_cells(dj_run, "FM-DJ", DJ_ONLY_N), bench_cells(euler_run)
+    old = [euler["surv"][euler["n"].index(n)] for n in DJ_ONLY_N]
+    ps = []
+    for n in DJ_ONLY_N:
+        pairs = fail_pairs(dj_run, euler_run, [(s, f"dense_jump_N{n}") for s in dj["seeds"]],
+                           [(s, f"euler_N{n}") for s in dj["seeds"]])
+        ps.append(mcnemar_p(sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs)))
+    return (f"{slash(dj['surv'])}% at N = 4 / 16 / 64 against Euler's {slash(old)}% ({per_n_change(dj['surv'], old)}\n"
+            f"  points; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance "
+            f"{at_n(n for n, p in zip(DJ_ONLY_N, ps) if p < 0.05)})")
 
 
 def beta_label(alpha: float) -> str:
@@ -3323,6 +3345,8 @@ def beta401_section() -> str:
     lines = [*beta_lines(BETA401_RUNS, RELU401_RUN, "FM", "euler", rows),
              *(f"- **Beta({a}, {a}) against the 120k preset:** "
                f"{paired_line(run, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}." for a, run in BETA401_RUNS.items()),
+             (f"- **Dense-jump on the Beta(0.5, 0.5) models** (FM-DJbeta with alpha 0.5, the same models): "
+              f"{dense_jump_line(BETA05_DJ_RUN, BETA401_RUNS[0.5])}."),
              f"- {BETA401_VERDICT}"]
     pen_twin = PEN_PRESET_ON["4.0.1"]
     pen_rows = [("the shortcut preset (uniform times), retrained", pen_twin, True, "FM-DJ"),
@@ -3360,7 +3384,12 @@ for a in 0.2 0.5; do
   djfm-bench run $B --seeds 0 1 2 3 4 --jobs 2 $B_a --out runs/ens5_beta${{a/./}}_60k_mujoco401
   djfm-bench run $S --jobs 2 $B_a --out runs/sc025_beta${{a/./}}_pen_mujoco401
 done
-for r in {walker_loop} {pen_loop}; do
+# dense-jump on links to the Beta(0.5, 0.5) models (evaluation only; at N = 1-2 its grid is Euler's)
+mkdir -p runs/{BETA05_DJ_RUN}/train
+for d in runs/{BETA401_RUNS[0.5]}/train/*; do ln -sfn $(realpath $d) runs/{BETA05_DJ_RUN}/train/; done
+djfm-bench run ${{B/--solvers euler/--solvers dense_jump --n-values 4 16 64}} --seeds 0 1 2 3 4 --jobs 1 \\
+  --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5 --out runs/{BETA05_DJ_RUN}
+for r in {walker_loop} {BETA05_DJ_RUN} {pen_loop}; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models
 done
 ```
