@@ -1907,14 +1907,15 @@ def fail_pairs(new: str, old: str, keys, old_keys=None) -> list[tuple[bool, bool
     pairs = []
     for key, old_key in zip(keys, old_keys or keys):
         a, b = run_cells(new)[key], run_cells(old)[old_key]
-        assert a.reset_seeds == b.reset_seeds, (new, old, key)
+        assert a.reset_seeds == b.reset_seeds, (new, old, key, old_key)
         pairs += list(zip(a.fell, b.fell))
     return pairs
 
 
-def paired_p(new: str, old: str, seeds, cell: str) -> float:
-    """Exact McNemar p of two archived runs' cell over the same seeds' test episodes (the same reset seeds)."""
-    pairs = fail_pairs(new, old, [(seed, cell) for seed in seeds])
+def paired_p(new: str, old: str, seeds, cell: str, old_cell: str | None = None) -> float:
+    """Exact McNemar p of two archived runs' cell over the same seeds' test episodes (the same reset seeds);
+    `old_cell`, where the old run's cell is another (another solver at the same N)."""
+    pairs = fail_pairs(new, old, [(seed, cell) for seed in seeds], [(seed, old_cell or cell) for seed in seeds])
     return mcnemar_p(sum(b and not a for a, b in pairs), sum(a and not b for a, b in pairs))
 
 
@@ -3303,11 +3304,7 @@ def dense_jump_line(dj_run: str, euler_run: str) -> str:
     """Dense-jump against Euler on the same models and test episodes, at the budgets where their grids differ."""
     dj, euler = bench_cells(dj_run, "FM-DJ", DJ_ONLY_N), bench_cells(euler_run)
     old = [euler["surv"][euler["n"].index(n)] for n in DJ_ONLY_N]
-    ps = []
-    for n in DJ_ONLY_N:
-        pairs = fail_pairs(dj_run, euler_run, [(s, f"dense_jump_N{n}") for s in dj["seeds"]],
-                           [(s, f"euler_N{n}") for s in dj["seeds"]])
-        ps.append(mcnemar_p(sum(a and not b for a, b in pairs), sum(b and not a for a, b in pairs)))
+    ps = [paired_p(dj_run, euler_run, dj["seeds"], f"dense_jump_N{n}", f"euler_N{n}") for n in DJ_ONLY_N]
     return (f"{slash(dj['surv'])}% at N = 4 / 16 / 64 against Euler's {slash(old)}% ({per_n_change(dj['surv'], old)}\n"
             f"  points; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance "
             f"{at_n(n for n, p in zip(DJ_ONLY_N, ps) if p < 0.05)})")
