@@ -2225,6 +2225,7 @@ WORST_WHAT = {  # what a ranked run changed, in the words of its section (unname
     "ws01_ens5_mish_60k_mujoco401": "Mish, retrained, warm_start_t 0.1",
     "ens5_beta02_60k_mujoco401": "the preset at half its steps, Beta(0.2, 0.2) times",
     "ens5_beta05_60k_mujoco401": "the preset at half its steps, Beta(0.5, 0.5) times",
+    "ens5_beta05_120k_mujoco401": "the preset, Beta(0.5, 0.5) times",
     "ens5_relu_60k_mujoco401": "the preset at half its steps, retrained", "selfimit_walker_60k": "its own rollouts appended",
     "recipe_walker2d_ensemble5_60k": "the preset at half its steps",
     "sc025_pen_30k_10seeds": "the shortcut preset (`configs/pen_recipe_shortcut.json`)", "sc025_pen_30k": "the shortcut preset, seeds 0-4",
@@ -3285,8 +3286,11 @@ BETA401_VERDICT = (
     "  gains 7.8 at N = 2 (both beyond chance). Under Euler no time law degrades with N here, so the paper's jump has\n"
     "  nothing to fix: on the Beta(0.5, 0.5) models dense-jump is below Euler at N = 16 (-5.2, beyond chance) and level\n"
     "  at 4 and 64. Against the 120k preset both are lower beyond chance at N = 4 (-13.8 and -10.0) and 64 (-9.4 and\n"
-    "  -4.8), and Beta(0.5, 0.5)'s worst budget, 51.6% (N = 1), is below the preset's 58.4%: the presets keep uniform\n"
-    "  times. Beta(0.5, 0.5) at the preset's 120k steps is not run.")
+    "  -4.8), and Beta(0.5, 0.5)'s worst budget, 51.6% (N = 1), is below the preset's 58.4%. At the preset's own 120k\n"
+    "  steps Beta(0.5, 0.5) does not catch up: -2.6 at N = 1 (within chance), -7.6 and -9.0 at N = 2 and 4 (beyond\n"
+    "  chance), within chance at 16 and 64; twice the steps gave it +4.2 at N = 1 (within chance) and -8.0 at N = 2. Dense-jump on\n"
+    "  the 120k models is 10.0-15.4 points below Euler at N = 4-64, all beyond chance, against -1.8 to -5.2 at 60k: the\n"
+    "  jump from t = 0.5 costs the longer-trained field more. The presets keep uniform times.")
 PEN_BETA401_VERDICT = (
     "**On pen neither alpha moves the shortcut preset.** Beta(0.2, 0.2) and Beta(0.5, 0.5) are within chance of uniform\n"
     "  times at every N (-3.2 to +1.8 and -0.4 to +1.4 points) and of each other (-0.8 to +3.2); Beta(0.2, 0.2) has the\n"
@@ -3298,6 +3302,16 @@ PEN_BETA401_VERDICT = (
 # alpha. At N = 1 and 2 dense-jump's grid is Euler's (0 -> 1; 0 -> 0.5 -> 1), so it runs N = 4, 16 and 64 alone
 BETA05_DJ_RUN = "ens5_beta05_dj_60k_mujoco401"
 DJ_ONLY_N = (4, 16, 64)
+# Beta(0.5, 0.5) times at the preset's own 120k steps, trained and evaluated in seed groups (each group evaluated as
+# soon as it was trained) and pooled with benchmarks/pool_seeds.py
+BETA05_120K_RUN = "ens5_beta05_120k_mujoco401"
+BETA05_120K_GROUPS = {"ens5_beta05_120k_s01": "0 1", "ens5_beta05_120k_s23": "2 3", "ens5_beta05_120k_s4": "4"}
+BETA05_120K_TIME = ("Each seed trained in 36-41 min, two processes side by side (seed 4 beside the dense-jump\n"
+                    "  evaluations of seeds 0-3).")
+# ... and dense-jump on links to those models (seeds 0-3 while seed 4 trained, then seed 4), pooled likewise
+BETA05_DJ_120K_RUN = "ens5_beta05_dj_120k_mujoco401"
+BETA05_DJ_120K_GROUPS = {"ens5_beta05_dj_120k_s0123": ("0 1 2 3", ("ens5_beta05_120k_s01", "ens5_beta05_120k_s23")),
+                         "ens5_beta05_dj_120k_s4": ("4", ("ens5_beta05_120k_s4",))}
 
 
 def dense_jump_line(dj_run: str, euler_run: str) -> str:
@@ -3336,7 +3350,9 @@ def beta401_section() -> str:
     assert all(bench_cells(run)["seeds"] == seeds for run in BETA401_RUNS.values()), "archive Beta times on the uniform twin's seeds"
     rows = [("uniform times (the recipe's), retrained", RELU401_RUN, True, "FM"),
             *((beta_label(a), run, True, "FM") for a, run in BETA401_RUNS.items()),
-            ("uniform times, 120k steps (the preset)", "ens5_120k_walker2d", True, "FM")]
+            ("uniform times, 120k steps (the preset)", "ens5_120k_walker2d", True, "FM"),
+            (f"{beta_label(0.5)}, 120k steps", BETA05_120K_RUN, True, "FM")]
+    assert bench_cells(BETA05_120K_RUN)["seeds"] == seeds, "pool all of the 120k Beta(0.5, 0.5) seed groups"
     table = method_rows(f"Walker2d ensemble (5 networks, two layers), 60k steps unless named, Euler, noise_scale 0, "
                         f"{seeds_label(seeds)} x 100 episodes, MuJoCo 4.0.1", rows)
     lines = [*beta_lines(BETA401_RUNS, RELU401_RUN, "FM", "euler", rows),
@@ -3344,6 +3360,14 @@ def beta401_section() -> str:
                f"{paired_line(run, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}." for a, run in BETA401_RUNS.items()),
              (f"- **Dense-jump on the Beta(0.5, 0.5) models** (FM-DJbeta with alpha 0.5, the same models): "
               f"{dense_jump_line(BETA05_DJ_RUN, BETA401_RUNS[0.5])}."),
+             (f"- **Beta(0.5, 0.5) at the preset's 120k steps against the preset** (uniform times, the same steps): "
+              f"{paired_line(BETA05_120K_RUN, 'ens5_120k_walker2d', 'the preset', 'FM', 'euler')}."),
+             (f"- **Dense-jump on the 120k Beta(0.5, 0.5) models:** "
+              f"{dense_jump_line(BETA05_DJ_120K_RUN, BETA05_120K_RUN)}."),
+             (f"- **Beta(0.5, 0.5) at 120k against itself at 60k:** "
+              f"{paired_line(BETA05_120K_RUN, BETA401_RUNS[0.5], '60k steps', 'FM', 'euler')}."),
+             (f"- Each seed's survival at 120k (N = 1 / 2 / 4 / 16 / 64), Beta(0.5, 0.5): {each_seed(BETA05_120K_RUN)}; "
+              f"uniform (the preset): {each_seed('ens5_120k_walker2d')}. {BETA05_120K_TIME}"),
              f"- {BETA401_VERDICT}"]
     pen_twin = PEN_PRESET_ON["4.0.1"]
     pen_rows = [("the shortcut preset (uniform times), retrained", pen_twin, True, "FM-DJ"),
@@ -3351,7 +3375,14 @@ def beta401_section() -> str:
     pen_table = method_rows(f"Pen shortcut preset, 30k steps, dense-jump, {seeds_label(bench_cells(pen_twin, 'FM-DJ')['seeds'])} "
                             "x 100 episodes, MuJoCo 4.0.1", pen_rows)
     pen_lines = [*beta_lines(PEN_BETA401_RUNS, pen_twin, "FM-DJ", "dense_jump", pen_rows), f"- {PEN_BETA401_VERDICT}"]
-    walker_loop, pen_loop = " ".join(BETA401_RUNS.values()), " ".join(PEN_BETA401_RUNS.values())
+    walker_loop = " ".join((*BETA401_RUNS.values(), BETA05_120K_RUN, BETA05_DJ_120K_RUN))
+    pen_loop = " ".join(PEN_BETA401_RUNS.values())
+    groups = "\n".join(f"djfm-bench run $L --seeds {seeds} --jobs {min(2, len(seeds.split()))} --out runs/{run}"
+                       for run, seeds in BETA05_120K_GROUPS.items())
+    dj_groups = "\n".join(f"mkdir -p runs/{run}/train && for g in {' '.join(models)}; do "
+                          f"for d in runs/$g/train/*; do ln -sfn $(realpath $d) runs/{run}/train/; done; done\n"
+                          f"djfm-bench run $DJ --seeds {seeds} --jobs 1 --out runs/{run}"
+                          for run, (seeds, models) in BETA05_DJ_120K_GROUPS.items())
     return f"""## Beta training times on both presets: the paper's Beta(0.2, 0.2) and Beta(0.5, 0.5)
 
 The recipe trains with uniform times: at the paper's budget they were level with or above Beta(0.2, 0.2) at N >= 2
@@ -3361,7 +3392,9 @@ Beta(0.2, 0.2) puts 29% of the training times below t = 0.05 (Beta(0.5, 0.5) 14%
 above t = 0.95). Here the Walker2d ensemble at 60k steps (the preset's flags at half its steps) and the pen shortcut
 preset are trained with both alphas (the issue asks for a sweep of alpha; 1 is uniform), each beside its uniform
 twin retrained by the same code (the Walker2d one for the Mish repeat, "A smooth activation"), all on MuJoCo 4.0.1
-and the same seeds and test episodes. On pen the Beta times go to the flow-matching rows of each batch; the
+and the same seeds and test episodes. Beta(0.5, 0.5), the milder alpha, is then trained at the preset's own 120k
+steps too, beside the preset itself: the one Beta variant that might keep its N = 1 lift and reach the preset at
+N >= 4. On pen the Beta times go to the flow-matching rows of each batch; the
 shortcut's consistency rows keep their own times on the step-size grid.
 
 {table}
@@ -3386,6 +3419,14 @@ mkdir -p runs/{BETA05_DJ_RUN}/train
 for d in runs/{BETA401_RUNS[0.5]}/train/*; do ln -sfn $(realpath $d) runs/{BETA05_DJ_RUN}/train/; done
 djfm-bench run ${{B/--solvers euler/--solvers dense_jump --n-values 4 16 64}} --seeds 0 1 2 3 4 --jobs 1 \\
   --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5 --out runs/{BETA05_DJ_RUN}
+# Beta(0.5, 0.5) at the preset's 120k steps, in seed groups, pooled
+L="${{B/--steps 60000/--steps 120000}} --train-arg=--policy.time_sampling=beta --train-arg=--policy.beta_alpha=0.5"
+{groups}
+python benchmarks/pool_seeds.py {' '.join(f'runs/{run}' for run in BETA05_120K_GROUPS)} --out runs/{BETA05_120K_RUN}
+# ... dense-jump on links to them
+DJ="${{L/--solvers euler/--solvers dense_jump --n-values 4 16 64}}"
+{dj_groups}
+python benchmarks/pool_seeds.py {' '.join(f'runs/{run}' for run in BETA05_DJ_120K_GROUPS)} --out runs/{BETA05_DJ_120K_RUN}
 for r in {walker_loop} {BETA05_DJ_RUN} {pen_loop}; do
   python benchmarks/archive_bench.py runs/$r docs/results/$r --no-models
 done
@@ -3399,6 +3440,8 @@ def beta401_short() -> str:
             f"  twin): the paper's Beta(0.2, 0.2) gives {repeat_pair(BETA401_RUNS[0.2], RELU401_RUN)},\n"
             f"  Beta(0.5, 0.5) {repeat_pair(BETA401_RUNS[0.5], RELU401_RUN)}:\n"
             "  alpha 0.5 keeps part of the N = 1 lift and is level at N >= 2; both are below the 120k preset at N = 4 and 64.\n"
+            f"  At the preset's 120k steps, Beta(0.5, 0.5) against the preset: {repeat_pair(BETA05_120K_RUN, 'ens5_120k_walker2d')};\n"
+            "  dense-jump on it is 10-15 points below Euler at N = 4-64.\n"
             "  On the pen shortcut preset neither is beyond chance of uniform times at any N (Beta(0.2, 0.2)\n"
             f"  {slash(bench_cells(PEN_BETA401_RUNS[0.2], 'FM-DJ')['surv'])}%, Beta(0.5, 0.5) "
             f"{slash(bench_cells(PEN_BETA401_RUNS[0.5], 'FM-DJ')['surv'])}%, uniform\n"
