@@ -3288,9 +3288,10 @@ BETA401_VERDICT = (
     "  at 4 and 64. Against the 120k preset both are lower beyond chance at N = 4 (-13.8 and -10.0) and 64 (-9.4 and\n"
     "  -4.8), and Beta(0.5, 0.5)'s worst budget, 51.6% (N = 1), is below the preset's 58.4%. At the preset's own 120k\n"
     "  steps Beta(0.5, 0.5) does not catch up: -2.6 at N = 1 (within chance), -7.6 and -9.0 at N = 2 and 4 (beyond\n"
-    "  chance), within chance at 16 and 64; twice the steps gave it +4.2 at N = 1 (within chance) and -8.0 at N = 2. Dense-jump on\n"
-    "  the 120k models is 10.0-15.4 points below Euler at N = 4-64, all beyond chance, against -1.8 to -5.2 at 60k: the\n"
-    "  jump from t = 0.5 costs the longer-trained field more. The presets keep uniform times.")
+    "  chance), within chance at 16 and 64; twice the steps gave it +4.2 at N = 1 (within chance) and -8.0 at N = 2\n"
+    "  (beyond chance). Dense-jump on the 120k models is 10.0-15.4 points below Euler at N = 4-64, all beyond chance,\n"
+    "  against -1.8 to -5.2 at 60k: the jump from t = 0.5 costs the longer-trained field more. The presets keep uniform\n"
+    "  times.")
 PEN_BETA401_VERDICT = (
     "**On pen neither alpha moves the shortcut preset.** Beta(0.2, 0.2) and Beta(0.5, 0.5) are within chance of uniform\n"
     "  times at every N (-3.2 to +1.8 and -0.4 to +1.4 points) and of each other (-0.8 to +3.2); Beta(0.2, 0.2) has the\n"
