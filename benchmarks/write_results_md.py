@@ -2803,8 +2803,8 @@ def mish_short() -> str:
 
 
 def repeat_pair(new_run: str, old_run: str) -> str:
-    """A 4.0.1 repeat against its twin retrained by the same code, as the In short bullets quote it: both runs' survival
-    per N, the change and where it is beyond chance."""
+    """A 4.0.1 run against another on the same engine, seeds and test episodes (its twin retrained by the same code, or
+    the preset), as the In short bullets quote it: both runs' survival per N, the change and where it is beyond chance."""
     new, old = bench_cells(new_run), bench_cells(old_run)
     _, sure = paired_per_n(new_run, old_run, new, "euler")
     return (f"{slash(new['surv'])}% against {slash(old['surv'])}%\n"
@@ -3320,7 +3320,7 @@ def dense_jump_line(dj_run: str, euler_run: str) -> str:
     dj, euler = bench_cells(dj_run, "FM-DJ", DJ_ONLY_N), bench_cells(euler_run)
     old = [euler["surv"][euler["n"].index(n)] for n in DJ_ONLY_N]
     ps = [paired_p(dj_run, euler_run, dj["seeds"], f"dense_jump_N{n}", f"euler_N{n}") for n in DJ_ONLY_N]
-    return (f"{slash(dj['surv'])}% at N = 4 / 16 / 64 against Euler's {slash(old)}% ({per_n_change(dj['surv'], old)}\n"
+    return (f"{slash(dj['surv'])}% at N = {' / '.join(map(str, DJ_ONLY_N))} against Euler's {slash(old)}% ({per_n_change(dj['surv'], old)}\n"
             f"  points; exact McNemar p {', '.join(f'{p:.2g}' for p in ps)}: beyond chance "
             f"{at_n(n for n, p in zip(DJ_ONLY_N, ps) if p < 0.05)})")
 
